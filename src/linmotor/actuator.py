@@ -1,0 +1,26 @@
+"""Actuator: input saturation of the amplifier command."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import validate as V
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """Amplifier input limit: the applied input is ``clip(u, -u_max, u_max)``.
+
+    Parameters
+    ----------
+    u_max : float
+        Saturation level [V], > 0; ``math.inf`` for none. Both the commanded and the
+        saturated input are recorded in every result.
+    """
+
+    u_max: float = math.inf
+
+    def __post_init__(self):
+        if not (isinstance(self.u_max, (int, float)) and self.u_max > 0 and not math.isnan(self.u_max)):
+            raise ValueError(f"u_max = {self.u_max!r} is invalid: accepted is a number > 0 (inf for none)")

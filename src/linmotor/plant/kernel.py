@@ -1,0 +1,237 @@
+"""Compiled plant: the right-hand side of the equation of motion and the RK4 interval.
+
+The plant is encoded as a float vector ``pf`` and an integer term table ``ti`` (rows of
+``(type code, offset into pf, state index)``) by :meth:`linmotor.plant.Plant.compile`.
+State vector: ``s = [x, v, z_1, ...]`` (position [m], velocity [m/s], LuGre bristle states [m]).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .forces import HARMONIC, KARNOPP, LUGRE, SMOOTH_FRICTION, TABLE
+
+# header of pf
+M_TOTAL, KF, VISCOUS, HEADER = 0, 1, 2, 3
+
+
+_JIT = dict(cache=True, error_model="numpy")
+
+# Taylor coefficients of sin and cos
+_S3, _S5, _S7, _S9, _S11 = -1 / 6, 1 / 120, -1 / 5040, 1 / 362880, -1 / 39916800
+_C2, _C4, _C6, _C8, _C10 = -1 / 2, 1 / 24, -1 / 720, 1 / 40320, -1 / 3628800
+
+
+@njit(inline="always", **_JIT)
+def _sincos_near(x, w, anc, j):
+    """sin(w x), cos(w x) from the anchor (x_a, sin(w x_a), cos(w x_a)) of term j.
+
+    Within one sample interval the mover moves little, so d = w (x - x_a) is small and
+    sin d, cos d come from their Taylor series (truncation below 1e-20 for |d| < 0.1);
+    farther away the libm functions are called. Both are exact to rounding.
+    """
+    d = w * (x - anc[j, 0])
+    if abs(d) < 0.1:
+        d2 = d * d
+        sd = d * (1.0 + d2 * (_S3 + d2 * (_S5 + d2 * (_S7 + d2 * (_S9 + d2 * _S11)))))
+        cd = 1.0 + d2 * (_C2 + d2 * (_C4 + d2 * (_C6 + d2 * (_C8 + d2 * _C10))))
+        sa = anc[j, 1]
+        ca = anc[j, 2]
+        return sa * cd + ca * sd, ca * cd - sa * sd
+    return np.sin(w * x), np.cos(w * x)
+
+
+@njit(inline="always", **_JIT)
+def _harmonics(x, pf, o, anc, j):
+    w = pf[o]
+    n = int(pf[o + 1])
+    s1, c1 = _sincos_near(x, w, anc, j)
+    s = s1
+    c = c1
+    f = pf[o + 2] * s + pf[o + 3] * c
+    for h in range(1, n):
+        s, c = s * c1 + c * s1, c * c1 - s * s1
+        f += pf[o + 2 + 2 * h] * s + pf[o + 3 + 2 * h] * c
+    return f
+
+
+@njit(**_JIT)
+def set_anchors(x, ti, pf, anc):
+    """Anchor the harmonic terms' sin/cos at position x (once per sample interval)."""
+    for j in range(ti.shape[0]):
+        if ti[j, 0] == HARMONIC:
+            w = pf[ti[j, 1]]
+            anc[j, 0] = x
+            anc[j, 1] = np.sin(w * x)
+            anc[j, 2] = np.cos(w * x)
+
+
+@njit(**_JIT)
+def _table(x, pf, o):
+    x0 = pf[o]
+    per = pf[o + 1]
+    n = int(pf[o + 2])
+    k0 = o + 3
+    c0 = k0 + n + 1
+    xr = x0 + (x - x0) % per
+    lo = 0
+    hi = n
+    while hi - lo > 1:  # bisection on the knots
+        mid = (lo + hi) // 2
+        if pf[k0 + mid] <= xr:
+            lo = mid
+        else:
+            hi = mid
+    d = xr - pf[k0 + lo]
+    c = c0 + 4 * lo
+    return pf[c] + d * (pf[c + 1] + d * (pf[c + 2] + d * pf[c + 3]))
+
+
+@njit(inline="always", **_JIT)
+def _stribeck(v, pf, o):
+    f = pf[o] + pf[o + 3] * abs(v)
+    if pf[o + 1] != 0.0:
+        r = v / pf[o + 2]
+        f += pf[o + 1] * np.exp(-r * r)
+    return f
+
+
+@njit(inline="always", **_JIT)
+def bristle_rate(v, z, pf, o):
+    """LuGre z' = v - |v| z / g(v), g(v) = (fc + fs exp(-(v/vs)^2)) / sigma0."""
+    r = v / pf[o + 5]
+    g = (pf[o + 3] + pf[o + 4] * np.exp(-r * r)) / pf[o]
+    return v - abs(v) * z / g
+
+
+@njit(inline="always", **_JIT)
+def net_force(x, v, f, s, ti, pf, anc):
+    """Net force [N]: ``f`` (input and external force) minus every force term.
+
+    Reads bristle states from ``s`` (their rates come from :func:`bristle_rate`).
+    """
+    m = pf[M_TOTAL]
+    for j in range(ti.shape[0]):
+        code = ti[j, 0]
+        o = ti[j, 1]
+        if code == HARMONIC:
+            f -= _harmonics(x, pf, o, anc, j)
+        elif code == TABLE:
+            f -= _table(x, pf, o)
+        elif code == SMOOTH_FRICTION:
+            f -= _stribeck(v, pf, o) * np.tanh(v / pf[o + 4])
+        elif code == LUGRE:
+            z = s[ti[j, 2]]
+            f -= pf[o] * z + pf[o + 1] * bristle_rate(v, z, pf, o) + pf[o + 2] * v
+        else:  # KARNOPP, always last: it balances the net force of all other terms
+            if abs(v) > pf[o + 4]:
+                fr = _stribeck(v, pf, o)
+                f -= fr if v > 0.0 else -fr
+            else:
+                need = f + m * v / pf[o + 5]
+                fstat = pf[o] + pf[o + 1]
+                if need > fstat:
+                    need = fstat
+                elif need < -fstat:
+                    need = -fstat
+                f -= need
+    return f
+
+
+@njit(**_JIT)
+def rhs(s, u, fext, ti, pf, ds, anc):
+    """Write ds/dt of the plant state ``s`` under input ``u`` [V] and external force ``fext`` [N]."""
+    v = s[1]
+    f = pf[KF] * u + fext - pf[VISCOUS] * v
+    f = net_force(s[0], v, f, s, ti, pf, anc)
+    for j in range(ti.shape[0]):
+        if ti[j, 0] == LUGRE:
+            i = ti[j, 2]
+            ds[i] = bristle_rate(v, s[i], pf, ti[j, 1])
+    ds[0] = v
+    ds[1] = f / pf[M_TOTAL]
+
+
+@njit(**_JIT)
+def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
+    """Advance ``s`` in place over one sample interval by ``nsub`` RK4 steps of length ``h``.
+
+    ``fext`` holds the external force at the half-substep grid of this interval starting at
+    index ``f0`` (``fext[f0 + 2*i]`` at substep start, ``+1`` mid, ``+2`` end); a length-1
+    ``fext`` means a constant force. ``work`` is (5, n) scratch, ``anc`` (n_terms, 3) scratch.
+    """
+    n = s.shape[0]
+    const = fext.shape[0] == 1
+    set_anchors(s[0], ti, pf, anc)
+    if n == 2:  # no bristle states: scalar RK4 in registers
+        x = s[0]
+        v = s[1]
+        ku = pf[KF] * u
+        b = pf[VISCOUS]
+        im = 1.0 / pf[M_TOTAL]
+        dum = work[0]
+        for i in range(nsub):
+            if const:
+                fa = fext[0]
+                fb = fa
+                fc = fa
+            else:
+                fa = fext[f0 + 2 * i]
+                fb = fext[f0 + 2 * i + 1]
+                fc = fext[f0 + 2 * i + 2]
+            a1 = net_force(x, v, ku + fa - b * v, dum, ti, pf, anc) * im
+            x2 = x + 0.5 * h * v
+            v2 = v + 0.5 * h * a1
+            a2 = net_force(x2, v2, ku + fb - b * v2, dum, ti, pf, anc) * im
+            x3 = x + 0.5 * h * v2
+            v3 = v + 0.5 * h * a2
+            a3 = net_force(x3, v3, ku + fb - b * v3, dum, ti, pf, anc) * im
+            x4 = x + h * v3
+            v4 = v + h * a3
+            a4 = net_force(x4, v4, ku + fc - b * v4, dum, ti, pf, anc) * im
+            x += h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
+            v += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        s[0] = x
+        s[1] = v
+        return
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    tmp = work[4]
+    for i in range(nsub):
+        if const:
+            fa = fext[0]
+            fb = fa
+            fc = fa
+        else:
+            fa = fext[f0 + 2 * i]
+            fb = fext[f0 + 2 * i + 1]
+            fc = fext[f0 + 2 * i + 2]
+        rhs(s, u, fa, ti, pf, k1, anc)
+        for j in range(n):
+            tmp[j] = s[j] + 0.5 * h * k1[j]
+        rhs(tmp, u, fb, ti, pf, k2, anc)
+        for j in range(n):
+            tmp[j] = s[j] + 0.5 * h * k2[j]
+        rhs(tmp, u, fb, ti, pf, k3, anc)
+        for j in range(n):
+            tmp[j] = s[j] + h * k3[j]
+        rhs(tmp, u, fc, ti, pf, k4, anc)
+        for j in range(n):
+            s[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+def rhs_py(ti, pf):
+    """A ``f(t, s, u, fext)`` wrapper of the compiled right-hand side for scipy integrators."""
+
+    anc = np.zeros((max(ti.shape[0], 1), 3))
+    anc[:, 0] = np.nan  # no anchor: every sin/cos from libm
+
+    def f(t, s, u, fext):
+        ds = np.empty_like(s)
+        rhs(np.ascontiguousarray(s, dtype=np.float64), float(u), float(fext), ti, pf, ds, anc)
+        return ds
+
+    return f

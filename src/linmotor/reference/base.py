@@ -1,0 +1,66 @@
+"""The reference interface: analytic position, velocity, acceleration and jerk.
+
+A reference is a frozen description; :meth:`Reference.evaluate` returns, for an array of
+times, an ``(n, 4)`` array whose columns are position [m], velocity [m/s], acceleration
+[m/s^2] and jerk [m/s^3]. Every column comes out analytically (or from a filter's own
+exact states), never from numeric differentiation of positions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+POS, VEL, ACC, JERK = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class Window:
+    """A named time window [t0, t1] for windowed metrics."""
+
+    name: str
+    t0: float
+    t1: float
+
+
+class Reference:
+    """Base class of every reference trajectory."""
+
+    #: task period [s] of a periodic reference (None when not periodic)
+    period: float | None = None
+
+    def evaluate(self, t) -> np.ndarray:  # pragma: no cover - abstract
+        """Return an ``(len(t), 4)`` array: position, velocity, acceleration, jerk."""
+        raise NotImplementedError
+
+    def start_from(self, x0: float, v0: float, a0: float = 0.0) -> "Reference":
+        """Bind to the plant's initial state (used by filters that start from it)."""
+        return self
+
+    def windows(self, duration: float) -> list[Window]:
+        """Named windows inside [0, duration] for windowed metrics (e.g. constant speed)."""
+        return []
+
+    def final_window(self, duration: float) -> tuple[float, float]:
+        """The last full period or segment inside [0, duration] (for e_F)."""
+        if self.period is not None and duration >= self.period:
+            return (duration - self.period, duration)
+        return (0.0, duration)
+
+
+def as_times(t) -> np.ndarray:
+    """Return ``t`` as a 1-D float array of finite times [s] (a scalar becomes length 1).
+
+    Raises
+    ------
+    ValueError
+        If ``t`` is not a scalar or 1-D array of finite real numbers.
+    """
+    try:
+        a = np.atleast_1d(np.asarray(t, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"t = {t!r} is invalid: accepted is a scalar or 1-D array of finite times") from None
+    if a.ndim != 1 or not np.all(np.isfinite(a)):
+        raise ValueError(f"t = {t!r} is invalid: accepted is a scalar or 1-D array of finite times")
+    return a

@@ -1,0 +1,94 @@
+"""Encoder: quantization, optional seeded white noise, velocity by backward difference.
+
+Measurement model at a sample instant t_k (see docs/timing.md)::
+
+    y_k = q * round((x(t_k) + n_k) / q)          (q = resolution; q = 0: no quantization)
+    v_k = (y_k - y_{k-1}) / Ts                    (v_0 = 0: no earlier sample)
+    v_k <- IIR low-pass of v_k                    (optional; designed with scipy.signal.butter)
+
+``round`` means the encoder's zero is centred so that |y_k - x(t_k)| <= q/2 without noise.
+A backward difference of positions is the mean velocity over [t_{k-1}, t_k], i.e. the
+velocity at t_k - Ts/2 rather than at t_k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy import signal
+
+from . import validate as V
+
+
+@dataclass(frozen=True)
+class Encoder:
+    """Position sensor and velocity estimate of the digital controller.
+
+    Parameters
+    ----------
+    resolution : float
+        Quantization step q [m], >= 0 (0.5e-6 for the DCARC paper's encoder, 20e-9 for its
+        laser interferometer); 0 means an ideal, unquantized sensor.
+    noise_std : float
+        Standard deviation [m] of white noise added to the position before quantization, >= 0.
+    seed : int
+        Seed of the noise generator (numpy.random.default_rng); same seed, same result.
+    velocity_cutoff : float or None
+        Cut-off [Hz] of a Butterworth low-pass on the differenced velocity; None for none.
+    velocity_filter_order : int
+        Order of that low-pass, >= 1.
+    """
+
+    resolution: float = 0.5e-6
+    noise_std: float = 0.0
+    seed: int = 0
+    velocity_cutoff: float | None = None
+    velocity_filter_order: int = 1
+
+    def __post_init__(self):
+        V.nonnegative("resolution", self.resolution)
+        V.nonnegative("noise_std", self.noise_std)
+        V.integer("seed", self.seed, minimum=0)
+        if self.velocity_cutoff is not None:
+            V.positive("velocity_cutoff", self.velocity_cutoff)
+        V.integer("velocity_filter_order", self.velocity_filter_order, minimum=1)
+
+    def noise(self, n: int) -> np.ndarray:
+        """The noise sequence [m] for ``n`` samples (a length-1 zero array when noiseless)."""
+        if self.noise_std == 0.0:
+            return np.zeros(1)
+        return np.random.default_rng(self.seed).normal(0.0, self.noise_std, n)
+
+    def velocity_filter(self, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+        """IIR coefficients (b, a) of the velocity low-pass at sample time Ts (identity if none)."""
+        if self.velocity_cutoff is None:
+            return np.array([1.0]), np.array([1.0])
+        nyq = 0.5 / Ts
+        if not self.velocity_cutoff < nyq:
+            raise ValueError(
+                f"velocity_cutoff = {self.velocity_cutoff!r} is invalid: accepted is a cut-off "
+                f"below the Nyquist frequency {nyq:g} Hz"
+            )
+        b, a = signal.butter(self.velocity_filter_order, self.velocity_cutoff, fs=1.0 / Ts)
+        return b / a[0], a / a[0]
+
+
+@njit(cache=True)
+def quantize(x, q):
+    """Round ``x`` to the nearest multiple of ``q`` (``q = 0``: unchanged)."""
+    if q == 0.0:
+        return x
+    return q * np.floor(x / q + 0.5)
+
+
+@njit(cache=True)
+def iir_step(x, b, a, zi):
+    """One step of a direct-form-II-transposed IIR filter (``a[0] == 1``); ``zi`` updated in place."""
+    n = zi.shape[0]
+    y = b[0] * x + (zi[0] if n > 0 else 0.0)
+    for i in range(n):
+        nxt = zi[i + 1] if i + 1 < n else 0.0
+        zi[i] = b[i + 1] * x - a[i + 1] * y + nxt
+    return y

@@ -1,0 +1,71 @@
+"""The compiled sampled-data loop (see docs/timing.md for the exact timing).
+
+At every sample instant t_k = k*Ts:
+  1. the encoder samples the plant: y_k = quantize(x(t_k) + n_k), v_k = filtered backward difference;
+  2. the controller computes u_k from (y_k, v_k, ref_k, u_applied_{k-1});
+  3. the actuator saturates it; with ``delay = 0`` the saturated u_k is held (ZOH) over
+     [t_k, t_{k+1}), with ``delay = 1`` it is held over [t_{k+1}, t_{k+2}) (one-sample
+     computation delay; u = 0 over the first interval);
+  4. the plant is integrated over the interval by ``nsub`` RK4 steps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..plant.kernel import rk4_interval
+from ..sensors import iir_step, quantize
+
+OK, NONFINITE_STATE, TRAVEL, NONFINITE_INPUT = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def run_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref,
+             u_max, delay, x_lo, x_hi, out_state, out_y, out_v, out_u, out_ua, out_sig):
+    """Run the closed loop; returns (status, sample index of the failure or n)."""
+    n = ref.shape[0]
+    ns = xs.shape[0]
+    work = np.zeros((5, ns))
+    anc = np.zeros((max(ti.shape[0], 1), 3))
+    nz = max(vb.shape[0], va.shape[0]) - 1
+    zi = np.zeros(nz)
+    sig = np.zeros(out_sig.shape[1])
+    noisy = noise.shape[0] > 1
+    filtered = nz > 0
+    const_f = fext.shape[0] == 1
+    Ts = h * nsub
+    y_prev = 0.0
+    u_applied = 0.0
+    u_pending = 0.0
+    for k in range(n):
+        for j in range(ns):
+            out_state[k, j] = xs[j]
+        xm = xs[0] + noise[k] if noisy else xs[0]
+        y = quantize(xm, q)
+        vd = 0.0 if k == 0 else (y - y_prev) / Ts
+        if filtered:
+            vd = iir_step(vd, vb, va, zi)
+        y_prev = y
+        u = step(k, k * Ts, y, vd, ref[k], u_applied, p, s, sig)
+        out_y[k] = y
+        out_v[k] = vd
+        out_u[k] = u
+        for j in range(sig.shape[0]):
+            out_sig[k, j] = sig[j]
+        if not np.isfinite(u):
+            return NONFINITE_INPUT, k
+        us = min(max(u, -u_max), u_max)
+        if delay == 0:
+            u_applied = us
+        else:
+            u_applied = u_pending
+            u_pending = us
+        out_ua[k] = u_applied
+        rk4_interval(xs, u_applied, fext, 0 if const_f else 2 * nsub * k, nsub, h, ti, pf, work, anc)
+        for j in range(ns):
+            if not np.isfinite(xs[j]):
+                return NONFINITE_STATE, k
+        if xs[0] < x_lo or xs[0] > x_hi:
+            return TRAVEL, k
+    return OK, n
