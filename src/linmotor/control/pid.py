@@ -66,3 +66,20 @@ class PIDFF(Controller):
         p[_SFDES] = 1.0 if self.friction_on_desired else 0.0
         p[_DFF] = self.disturbance_ff
         return CompiledController(pid_step, p, np.zeros(1), ("u_ff", "integral"))
+
+
+def _pid_preset(**params) -> PIDFF:
+    """The DCARC paper's PID of eq (39): Kp = 16000, Kd = 50, Ki = 300000 from eqs (40)-(41),
+    feedforward with the offline estimates theta(0) = (0.1, 0.2, 0.1) in volts."""
+    base = dict(kp=16000.0, kd=50.0, ki=300000.0, mass_ff=0.1, viscous_ff=0.2, coulomb_ff=0.1, name="PID")
+    base.update(params)
+    return PIDFF(**base)
+
+
+def _register():
+    from .registry import register
+
+    register("PID", _pid_preset, "PID with feedforward, DCARC paper eq (39), Kp=16000 Kd=50 Ki=300000")
+
+
+_register()

@@ -1,0 +1,63 @@
+"""Named controller presets: the names used in scenario files and on the command line.
+
+A preset is a factory ``f(**params) -> Controller`` with default parameters; a scenario's
+``[[controllers]]`` entry names a preset and may override its parameters. Modules that
+define controllers register their presets with :func:`register` when imported; the
+modules listed in ``_BUILTIN_MODULES`` are imported on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .base import Controller
+
+_BUILTIN_MODULES = ("linmotor.control.pid",)
+_PRESETS: dict[str, "Preset"] = {}
+_loaded = False
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    factory: Callable[..., Controller]
+    description: str
+
+
+def register(name: str, factory: Callable[..., Controller], description: str) -> None:
+    """Register a preset under ``name`` (names are unique)."""
+    if name in _PRESETS and _PRESETS[name].factory is not factory:
+        raise ValueError(f"controller preset {name!r} is registered twice")
+    _PRESETS[name] = Preset(name, factory, description)
+
+
+def _load() -> None:
+    global _loaded
+    if not _loaded:
+        for mod in _BUILTIN_MODULES:
+            importlib.import_module(mod)
+        _loaded = True
+
+
+def presets() -> dict[str, Preset]:
+    """All registered presets by name."""
+    _load()
+    return dict(_PRESETS)
+
+
+def make(preset: str, **params) -> Controller:
+    """Build the preset ``preset`` with parameter overrides (``name=`` renames it).
+
+    Raises ValueError naming the preset and the accepted names, or the bad parameter.
+    """
+    _load()
+    if preset not in _PRESETS:
+        raise ValueError(
+            f"controller = {preset!r} is invalid: accepted is one of " + ", ".join(sorted(_PRESETS))
+        )
+    try:
+        return _PRESETS[preset].factory(**params)
+    except TypeError as exc:  # unknown keyword
+        raise ValueError(f"controller {preset!r}: {exc}") from None

@@ -1,0 +1,196 @@
+"""Scenarios: a stage, a reference, controllers, a duration, described in one TOML file.
+
+The built-in scenarios ship as TOML files in this package (``linmotor list`` names them).
+:func:`load` reads a file path or a built-in name, applies ``key.path=value`` overrides,
+validates (unknown keys, wrong types and out-of-range values are errors naming the file,
+the key path, the value and what is accepted) and builds a :class:`Scenario`.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import tomli_w
+from pydantic import ValidationError
+
+from ..sim import Result, SimOptions, simulate
+from ..stage import Stage
+from . import schema as S
+from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage
+
+__all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "to_toml"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A runnable scenario (built from a validated configuration)."""
+
+    name: str
+    description: str
+    paper: str | None
+    stage: Stage
+    reference: object
+    controllers: tuple
+    duration: float
+    options: SimOptions
+    windows: tuple
+    config: S.ScenarioCfg
+
+    def controller(self, name: str):
+        for c in self.controllers:
+            if c.name == name:
+                return c
+        raise ScenarioError(
+            f"controller = {name!r} is invalid for scenario {self.name!r}: accepted is one of "
+            + ", ".join(c.name for c in self.controllers)
+        )
+
+    def run(self, controller: str, duration: float | None = None) -> Result:
+        """Simulate one of the scenario's controllers (raises SimulationDiverged on divergence)."""
+        c = self.controller(controller)
+        res = simulate(self.stage, c, self.reference, duration or self.duration, self.options)
+        res.meta["scenario"] = self.name
+        res.meta["title"] = f"{self.name}: {c.name}"
+        for w in self.windows:
+            res.windows.setdefault(w.name, []).append((w.t0, w.t1))
+        return res
+
+
+def _builtin_dir():
+    return resources.files("linmotor.scenarios")
+
+
+def builtin_names() -> list[str]:
+    """Names of the scenarios shipped with the package."""
+    return sorted(p.name[:-5] for p in _builtin_dir().iterdir() if p.name.endswith(".toml"))
+
+
+def _read(spec: str) -> tuple[dict, str]:
+    """TOML data and a source label for a file path or a built-in name."""
+    p = Path(spec)
+    if p.suffix == ".toml" or p.exists() or "/" in spec:
+        if not p.exists():
+            raise ScenarioError(f"{spec}: no such file")
+        if p.is_dir():
+            raise ScenarioError(f"{spec}: is a directory, accepted is a TOML scenario file")
+        text, source = p.read_text(encoding="utf-8", errors="replace"), str(p)
+    else:
+        f = _builtin_dir() / f"{spec}.toml"
+        if not f.is_file():
+            raise ScenarioError(
+                f"scenario = {spec!r} is invalid: accepted is a TOML file path or a built-in scenario ("
+                + ", ".join(builtin_names()) + ")"
+            )
+        text, source = f.read_text(encoding="utf-8"), f"{spec} (built-in)"
+    try:
+        return tomllib.loads(text), source
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+
+
+def _parse_value(text: str):
+    """A --set value as TOML (1e-3, true, "abc", [1, 2]); bare words are strings."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _set(data: dict, resolved: dict, path: str, value, source: str):
+    keys = path.split(".")
+    node, rnode = data, resolved
+    for i, k in enumerate(keys):
+        where = ".".join(keys[: i + 1])
+        idx = None
+        if k.endswith("]") and "[" in k:
+            k, _, rest = k.partition("[")
+            try:
+                idx = int(rest[:-1])
+            except ValueError:
+                raise ScenarioError(f"--set {path}: {where} is not a key path (index must be an integer)") from None
+        if not isinstance(rnode, dict) or k not in rnode:
+            known = ", ".join(sorted(rnode)) if isinstance(rnode, dict) else "none"
+            raise ScenarioError(f"--set {path}: {where} does not exist in {source} (keys there: {known})")
+        last = i == len(keys) - 1
+        if idx is not None:
+            if not isinstance(rnode[k], list) or not -len(rnode[k]) <= idx < len(rnode[k]):
+                raise ScenarioError(f"--set {path}: {where} does not exist in {source}")
+            if k not in node:
+                node[k] = copy.deepcopy(rnode[k])
+            if last:
+                node[k][idx] = value
+                return
+            node, rnode = node[k][idx], rnode[k][idx]
+            continue
+        if last:
+            node[k] = value
+            return
+        if k not in node or not isinstance(node[k], (dict, list)):
+            node[k] = copy.deepcopy(rnode[k])
+        node, rnode = node[k], rnode[k]
+
+
+def _validate(data: dict, source: str) -> S.ScenarioCfg:
+    try:
+        return S.ScenarioCfg.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(x) for x in err["loc"] if not (isinstance(x, str) and x in _UNION_TAGS))
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key (check the spelling; see `linmotor show` for the accepted keys)"
+        got = err.get("input")
+        more = f" ({len(exc.errors()) - 1} more error(s))" if len(exc.errors()) > 1 else ""
+        raise ScenarioError(f"{source}: {loc}: {msg}; got {got!r}{more}") from None
+
+
+_UNION_TAGS = {"cogging_harmonics", "cogging_table", "friction", "lugre", "sinusoid", "cosine", "point_to_point"}
+
+
+def load_config(spec: str, overrides: dict | None = None) -> tuple[S.ScenarioCfg, str]:
+    """Validated configuration of a file or built-in name with ``{key.path: value}`` overrides.
+
+    Override values may be Python values or strings (parsed as TOML values).
+    """
+    data, source = _read(spec)
+    if overrides:
+        resolved = _validate(data, source).model_dump(mode="python")
+        for path, value in overrides.items():
+            _set(data, resolved, path, _parse_value(value) if isinstance(value, str) else value, source)
+        source = f"{source} with --set"
+    return _validate(data, source), source
+
+
+def load(spec: str, overrides: dict | None = None) -> Scenario:
+    """Load, validate and build a scenario (file path or built-in name)."""
+    cfg, source = load_config(spec, overrides)
+    with_pos = f"{source}"
+    stage = build_stage(cfg, with_pos)
+    from .build import at
+
+    with at(source, "duration"):
+        from .. import validate
+
+        validate.positive("duration", cfg.duration)
+    windows = []
+    for i, w in enumerate(cfg.windows):
+        if not (0 <= w.t0 < w.t1 <= cfg.duration):
+            raise ScenarioError(
+                f"{source}: windows[{i}]: ({w.t0!r}, {w.t1!r}) is invalid: accepted is 0 <= t0 < t1 <= duration"
+            )
+        windows.append(w)
+    return Scenario(
+        name=cfg.name, description=cfg.description, paper=cfg.paper, stage=stage,
+        reference=build_reference(cfg.reference, source), controllers=build_controllers(cfg, source),
+        duration=cfg.duration, options=build_options(cfg, source), windows=tuple(windows), config=cfg,
+    )
+
+
+def to_toml(cfg: S.ScenarioCfg) -> str:
+    """The resolved configuration (defaults filled in) as TOML text."""
+    d = cfg.model_dump(mode="python", exclude_none=True)
+    return tomli_w.dumps(d)
