@@ -9,12 +9,13 @@ modules listed in ``_BUILTIN_MODULES`` are imported on first use.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from .base import Controller
 
-_BUILTIN_MODULES = ("linmotor.control.pid",)
+_BUILTIN_MODULES = ("linmotor.control.pid", "linmotor.control.arc", "linmotor.control.dob", "linmotor.control.padob")
 _PRESETS: dict[str, "Preset"] = {}
 _loaded = False
 
@@ -37,7 +38,8 @@ def _load() -> None:
     global _loaded
     if not _loaded:
         for mod in _BUILTIN_MODULES:
-            importlib.import_module(mod)
+            if importlib.util.find_spec(mod) is not None:
+                importlib.import_module(mod)
         _loaded = True
 
 

@@ -1,0 +1,1 @@
+"""Reports: metrics records, figures in the papers' style, the HTML report."""

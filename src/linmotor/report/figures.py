@@ -1,0 +1,47 @@
+"""Figures in the papers' style: tracking error in um against time, one panel per controller."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def error_panels(results: list, title: str, window: tuple | None = None, signal: str = "e"):
+    """One panel per result (tracking error [um] vs time [s]), the same axis scales for all.
+
+    ``window=(t0, t1)`` magnifies a time window (e.g. a constant-speed portion).
+    """
+    n = len(results)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 0.6), sharex=True, sharey=True, squeeze=False)
+    lim = 0.0
+    for ax, r in zip(axes[:, 0], results):
+        t, e = r.t, getattr(r, signal) * 1e6
+        if window is not None:
+            m = (t >= window[0]) & (t <= window[1])
+            t, e = t[m], e[m]
+        ax.plot(t, e, lw=0.6)
+        lim = max(lim, float(np.max(np.abs(e))) if e.size else 0.0)
+        ax.set_title(r.meta.get("title", r.controller), fontsize=9)
+        ax.set_ylabel("e [µm]")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].set_ylim(-1.05 * lim, 1.05 * lim)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, out_dir, stem: str) -> Path:
+    """Write ``stem``.png and ``stem``.svg into out_dir; return the PNG path."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    png = out / f"{stem}.png"
+    fig.savefig(png, dpi=120)
+    fig.savefig(out / f"{stem}.svg")
+    plt.close(fig)
+    return png
