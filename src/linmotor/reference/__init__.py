@@ -1,0 +1,8 @@
+"""Reference trajectories with analytic position, velocity, acceleration and jerk."""
+
+from linmotor.reference.base import Reference, Window
+from linmotor.reference.init_filter import InitializationFilter
+from linmotor.reference.point_to_point import PointToPoint
+from linmotor.reference.sinusoid import Sinusoid
+
+__all__ = ["Reference", "Window", "Sinusoid", "PointToPoint", "InitializationFilter"]

@@ -1,0 +1,153 @@
+"""Trajectory-initialization filter of the DCARC paper, eq. (23).
+
+``y_d''' + b1 y_d'' + b2 y_d' + b3 y_d = y_r''' + b1 y_r'' + b2 y_r' + b3 y_r`` with
+``y_d(0), y_d'(0), y_d''(0)`` set to the plant's initial state. The error
+``eps = y_d - y_r`` obeys the homogeneous ODE ``eps''' + b1 eps'' + b2 eps' + b3 eps = 0``,
+so ``y_d = y_r + eps`` with ``eps`` the free response ``exp(A t) eps(0)`` of the companion
+matrix ``A``; it is evaluated exactly (to rounding) by a matrix exponential.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.linalg
+
+from linmotor import validate
+from linmotor.reference.base import Reference, Window, as_times
+
+_CHUNK = 1 << 15  # times per batched matrix exponential
+_TAYLOR_ORDER = 16  # ||B|| <= 1/2 after scaling: truncation 0.5^17/17! ~ 2e-20
+
+
+def expm_times(a: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """``exp(a * tau_i)`` for every ``tau_i >= 0``: an ``(n, m, m)`` array.
+
+    Batched scaling and squaring: ``a`` is first balanced by an exact power-of-two
+    diagonal similarity, then each ``a tau_i`` is scaled by ``2**-s_i`` to 1-norm
+    <= 1/2, exponentiated by a Taylor polynomial of order 16 (Horner form) and squared
+    ``s_i`` times. Valid for any ``a`` (no eigendecomposition, so defective matrices such
+    as a triple pole are fine).
+    """
+    m = a.shape[0]
+    a, (scale, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
+    norm = np.abs(a).sum(axis=0).max()
+    scaled = np.maximum(norm * tau, 0.5)
+    s = np.maximum(np.ceil(np.log2(scaled / 0.5)), 0.0).astype(int)
+    order = np.argsort(s, kind="stable")
+    s_sorted = s[order]
+    b = (tau[order] / 2.0 ** s_sorted)[:, None, None] * a
+    eye = np.eye(m)
+    e = eye + b / _TAYLOR_ORDER
+    for k in range(_TAYLOR_ORDER - 1, 0, -1):
+        e = eye + (b @ e) / k
+    for k in range(int(s_sorted.max(initial=0))):
+        i0 = np.searchsorted(s_sorted, k, side="right")  # rows still to be squared
+        e[i0:] = e[i0:] @ e[i0:]
+    out = np.empty_like(e)
+    out[order] = e * scale[:, None] / scale[None, :]  # undo the balancing a -> S^-1 a S
+    return out
+
+
+def _optional_finite(name: str, value):
+    return None if value is None else validate.finite(name, value)
+
+
+@dataclass(frozen=True)
+class InitializationFilter(Reference):
+    """Third-order trajectory-initialization filter around an inner reference.
+
+    Parameters
+    ----------
+    inner : Reference
+        The actual reference ``y_r``.
+    beta : tuple of 3 floats, optional
+        ``(b1, b2, b3)`` of ``s^3 + b1 s^2 + b2 s + b3`` [1/s, 1/s^2, 1/s^3]; must be
+        Hurwitz (``b1 > 0``, ``b3 > 0``, ``b1 b2 > b3``). Default ``(150, 7500, 125000)``
+        (DCARC paper: triple pole at -50 rad/s).
+    y0, v0, a0 : float or None, optional
+        Initial position [m], velocity [m/s], acceleration [m/s^2] of ``y_d``, normally
+        the plant's (see :meth:`start_from`). ``None`` means "start on the reference"
+        for that component (zero initial error).
+
+    Notes
+    -----
+    ``y_d = y_r + eps`` exactly, ``eps`` being the free response of eq. (23)'s error
+    dynamics; the jerk is ``y_r''' - b1 eps'' - b2 eps' - b3 eps``. If ``y_r`` has
+    acceleration jumps (trapezoidal moves) this is the distributional solution of (23):
+    ``y_d''`` jumps with ``y_r''``. Times must be >= 0 (the filter starts at t = 0).
+    """
+
+    inner: Reference
+    beta: tuple = (150.0, 7500.0, 125000.0)
+    y0: float | None = None
+    v0: float | None = None
+    a0: float | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.inner, Reference):
+            raise ValueError(f"inner = {self.inner!r} is invalid: accepted is a Reference")
+        b = tuple(float(x) for x in validate.finite_array("beta", self.beta, length=3))
+        if not (b[0] > 0.0 and b[2] > 0.0 and b[0] * b[1] > b[2]):
+            raise ValueError(
+                f"beta = {self.beta!r} is invalid: accepted is a Hurwitz (b1, b2, b3) with "
+                "b1 > 0, b3 > 0 and b1*b2 > b3"
+            )
+        object.__setattr__(self, "beta", b)
+        for name in ("y0", "v0", "a0"):
+            object.__setattr__(self, name, _optional_finite(name, getattr(self, name)))
+
+    # -- delegation -------------------------------------------------------------------
+    @property
+    def period(self) -> float | None:
+        """The inner reference's period."""
+        return self.inner.period
+
+    def windows(self, duration: float) -> list[Window]:
+        """The inner reference's windows."""
+        return self.inner.windows(duration)
+
+    def final_window(self, duration: float) -> tuple[float, float]:
+        """The inner reference's final window."""
+        return self.inner.final_window(duration)
+
+    # -- filter -----------------------------------------------------------------------
+    def start_from(self, x0: float, v0: float, a0: float = 0.0) -> "InitializationFilter":
+        """Return a copy with ``y0``, ``v0``, ``a0`` set from the plant state where None."""
+        fill = {"y0": x0, "v0": v0, "a0": a0}
+        fill = {k: validate.finite(k, v) for k, v in fill.items() if getattr(self, k) is None}
+        return replace(self, **fill)
+
+    def initial_error(self) -> np.ndarray:
+        """``eps(0) = (y0, v0, a0) - (y_r, y_r', y_r'')(0)``, 0 for components left None."""
+        r0 = self.inner.evaluate(0.0)[0, :3]
+        given = (self.y0, self.v0, self.a0)
+        return np.array([0.0 if g is None else g - r for g, r in zip(given, r0)])
+
+    def companion(self) -> np.ndarray:
+        """Companion matrix ``A`` of the error dynamics, state ``[eps, eps', eps'']``."""
+        b1, b2, b3 = self.beta
+        return np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-b3, -b2, -b1]])
+
+    def error(self, t) -> np.ndarray:
+        """``(n, 4)`` array of ``eps = y_d - y_r`` and its first three derivatives."""
+        t = as_times(t)
+        if np.any(t < 0.0):
+            raise ValueError(f"t = {float(t.min())!r} is invalid: accepted is times >= 0")
+        b1, b2, b3 = self.beta
+        e0 = self.initial_error()
+        out = np.zeros((t.size, 4))
+        if not np.any(e0):
+            return out
+        a = self.companion()
+        for i in range(0, t.size, _CHUNK):  # bounded memory for long time grids
+            out[i : i + _CHUNK, :3] = expm_times(a, t[i : i + _CHUNK]) @ e0
+        out[:, 3] = -(b3 * out[:, 0] + b2 * out[:, 1] + b1 * out[:, 2])
+        return out
+
+    def evaluate(self, t) -> np.ndarray:
+        """Return an ``(n, 4)`` array: position, velocity, acceleration, jerk of ``y_d``."""
+        t = as_times(t)
+        err = self.error(t)
+        return self.inner.evaluate(t) + err
