@@ -12,7 +12,7 @@ At every sample instant t_k = k*Ts:
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from ..plant.kernel import rk4_interval
 from ..sensors import iir_step, quantize
@@ -20,7 +20,21 @@ from ..sensors import iir_step, quantize
 OK, NONFINITE_STATE, TRAVEL, NONFINITE_INPUT = 0, 1, 2, 3
 
 
-@njit(cache=True)
+# The controller's step is passed as a first-class function of a fixed signature
+# (STEP_SIGNATURE), so numba compiles and caches this loop once for every controller: a step
+# argument typed by its dispatcher would make the on-disk cache key per process and never hit.
+_f = types.float64
+_a = types.float64[::1]
+_m = types.float64[:, ::1]
+_i = types.int64
+STEP_SIGNATURE = _f(_i, _f, _f, _f, _a, _f, _a, _a, _a)
+LOOP_SIGNATURE = types.UniTuple(_i, 2)(
+    types.FunctionType(STEP_SIGNATURE), _a, _a, _a, types.int64[:, ::1], _a, _i, _f, _a, _a, _f, _a, _a, _m,
+    _f, _i, _f, _f, _m, _a, _a, _a, _a, _m,
+)
+
+
+@njit(LOOP_SIGNATURE, cache=True)
 def run_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref,
              u_max, delay, x_lo, x_hi, out_state, out_y, out_v, out_u, out_ua, out_sig):
     """Run the closed loop; returns (status, sample index of the failure or n)."""
