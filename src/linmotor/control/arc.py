@@ -1,0 +1,515 @@
+"""Adaptive robust control of a linear motor with cogging compensation (DCARC paper).
+
+Yao, Hu, Lu, Wang, "Adaptive robust precision motion control of a high-speed industrial
+gantry with cogging force compensations", IEEE TCST 2011.
+
+Two controllers share one compiled step function (:func:`arc_step`):
+
+:class:`ARC`
+    the state-regressor law of Section III.C, eqs (12)-(22): ``phi`` built from the
+    measured position and velocity.
+:class:`DCARC`
+    the desired-compensation law of Section IV, eqs (24)-(32): ``phi_d`` built from the
+    desired trajectory only, with the integration-by-parts adaptation of eqs (36)-(37)
+    selectable.
+
+Both use ``theta = [M, B, Af, Ar (2q weights), dn]`` (eq (6)) in the normalized units of
+the paper (volts), any number ``q >= 0`` of cogging harmonics of pitch P (eq (3), eq (38)
+for q = 3), a selectable friction shape S_f (default ``(2/pi) arctan(1000 v)``), the
+discontinuous projection of eqs (9)-(10) in its digital form eq (35)
+(:mod:`linmotor.control.projection`) and the robust feedback ``u_s = -ks1 p + u_s2`` with
+``u_s2 = -h^2 p / (4 eps)`` of eqs (16), (21)-(22), (27), (30)-(31).
+
+Helpers: :func:`pid_gains_from_dcarc` / :func:`dcarc_gains_from_pid` (eqs (40)-(41)) and
+:func:`condition_32` (Remark 2, eq (32)).
+
+Timing of one sample ``t_k`` (see docs/dcarc.md)::
+
+    e_k = y_k - y_d(t_k);  e'_k from the chosen velocity option;  p_k = e'_k + k1 e_k
+    theta_k = clip(theta_{k-1} + gamma * int_{t_{k-1}}^{t_k} tau dt)   (eq (35), k >= 1)
+    u_k = -phi_k^T theta_k - ks1 p_k - h_k^2 p_k / (4 eps)
+
+The integral over ``[t_{k-1}, t_k]`` is the trapezoidal rule on the values stored at the
+previous sample and those of the current one, so ``theta_k`` is used at once in ``u_k``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .. import validate as V
+from .base import CompiledController, ControlContext, Controller
+from .projection import check_bounds, projected_update
+
+# ---- parameter layout ------------------------------------------------------------------
+(_TS, _K1, _KS1, _EPS, _DELTA, _SFG, _W, _Q, _REG, _ADAPT, _VEL, _ROBUST, _THM, _N, _SFTYPE,
+ _NH) = range(16)
+# then gamma[n], theta0[n], theta_min[n], theta_max[n]
+# ---- state layout: [init, e_prev, p_prev, _, theta[n], phi_prev[n], dphi_prev[n], phi[n], dphi[n], inc[n]]
+_S_INIT, _S_EPREV, _S_PPREV = 0, 1, 2
+_SH = 4
+
+FRICTION_SHAPES = ("arctan", "tanh")
+ADAPTATIONS = ("p", "integration_by_parts")
+VELOCITIES = ("raw", "error_difference")
+
+# the paper's values (Section V)
+PAPER_GAMMA = (1.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 1000.0)
+PAPER_THETA0 = (0.1, 0.2, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+PAPER_THETA_MIN = (0.08, 0.15, 0.08, -0.1, -0.1, -0.1, -0.1, -0.1, -0.1, -0.5)
+PAPER_THETA_MAX = (0.20, 0.35, 0.15, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.5)
+
+
+def theta_names(q: int) -> tuple:
+    """Names of the entries of theta for q harmonics: M, B, Af, Ar1s, Ar1c, ..., dn."""
+    names = ["M", "B", "Af"]
+    for i in range(1, q + 1):
+        names += [f"Ar{i}s", f"Ar{i}c"]
+    return tuple(names + ["dn"])
+
+
+@njit(cache=True, inline="always")
+def _shape(v, gain, kind):
+    """S_f(v) and dS_f/dv: kind 0 = (2/pi) arctan(gain v), 1 = tanh(gain v)."""
+    gv = gain * v
+    if kind == 0:
+        return 0.6366197723675814 * np.arctan(gv), 0.6366197723675814 * gain / (1.0 + gv * gv)
+    th = np.tanh(gv)
+    return th, gain * (1.0 - th * th)
+
+
+@njit(cache=True)
+def regressor_desired(yd, vd, ad, jd, p, phi, dphi):
+    """phi_d of eq (24) and its exact time derivative (for eq (37)).
+
+    ``phi_d = [-y_d'', -y_d', -S_f(y_d'), -S_r(y_d), 1]``; ``phi_d' = [-y_d''', -y_d'',
+    -S_f'(y_d') y_d'', -S_r'(y_d) y_d', 0]``.
+    """
+    q = int(p[_Q])
+    w = p[_W]
+    sfv, dsfv = _shape(vd, p[_SFG], int(p[_SFTYPE]))
+    phi[0], dphi[0] = -ad, -jd
+    phi[1], dphi[1] = -vd, -ad
+    phi[2], dphi[2] = -sfv, -dsfv * ad
+    for i in range(q):
+        kw = (i + 1) * w
+        s, c = np.sin(kw * yd), np.cos(kw * yd)
+        phi[3 + 2 * i], dphi[3 + 2 * i] = -s, -kw * c * vd
+        phi[4 + 2 * i], dphi[4 + 2 * i] = -c, kw * s * vd
+    phi[3 + 2 * q], dphi[3 + 2 * q] = 1.0, 0.0
+
+
+@njit(cache=True)
+def regressor_state(x1, x2, ad, de, p, phi):
+    """phi of eq (13): ``[-x2eq', -x2, -S_f(x2), -S_r(x1), 1]`` with ``x2eq' = y_d'' - k1 e'``."""
+    q = int(p[_Q])
+    w = p[_W]
+    sfv, _ = _shape(x2, p[_SFG], int(p[_SFTYPE]))
+    phi[0] = -(ad - p[_K1] * de)
+    phi[1] = -x2
+    phi[2] = -sfv
+    for i in range(q):
+        kw = (i + 1) * w
+        phi[3 + 2 * i] = -np.sin(kw * x1)
+        phi[4 + 2 * i] = -np.cos(kw * x1)
+    phi[3 + 2 * q] = 1.0
+
+
+@njit(cache=True)
+def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
+    """One sample of ARC (eqs (12)-(22)) or DCARC (eqs (24)-(37)); returns u_k [V].
+
+    p-based adaptation (eq (35) with tau = phi p, eqs (18), (24)): trapezoidal integral of
+    phi p over [t_{k-1}, t_k]. Integration by parts (eq (37), DCARC only): the integrals of
+    phi_d e and phi_d' e by the trapezoidal rule, the boundary term exact.
+    """
+    n = int(p[_N])
+    Ts, k1 = p[_TS], p[_K1]
+    g0 = _NH
+    t0 = g0 + n
+    tmn = t0 + n
+    tmx = tmn + n
+    theta = s[_SH:_SH + n]
+    phi_prev = s[_SH + n:_SH + 2 * n]
+    dphi_prev = s[_SH + 2 * n:_SH + 3 * n]
+    phi = s[_SH + 3 * n:_SH + 4 * n]
+    dphi = s[_SH + 4 * n:_SH + 5 * n]
+    inc = s[_SH + 5 * n:_SH + 6 * n]
+    started = s[_S_INIT] > 0.5
+    if not started:
+        for i in range(n):
+            theta[i] = p[t0 + i]
+
+    e = y - ref[0]
+    if p[_VEL] > 0.5 and started:
+        de = (e - s[_S_EPREV]) / Ts          # differencing the tracking error itself
+    else:
+        de = v - ref[1]                      # raw: backward difference of y against y_d'(t_k)
+    pk = de + k1 * e                         # eq (12)
+
+    if p[_REG] > 0.5:
+        regressor_desired(ref[0], ref[1], ref[2], ref[3], p, phi, dphi)
+    else:
+        regressor_state(y, ref[1] + de, ref[2], de, p, phi)
+        for i in range(n):
+            dphi[i] = 0.0
+
+    if started:                              # eq (35): update theta at t_k from [t_{k-1}, t_k]
+        h2 = 0.5 * Ts
+        ep = s[_S_EPREV]
+        pp = s[_S_PPREV]
+        if p[_ADAPT] > 0.5:                  # eq (37)
+            for i in range(n):
+                a = k1 * h2 * (phi_prev[i] * ep + phi[i] * e)
+                b = phi[i] * e - phi_prev[i] * ep
+                c = h2 * (dphi_prev[i] * ep + dphi[i] * e)
+                inc[i] = p[g0 + i] * (a + b - c)
+        else:                                # eq (35) with tau = phi p
+            for i in range(n):
+                inc[i] = p[g0 + i] * h2 * (phi_prev[i] * pp + phi[i] * pk)
+        projected_update(theta, inc, p[tmn:tmn + n], p[tmx:tmx + n])
+
+    ua = 0.0
+    nphi2 = 0.0
+    for i in range(n):
+        ua -= phi[i] * theta[i]              # eq (14) / (24)
+        nphi2 += phi[i] * phi[i]
+    us1 = -p[_KS1] * pk                      # eq (16) / (27)
+    us2 = 0.0
+    if p[_ROBUST] > 0.5:
+        h = p[_THM] * math.sqrt(nphi2) + p[_DELTA]   # eq (21) / (31)
+        us2 = -h * h * pk / (4.0 * p[_EPS])          # eq (22) / (30)
+
+    for i in range(n):
+        phi_prev[i] = phi[i]
+        dphi_prev[i] = dphi[i]
+        sig[i] = theta[i]
+    s[_S_EPREV] = e
+    s[_S_PPREV] = pk
+    s[_S_INIT] = 1.0
+    sig[n] = pk
+    sig[n + 1] = ua
+    sig[n + 2] = us1 + us2
+    sig[n + 3] = us2
+    sig[n + 4] = de
+    return ua + us1 + us2
+
+
+def _as_tuple(name, value):
+    try:
+        return tuple(float(x) for x in value)
+    except TypeError:
+        raise ValueError(f"{name} = {value!r} is invalid: accepted is a list of numbers") from None
+
+
+@dataclass(frozen=True)
+class _AdaptiveRobust(Controller):
+    """Common description of ARC and DCARC (see the subclasses)."""
+
+    k1: float = 300.0
+    ks1: float = 50.0
+    gamma: tuple = PAPER_GAMMA
+    theta0: tuple = PAPER_THETA0
+    theta_min: tuple = PAPER_THETA_MIN
+    theta_max: tuple = PAPER_THETA_MAX
+    harmonics: int = 3
+    pitch: float = 0.05
+    sf_gain: float = 1000.0
+    friction_shape: str = "arctan"
+    epsilon: float = 2.0
+    delta_d: float = 0.15
+    robust: bool = True
+    adaptation: str = "p"
+    velocity: str = "raw"
+    name: str = "DCARC"
+    regressor: str = field(default="desired", repr=False)
+
+    def __post_init__(self):
+        V.positive("k1", self.k1)
+        V.nonnegative("ks1", self.ks1)
+        q = V.integer("harmonics", self.harmonics, minimum=0)
+        V.positive("pitch", self.pitch)
+        V.positive("sf_gain", self.sf_gain)
+        V.choice("friction_shape", self.friction_shape, FRICTION_SHAPES)
+        V.positive("epsilon", self.epsilon)
+        V.nonnegative("delta_d", self.delta_d)
+        V.choice("adaptation", self.adaptation, ADAPTATIONS)
+        V.choice("velocity", self.velocity, VELOCITIES)
+        V.choice("regressor", self.regressor, ("state", "desired"))
+        if self.regressor == "state" and self.adaptation == "integration_by_parts":
+            raise ValueError(
+                "adaptation = 'integration_by_parts' is invalid for the state regressor (ARC): "
+                "accepted is 'p' (eq (37) needs phi_d, which depends on the desired trajectory only)"
+            )
+        n = 4 + 2 * q
+        names = theta_names(q)
+        for attr in ("gamma", "theta0", "theta_min", "theta_max"):
+            val = _as_tuple(attr, getattr(self, attr))
+            if len(val) != n:
+                raise ValueError(
+                    f"{attr} = {list(val)!r} is invalid: accepted is 4 + 2*harmonics = {n} numbers "
+                    f"for harmonics = {q} ({', '.join(names)}), got {len(val)}"
+                )
+            object.__setattr__(self, attr, val)
+        for i, g in enumerate(self.gamma):
+            if not (math.isfinite(g) and g >= 0.0):
+                raise ValueError(
+                    f"gamma[{i}] ({names[i]}) = {g!r} is invalid: accepted is a finite adaptation rate >= 0"
+                )
+        check_bounds(self.theta0, self.theta_min, self.theta_max, names)
+        object.__setattr__(self, "harmonics", q)
+        object.__setattr__(self, "robust", bool(self.robust))
+
+    # ---- description -----------------------------------------------------------------
+    @property
+    def n_params(self) -> int:
+        return 4 + 2 * self.harmonics
+
+    @property
+    def theta_names(self) -> tuple:
+        return theta_names(self.harmonics)
+
+    @property
+    def theta_M(self) -> np.ndarray:
+        """theta_max - theta_min (eq (21))."""
+        return np.asarray(self.theta_max) - np.asarray(self.theta_min)
+
+    def robust_gain(self, phi_norm: float) -> float:
+        """The gain h^2/(4 eps) of u_s2 (eqs (22), (30)) for a regressor norm ||phi||."""
+        h = float(np.linalg.norm(self.theta_M)) * phi_norm + self.delta_d
+        return h * h / (4.0 * self.epsilon) if self.robust else 0.0
+
+    def compile(self, ctx: ControlContext) -> CompiledController:
+        n = self.n_params
+        p = np.zeros(_NH + 4 * n)
+        p[_TS], p[_K1], p[_KS1] = ctx.Ts, self.k1, self.ks1
+        p[_EPS], p[_DELTA], p[_SFG] = self.epsilon, self.delta_d, self.sf_gain
+        p[_W], p[_Q] = 2.0 * math.pi / self.pitch, self.harmonics
+        p[_REG] = 1.0 if self.regressor == "desired" else 0.0
+        p[_ADAPT] = 1.0 if self.adaptation == "integration_by_parts" else 0.0
+        p[_VEL] = 1.0 if self.velocity == "error_difference" else 0.0
+        p[_ROBUST] = 1.0 if self.robust else 0.0
+        p[_THM] = float(np.linalg.norm(self.theta_M))
+        p[_N] = n
+        p[_SFTYPE] = FRICTION_SHAPES.index(self.friction_shape)
+        p[_NH:_NH + n] = self.gamma
+        p[_NH + n:_NH + 2 * n] = self.theta0
+        p[_NH + 2 * n:_NH + 3 * n] = self.theta_min
+        p[_NH + 3 * n:_NH + 4 * n] = self.theta_max
+        s = np.zeros(_SH + 6 * n)
+        s[_SH:_SH + n] = self.theta0
+        sig = self.theta_names + ("p", "u_a", "u_s", "u_s2", "de")
+        return CompiledController(arc_step, p, s, sig)
+
+
+@dataclass(frozen=True)
+class DCARC(_AdaptiveRobust):
+    """Desired compensation ARC with cogging compensation, DCARC paper Section IV.
+
+    Implements eq (12) (p = e' + k1 e), eq (24) (u_a = -phi_d^T theta_hat, tau = phi_d p),
+    eq (27) (u_s1 = -ks1 p), eqs (30)-(31) (u_s2 = -h'^2 p/(4 eps), h' = ||theta_M|| ||phi_d||
+    + delta_d), eqs (9)-(10) in the digital form eq (35), and, with
+    ``adaptation='integration_by_parts'``, eqs (36)-(37). The regressor is eq (24)'s
+    ``phi_d = [-y_d'', -y_d', -S_f(y_d'), -S_r(y_d), 1]`` with S_r of eq (3)/(38).
+
+    Parameters
+    ----------
+    k1 : float
+        Gain of p = e' + k1 e [1/s], > 0 (paper: 300).
+    ks1 : float
+        Linear robust gain [V/(m/s)], >= 0 (paper: k_s = 500 x 0.1 = 50). See
+        :func:`condition_32` for the gain condition (32).
+    gamma : sequence of 4 + 2q floats
+        Diagonal of Gamma, >= 0 (a zero freezes that estimate at theta0).
+    theta0, theta_min, theta_max : sequences of 4 + 2q floats
+        theta_hat(0) and the bounds of eq (7): theta_min < theta_max, theta0 inside.
+    harmonics : int
+        Number q >= 0 of cogging harmonics in S_r.
+    pitch : float
+        Magnet pitch P [m], > 0.
+    sf_gain : float
+        Gain of S_f [s/m], > 0.
+    friction_shape : {'arctan', 'tanh'}
+        S_f(v) = (2/pi) arctan(sf_gain v) (the paper's) or tanh(sf_gain v).
+    epsilon : float
+        epsilon of eq (29)/(30) [V m/s], > 0.
+    delta_d : float
+        Bound delta_d of |d~| (eq (8)) [V], >= 0.
+    robust : bool
+        Include u_s2 (eq (30)); False leaves u_s = -ks1 p.
+    adaptation : {'p', 'integration_by_parts'}
+        Eq (35) with tau = phi_d p, or eq (37) (free of the velocity measurement).
+    velocity : {'raw', 'error_difference'}
+        e' = v - y_d'(t_k) (v is the backward difference of y: the velocity at t_k - Ts/2),
+        or e' = (e_k - e_{k-1})/Ts (the error differenced: y and y_d at the same instants).
+
+    Signals: theta entries (M, B, Af, Ar1s, Ar1c, ..., dn), p, u_a, u_s (= u_s1 + u_s2),
+    u_s2, de (the e' used).
+    """
+
+    regressor: str = field(default="desired", repr=False)
+
+
+@dataclass(frozen=True)
+class ARC(_AdaptiveRobust):
+    """ARC with the state regressor, DCARC paper Section III.C.
+
+    Implements eq (12), eq (13)'s phi = [-x2eq', -x2, -S_f(x2), -S_r(x1), 1] with x2eq' =
+    y_d'' - k1 e', eq (14) (u_a = -phi^T theta_hat), eq (16) (u_s1 = -k2 p, here ``ks1``),
+    eq (18) (tau = phi p), eqs (21)-(22) (u_s2 = -h^2 p/(4 eps), h = ||theta_M|| ||phi|| +
+    delta_d), eqs (9)-(10) as eq (35). x1 is the measured position y, x2 = y_d' + e' the
+    velocity of the chosen velocity option. Only ``adaptation='p'`` is accepted. Other
+    parameters as :class:`DCARC`.
+    """
+
+    name: str = "ARC"
+    regressor: str = field(default="state", repr=False)
+
+
+# ---- helpers -----------------------------------------------------------------------------
+def pid_gains_from_dcarc(k1: float, ks: float, gamma5: float) -> dict:
+    """PID gains equivalent to DCARC's (eqs (40)-(41)): Kd = ks, Ki = gamma5 k1, Kp = Ki/k1 + Kd k1.
+
+    ``pid_gains_from_dcarc(300, 50, 1000)`` gives Kp = 16000, Kd = 50, Ki = 300000.
+    """
+    V.positive("k1", k1)
+    V.nonnegative("ks", ks)
+    V.nonnegative("gamma5", gamma5)
+    ki = gamma5 * k1
+    return {"kp": ki / k1 + ks * k1, "ki": ki, "kd": float(ks)}
+
+
+def dcarc_gains_from_pid(kp: float, ki: float, kd: float, root: str = "larger") -> dict:
+    """Inverse of :func:`pid_gains_from_dcarc`: k1 solves Kd k1^2 - Kp k1 + Ki = 0 (eq (41)).
+
+    ``root='larger'`` (default) or ``'smaller'`` picks one of the two solutions (300 or 20
+    for the paper's PID). Raises ValueError if Kp^2 < 4 Kd Ki (no real k1).
+    """
+    V.positive("kp", kp)
+    V.nonnegative("ki", ki)
+    V.positive("kd", kd)
+    V.choice("root", root, ("larger", "smaller"))
+    disc = kp * kp - 4.0 * kd * ki
+    if disc < 0:
+        raise ValueError(
+            f"kp = {kp!r} is invalid for ki = {ki!r}, kd = {kd!r}: accepted is kp^2 >= 4 kd ki "
+            "(eq (41) has a real k1 only then)"
+        )
+    r = math.sqrt(disc)
+    k1 = (kp + r) / (2 * kd) if root == "larger" else (kp - r) / (2 * kd)
+    if k1 <= 0:
+        raise ValueError(f"root = {root!r} is invalid for these gains: it gives k1 = {k1!r}, accepted is k1 > 0")
+    return {"k1": k1, "ks": float(kd), "gamma5": ki / k1}
+
+
+@dataclass(frozen=True)
+class Condition32:
+    """The outcome of :func:`condition_32`."""
+
+    holds: bool
+    ks1: float
+    ks1_required: float       # the right-hand side of (32), worst case over the box and g_f, g_r
+    worst_theta: tuple        # (theta1, theta2, theta3) where the worst case occurs
+    worst_gf: float
+    gr_bound: float           # bound on |theta_4b^T g_r|
+
+    def __str__(self):
+        verdict = "holds" if self.holds else "does NOT hold"
+        return (f"condition (32) {verdict}: ks1 = {self.ks1:g} vs required {self.ks1_required:.4g} "
+                f"(worst at theta1..3 = {self.worst_theta}, g_f = {self.worst_gf:g}, |theta4b^T g_r| <= {self.gr_bound:.4g})")
+
+
+def condition_32(ks1: float, k1: float, k2: float, theta_min, theta_max=None, *, harmonics: int = 3,
+                 pitch: float = 0.05, sf_gain: float = 1000.0, friction_shape: str = "arctan") -> Condition32:
+    """Evaluate condition (32) of Remark 2 on ks1 for parameters in a box.
+
+    ``ks1 >= k2 + th1 k1 - th2 - th3 g_f + (th2 k1 + th3 k1 g_f + |th4b^T g_r|)^2 / (2 th1 k1^3)``
+    must hold for every theta in ``[theta_min, theta_max]`` (give one theta as
+    ``theta_min`` alone for a point) and every mean-value slope ``g_f`` in ``[0, max S_f']``
+    and ``g_r`` of eq (26). The right-hand side is convex in each of th1 > 0, th2, th3 and
+    g_f, so its maximum over the box is at a vertex; ``|th4b^T g_r| <= sum_i (2 pi i/P)
+    max ||(A_ris, A_ric)||`` over the box (max |dF_r/dx|).
+    """
+    V.nonnegative("ks1", ks1)
+    V.positive("k1", k1)
+    V.nonnegative("k2", k2)
+    q = V.integer("harmonics", harmonics, minimum=0)
+    V.positive("pitch", pitch)
+    V.positive("sf_gain", sf_gain)
+    V.choice("friction_shape", friction_shape, FRICTION_SHAPES)
+    n = 4 + 2 * q
+    lo = np.array(V.finite_array("theta_min", theta_min, length=n))
+    hi = lo.copy() if theta_max is None else np.array(V.finite_array("theta_max", theta_max, length=n))
+    if np.any(lo > hi):
+        i = int(np.argmax(lo > hi))
+        raise ValueError(f"theta_min[{i}] = {float(lo[i])!r} is invalid: accepted is a number <= theta_max[{i}] = {float(hi[i])!r}")
+    if lo[0] <= 0:
+        raise ValueError(f"theta_min[0] (M) = {float(lo[0])!r} is invalid: accepted is a mass > 0")
+    gfmax = sf_gain * (2.0 / math.pi if friction_shape == "arctan" else 1.0)
+    gr = 0.0
+    for i in range(q):
+        a = max(abs(lo[3 + 2 * i]), abs(hi[3 + 2 * i]))
+        b = max(abs(lo[4 + 2 * i]), abs(hi[4 + 2 * i]))
+        gr += 2 * math.pi * (i + 1) / pitch * math.hypot(a, b)
+    best = (-math.inf, None, None)
+    for th1, th2, th3, gf in itertools.product((lo[0], hi[0]), (lo[1], hi[1]), (lo[2], hi[2]), (0.0, gfmax)):
+        rhs = k2 + th1 * k1 - th2 - th3 * gf + (th2 * k1 + th3 * k1 * gf + gr) ** 2 / (2 * th1 * k1 ** 3)
+        if rhs > best[0]:
+            best = (rhs, (float(th1), float(th2), float(th3)), gf)
+    return Condition32(holds=bool(ks1 >= best[0]), ks1=float(ks1), ks1_required=float(best[0]),
+                       worst_theta=best[1], worst_gf=float(best[2]), gr_bound=float(gr))
+
+
+# ---- presets -------------------------------------------------------------------------
+#: the faster variant beyond the paper (see docs/dcarc.md): velocity-timing fix, eq (37),
+#: faster mass / friction adaptation
+FAST_GAMMA = (100.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 1000.0)
+
+
+def _dcarc1(**params) -> DCARC:
+    """DCARC1 of Section V: cogging compensation on, the paper's Gamma, theta(0) and bounds."""
+    base = dict(name="DCARC1")
+    base.update(params)
+    return DCARC(**base)
+
+
+def _dcarc2(**params) -> DCARC:
+    """DCARC2 of Section V: no cogging compensation (cogging rates 0)."""
+    g = list(PAPER_GAMMA)
+    g[3:9] = [0.0] * 6
+    base = dict(name="DCARC2", gamma=tuple(g))
+    base.update(params)
+    return DCARC(**base)
+
+
+def _dcarc1_fast(**params) -> DCARC:
+    """DCARC1-fast (beyond the paper): error-differenced velocity, eq (37) adaptation, faster M."""
+    base = dict(name="DCARC1-fast", gamma=FAST_GAMMA, velocity="error_difference",
+                adaptation="integration_by_parts")
+    base.update(params)
+    return DCARC(**base)
+
+
+def _arc(**params) -> ARC:
+    """ARC of Section III.C with the paper's DCARC1 settings (state regressor)."""
+    base = dict(name="ARC")
+    base.update(params)
+    return ARC(**base)
+
+
+def _register():
+    from .registry import register
+
+    register("ARC", _arc, "ARC with state regressor, DCARC paper eqs (12)-(22), paper's DCARC1 settings")
+    register("DCARC1", _dcarc1, "DCARC with cogging compensation, DCARC paper Section V (eqs (24)-(35))")
+    register("DCARC2", _dcarc2, "DCARC without cogging compensation (cogging rates 0), DCARC paper Section V")
+    register("DCARC1-fast", _dcarc1_fast,
+             "DCARC1 beyond the paper: error-differenced velocity, eq (37) adaptation, gamma_M = 100")
+
+
+_register()

@@ -1,0 +1,268 @@
+"""Reproduction of the DCARC paper's Section V (Cases 1, 2 and 3) in simulation.
+
+``reproduce(out_dir)`` loads the built-in ``dcarc-*`` scenarios, runs every controller,
+writes the figures (error panels like Figs 3, 4, 6-13 and parameter-estimate plots) into
+``out_dir`` and returns a :class:`linmotor.report.base.PaperReport` with tables of our
+numbers beside the paper's Tables I and II, a velocity-timing study and one metrics record
+per run. It never changes a scenario except for ``duration`` (shorter quick runs).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import scenarios
+from ..control import registry
+from ..control.arc import theta_names
+from ..metrics import e_max, l2
+from ..report.base import Figure, PaperReport, Section, Table
+from ..report.figures import error_panels, plt, save
+from ..report.records import record
+from ..sim import simulate
+
+#: Tables I and II of the paper (experiments): controller -> (e_M, L2[e]) in um
+PAPER_TABLES = {
+    "set1": {"PID": (14.753, 5.5050), "DCARC1": (7.5479, 2.1967), "DCARC2": (14.920, 5.4707)},
+    "set2": {"PID": (19.285, 7.7753), "DCARC1": (6.4224, 2.0617), "DCARC2": (14.111, 5.5676)},
+}
+CASE1_PERIOD = 2 * math.pi / 5.0
+
+#: the true plant's cogging in the controller's basis (docs/assumptions_dcarc.md)
+TRUE_AMPLITUDES = (0.02, 0.04, 0.03, 0.006, 0.004)
+TRUE_PHASES = (0.3, 1.0, 2.0, 0.7, 1.9)
+
+
+def true_theta(payload_kg: float = 0.0, q: int = 3) -> dict:
+    """The true plant's theta in normalized units: M, B, Af (= Fc), Ar (q harmonics), d."""
+    out = {"M": 0.1 + payload_kg / 69.0, "B": 0.2, "Af": 0.1}
+    for i in range(q):
+        a, ph = TRUE_AMPLITUDES[i], TRUE_PHASES[i]
+        out[f"Ar{i + 1}s"] = a * math.cos(ph)
+        out[f"Ar{i + 1}c"] = a * math.sin(ph)
+    out["dn"] = 0.02
+    return out
+
+
+def last_period_l2_um(res, period: float = CASE1_PERIOD) -> float:
+    """L2[e] over the last full period of a run [um]."""
+    m = res.t >= res.t[-1] - period + 1e-12
+    return l2(res.e[m]) * 1e6
+
+
+def _say(progress, msg):
+    if progress is not None:
+        progress(msg)
+
+
+def _run(sc, name, duration, progress):
+    _say(progress, f"{sc.name}: {name}")
+    return sc.run(name, duration=duration)
+
+
+def _theta_figure(results: list, truth: dict, title: str):
+    """Parameter estimates over time: one panel per group, true values dashed."""
+    groups = [("M", ["M"]), ("B", ["B"]), ("Af", ["Af"]), ("dn", ["dn"]),
+              ("cogging weights", [k for k in truth if k.startswith("Ar")])]
+    fig, axes = plt.subplots(len(groups), 1, figsize=(8, 1.7 * len(groups) + 0.6), sharex=True)
+    styles = ["-", "--", ":", "-."]
+    for ax, (label, keys) in zip(axes, groups):
+        for j, r in enumerate(results):
+            for ci, k in enumerate(keys):
+                if k in r.signals:
+                    ax.plot(r.t, r.signals[k], lw=0.8, ls=styles[j % 4], color=f"C{ci}",
+                            label=f"{r.controller} {k}" if len(keys) > 1 or len(results) > 1 else k)
+        for ci, k in enumerate(keys):
+            ax.axhline(truth[k], color=f"C{ci}", lw=0.6, ls=(0, (1, 3)), alpha=0.9)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=6, ncol=4, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title + " (dotted: true values; dn's true value is the bias d = 0.02 V only)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _case1(out_dir, duration, progress, report):
+    sec_results = {}
+    for setn, payload, fig_no in (("set1", 0.0, 3), ("set2", 5.0, 4)):
+        sc = scenarios.load(f"dcarc-case1-{setn}")
+        res = {c.name: _run(sc, c.name, duration, progress) for c in sc.controllers}
+        sec_results[setn] = res
+        for r in res.values():
+            report.records.append(record(r, sc.name))
+        rows = []
+        for name, r in res.items():
+            pe, pl = PAPER_TABLES[setn].get(name, (np.nan, np.nan))
+            rows.append({"controller": name, "e_M ours [um]": e_max(r.e) * 1e6, "e_M paper [um]": pe,
+                         "L2[e] ours [um]": l2(r.e) * 1e6, "L2[e] paper [um]": pl,
+                         "L2[e] last period ours [um]": last_period_l2_um(r)})
+        table = pd.DataFrame(rows).set_index("controller")
+        paper_ctrls = [res[n] for n in ("PID", "DCARC1", "DCARC2") if n in res]
+        figs = [Figure(f"Tracking errors, Case 1 {setn} (PID, DCARC1, DCARC2; like Fig. {fig_no})",
+                       save(error_panels(paper_ctrls, f"Case 1 {setn}: tracking error (like Fig. {fig_no})"),
+                            out_dir, f"dcarc_case1_{setn}_errors"))]
+        if "DCARC1-fast" in res:
+            figs.append(Figure(f"Tracking errors, Case 1 {setn}, with the DCARC1-fast variant",
+                               save(error_panels([res["DCARC1"], res["DCARC1-fast"]],
+                                                 f"Case 1 {setn}: DCARC1 (paper) vs DCARC1-fast"),
+                                    out_dir, f"dcarc_case1_{setn}_fast")))
+        truth = true_theta(payload)
+        est = [res[n] for n in ("DCARC1", "DCARC1-fast") if n in res]
+        figs.append(Figure(f"Parameter estimates, Case 1 {setn}",
+                           save(_theta_figure(est, truth, f"Case 1 {setn}: parameter estimates"),
+                                out_dir, f"dcarc_case1_{setn}_theta")))
+        fin = pd.DataFrame({"true": pd.Series(truth)})
+        for r in est:
+            fin[f"{r.controller} final"] = pd.Series({k: float(r.signals[k][-1]) for k in truth})
+        text = ("Sinusoid 0.15 sin(5t - pi/2) + 0.15 m through the initialization filter (23), "
+                f"{'no payload' if payload == 0 else '5 kg payload'}; {sc.duration if duration is None else duration:g} s. "
+                "The paper's numbers are experiments on the real gantry; ours are simulations of the plant "
+                "of docs/assumptions_dcarc.md, so only the ordering and ratios are comparable.")
+        report.sections.append(Section(
+            title=f"Case 1, {setn} ({'Table I' if setn == 'set1' else 'Table II'})", text=text,
+            tables=[Table(f"Case 1 {setn}: ours vs the paper's {'Table I' if setn == 'set1' else 'Table II'}", table),
+                    Table(f"Case 1 {setn}: final parameter estimates vs the true plant", fin)],
+            figures=figs))
+    return sec_results
+
+
+def velocity_timing_study(duration=None, progress=None) -> pd.DataFrame:
+    """DCARC1 in Case 1 with each velocity option and adaptation form (and gamma_M = 1 or 100).
+
+    Rows: (set, gamma_M, velocity, adaptation); columns L2[e] and last-period L2[e] [um].
+    """
+    rows = []
+    for setn in ("set1", "set2"):
+        sc = scenarios.load(f"dcarc-case1-{setn}")
+        dur = duration or sc.duration
+        for gm in (1.0, 100.0):
+            for vel in ("raw", "error_difference"):
+                for ad in ("p", "integration_by_parts"):
+                    g = list(registry.make("DCARC1").gamma)
+                    g[0] = gm
+                    c = registry.make("DCARC1", velocity=vel, adaptation=ad, gamma=g,
+                                      name=f"DCARC1[{vel},{ad},gM={gm:g}]")
+                    _say(progress, f"velocity study {setn}: {c.name}")
+                    r = simulate(sc.stage, c, sc.reference, dur, sc.options)
+                    rows.append({"set": setn, "gamma_M": gm, "velocity": vel, "adaptation": ad,
+                                 "L2[e] [um]": l2(r.e) * 1e6, "L2[e] last period [um]": last_period_l2_um(r),
+                                 "M final": float(r.signals["M"][-1])})
+    return pd.DataFrame(rows).set_index(["set", "gamma_M", "velocity", "adaptation"])
+
+
+def _case2(out_dir, duration, progress, report):
+    for nm, figs_no in (("dcarc-case2", (6, 7)), ("dcarc-case2-payload", (8, 9))):
+        sc = scenarios.load(nm)
+        res = {c.name: _run(sc, c.name, duration, progress) for c in sc.controllers}
+        rows = []
+        for name, r in res.items():
+            rec = record(r, sc.name)
+            report.records.append(rec)
+            rows.append({"controller": name, "e_M [um]": rec["e_max_um"], "L2[e] [um]": rec["e_rms_um"],
+                         "e_M const. speed [um]": rec.get("constant_speed_e_max_um", np.nan),
+                         "L2[e] const. speed [um]": rec.get("constant_speed_e_rms_um", np.nan),
+                         "max |u| [V]": rec["u_max"], "saturated fraction": rec["saturated_fraction"]})
+        table = pd.DataFrame(rows).set_index("controller")
+        paper = [res[n] for n in ("PID", "DCARC1", "DCARC2") if n in res]
+        figs = [Figure(f"{nm}: tracking errors (like Fig. {figs_no[0]})",
+                       save(error_panels(paper, f"{nm}: tracking error (like Fig. {figs_no[0]})"), out_dir, f"{nm}_errors"))]
+        wins = paper[0].windows.get("constant_speed", [])
+        if wins:
+            w = wins[0]
+            figs.append(Figure(f"{nm}: constant-speed portion of the first move (like Fig. {figs_no[1]})",
+                               save(error_panels(paper, f"{nm}: constant-speed portion (like Fig. {figs_no[1]})", window=w),
+                                    out_dir, f"{nm}_constant_speed")))
+        if "DCARC1-fast" in res:
+            figs.append(Figure(f"{nm}: DCARC1 vs DCARC1-fast",
+                               save(error_panels([res["DCARC1"], res["DCARC1-fast"]], f"{nm}: DCARC1 vs DCARC1-fast"),
+                                    out_dir, f"{nm}_fast")))
+        ref = sc.reference
+        base = getattr(ref, "inner", ref)
+        report.sections.append(Section(
+            title=f"Case 2: {nm}",
+            text=(f"Back-and-forth point-to-point, {base.distance:g} m, v_max = {base.v_max:g} m/s, a_max = {base.a_max:g} m/s^2, "
+                  f"dwell {base.dwell:g} s, {base.repeats} cycles (travel, dwell, cycles assumed). The paper gives "
+                  "no numbers for Case 2, only Figs 6-9."),
+            tables=[Table(f"{nm}: whole run and constant-speed portions", table)], figures=figs))
+
+
+def _case3(out_dir, duration, progress, report):
+    for payload, figs_no in (("", (10, 11)), ("-payload", (12, 13))):
+        results, rows = [], []
+        for tag in ("v0.02", "v0.002", "v0.0002"):
+            sc = scenarios.load(f"dcarc-case3-{tag}{payload}")
+            for c in sc.controllers:
+                r = _run(sc, c.name, duration, progress)
+                rec = record(r, sc.name)
+                report.records.append(rec)
+                rows.append({"scenario": sc.name, "controller": c.name, "e_M [um]": rec["e_max_um"],
+                             "L2[e] [um]": rec["e_rms_um"],
+                             "e_M const. speed [um]": rec.get("constant_speed_e_max_um", np.nan),
+                             "L2[e] const. speed [um]": rec.get("constant_speed_e_rms_um", np.nan)})
+                if c.name == "DCARC1":
+                    r.meta["title"] = f"{sc.name}: DCARC1"
+                    results.append(r)
+        table = pd.DataFrame(rows).set_index(["scenario", "controller"])
+        figs = [Figure(f"Case 3{payload}: DCARC1 tracking errors (like Fig. {figs_no[0]})",
+                       save(_panels_own_time(results, f"Case 3{payload}: DCARC1 (like Fig. {figs_no[0]})"), out_dir,
+                            f"dcarc_case3{payload}_errors"))]
+        figs.append(Figure(f"Case 3{payload}: constant-speed portions (like Fig. {figs_no[1]})",
+                           save(_panels_own_time(results, f"Case 3{payload}: constant-speed portions (like Fig. {figs_no[1]})",
+                                                 window="constant_speed"), out_dir, f"dcarc_case3{payload}_constant_speed")))
+        report.sections.append(Section(
+            title=f"Case 3{payload or ' (no payload)'}",
+            text=("Low-speed point-to-point out and back at 0.02, 0.002, 0.0002 m/s (a_max 0.5, 0.05, 0.005 m/s^2, "
+                  "travel 0.1, 0.01, 0.001 m) with a 20 nm measurement. The paper reports errors within 10 um "
+                  "during acceleration and within 3 um at constant speed."),
+            tables=[Table(f"Case 3{payload}: metrics", table)], figures=figs))
+
+
+def _panels_own_time(results, title, window=None):
+    """Error panels with the same error scale; each run on its own time axis."""
+    n = len(results)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 0.6), squeeze=False)
+    lim = 0.0
+    for ax, r in zip(axes[:, 0], results):
+        t, e = r.t, r.e * 1e6
+        if window is not None and r.windows.get(window):
+            w0, w1 = r.windows[window][0]
+            m = (t >= w0) & (t <= w1)
+            t, e = t[m], e[m]
+        ax.plot(t, e, lw=0.6)
+        lim = max(lim, float(np.max(np.abs(e))) if e.size else 0.0)
+        ax.set_title(r.meta.get("title", r.controller), fontsize=9)
+        ax.set_ylabel("e [µm]")
+        ax.grid(True, alpha=0.3)
+    for ax in axes[:, 0]:
+        ax.set_ylim(-1.05 * lim, 1.05 * lim)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
+    """Run the paper's Section V in simulation; figures go to ``out_dir``.
+
+    ``duration`` [s] overrides every scenario's duration (quick runs); ``progress`` is an
+    optional ``callable(str)`` called before each run.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    report = PaperReport(paper="dcarc", title="Yao, Hu, Lu, Wang (IEEE TCST 2011): DCARC with cogging compensation")
+    _case1(out_dir, duration, progress, report)
+    study = velocity_timing_study(duration, progress)
+    report.sections.append(Section(
+        title="Velocity timing (Case 1, DCARC1)",
+        text=("The engine's velocity is the backward difference (y_k - y_{k-1})/Ts: the velocity at t_k - Ts/2. "
+              "'raw' uses e' = v - y_d'(t_k) (a bias of about y_d'' Ts/2); 'error_difference' differences the "
+              "tracking error itself; 'integration_by_parts' is the eq (37) update, free of the velocity. "
+              "gamma_M = 1 is the paper's rate, 100 the DCARC1-fast variant's."),
+        tables=[Table("Velocity option and adaptation form vs L2[e] (Case 1)", study.reset_index())]))
+    _case2(out_dir, duration, progress, report)
+    _case3(out_dir, duration, progress, report)
+    return report
