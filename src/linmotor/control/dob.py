@@ -1,0 +1,331 @@
+"""Classical linear disturbance observer (DOB) and the PADOB paper's DOB baselines.
+
+The DOB of the PADOB paper's Fig. 2, eqs (3)-(8), in the standard implementable form::
+
+    tau_hat = Q(s)[u] - Q(s) Pn(s)^-1 [x],    Pn(s) = 1/(Mn s + Bn) (input -> velocity)
+
+so that, from *position*, ``Q(s) Pn^-1(s) = Q(s) (Mn s^2 + Bn s)``, proper because Q has a
+relative degree >= 2. In the nominal case (and noise free) ``tau_hat = Q[tau]`` with
+``tau = u - Mn x'' - Bn x'`` (eq (8)) = ``dM x'' + dB x' + a(x) + b sgn(x')`` (eq (11)).
+
+Discretization at the sample period Ts (both filters designed by ``scipy.signal``):
+
+* the **u path** ``Q(s)`` by ``cont2discrete(..., 'zoh')``: the applied input really is
+  held over each interval, so the ZOH equivalent is exact. Q is strictly proper, so the
+  discrete filter has ``b[0] = 0``: after the filter has been advanced with ``u_{k-1}`` (the
+  input applied over ``[t_{k-1}, t_k)``, the ``u_prev`` of the step) its next output,
+  ``zi[0]``, is exactly ``Q[u](t_k)``. This aligns the u path with the position ``y_k``
+  sampled at the same instant (no one-sample lag of u against x).
+* the **x path** ``Q(s)(Mn s^2 + Bn s)`` by ``cont2discrete(..., 'bilinear')`` (Tustin) of
+  the sampled position ``y_k``: the position is a smooth signal, not a held one, and
+  Tustin's trapezoidal rule introduces no half-sample delay (a ZOH equivalent would treat x
+  as a staircase). Its state starts at the steady state of the first measured position.
+
+Controllers (presets):
+
+``DOB``
+    eq (14) with the DOB: ``u = Mn xd'' + Bn xd' - K0 S - Mn lambda e' + tau_hat``,
+    ``S = e' + lambda e``, ``e = x - x_d``.
+``PI-DOB``
+    the Section IV baseline "PI controller with a classical linear DOB": the same law with a
+    PI action on the composite error, ``- K0 S - KI int S dt`` (the paper gives no PI
+    structure; see docs/assumptions_padob.md).
+
+The desired velocity entering ``e'`` is taken at ``t_k - Ts/2`` (``xd' - Ts/2 xd''``) to
+match the backward-difference velocity estimate, which is the mean velocity over the last
+interval.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy import signal
+
+from .. import validate as V
+from ..sensors import iir_step
+from .base import CompiledController, ControlContext, Controller
+
+__all__ = ["QFilter", "DOBController", "design_dob_filters", "dob_block", "pack_dob", "sensitivity"]
+
+
+# --------------------------------------------------------------------------------------
+# Q-filter design
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class QFilter:
+    """Low-pass Q-filter of the DOB.
+
+    Parameters
+    ----------
+    kind : {'binomial', 'butterworth', 'custom'}
+        ``binomial``: ``1/(tau s + 1)^order`` with ``tau = 1/(2 pi bandwidth)`` (every pole at
+        the bandwidth); ``butterworth``: ``scipy.signal.butter(order, 2 pi bandwidth,
+        analog=True)``; ``custom``: ``num``/``den`` polynomial coefficients in s (descending).
+    order : int
+        Filter order (= relative degree for binomial and Butterworth), >= 2.
+    bandwidth : float
+        Pole (binomial) or -3 dB (Butterworth) frequency [Hz], > 0 and below Nyquist.
+    num, den : tuple of float
+        Only for ``kind='custom'``; DC gain must be 1, relative degree >= 2.
+    """
+
+    kind: str = "binomial"
+    order: int = 3
+    bandwidth: float = 100.0
+    num: tuple | None = None
+    den: tuple | None = None
+
+    def __post_init__(self):
+        V.choice("q_kind", self.kind, ("binomial", "butterworth", "custom"))
+        if self.kind == "custom":
+            if self.num is None or self.den is None:
+                raise ValueError("q_num/q_den = None is invalid: accepted is two coefficient lists for kind='custom'")
+            num = np.trim_zeros(V.finite_array("q_num", self.num), "f")
+            den = np.trim_zeros(V.finite_array("q_den", self.den), "f")
+            if den.size == 0 or num.size == 0:
+                raise ValueError(f"q_den = {self.den!r} is invalid: accepted is a nonzero polynomial")
+            rd = den.size - num.size
+            if rd < 2:
+                raise ValueError(
+                    f"Q relative degree = {rd} (num={self.num!r}, den={self.den!r}) is invalid: "
+                    "accepted is a relative degree >= 2 (Q Pn^-1 from position must be proper)")
+            if not math.isclose(num[-1] / den[-1], 1.0, rel_tol=1e-9):
+                raise ValueError(f"Q DC gain = {num[-1] / den[-1]!r} is invalid: accepted is 1")
+            object.__setattr__(self, "num", tuple(float(x) for x in num))
+            object.__setattr__(self, "den", tuple(float(x) for x in den))
+        else:
+            V.integer("q_order", self.order, minimum=0)
+            if self.order < 2:
+                raise ValueError(
+                    f"q_order = {self.order!r} is invalid: accepted is an integer >= 2 "
+                    "(Q must have a relative degree >= 2 so that Q Pn^-1 from position is proper)")
+            V.positive("q_bandwidth", self.bandwidth)
+
+    @property
+    def relative_degree(self) -> int:
+        if self.kind == "custom":
+            return len(self.den) - len(self.num)
+        return int(self.order)
+
+    @property
+    def n(self) -> int:
+        """Denominator degree (the number of filter states)."""
+        return len(self.den) - 1 if self.kind == "custom" else int(self.order)
+
+    def tf(self) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous-time ``(num, den)`` of Q(s), descending powers of s, ``den[0] = 1``."""
+        if self.kind == "custom":
+            num, den = np.array(self.num), np.array(self.den)
+        elif self.kind == "binomial":
+            w = 2.0 * math.pi * self.bandwidth
+            den = np.array([1.0])
+            for _ in range(self.order):
+                den = np.polymul(den, [1.0 / w, 1.0])
+            num = np.array([1.0])
+        else:
+            num, den = signal.butter(self.order, 2.0 * math.pi * self.bandwidth, analog=True)
+        return num / den[0], den / den[0]
+
+    def check_nyquist(self, Ts: float) -> None:
+        """ValueError if the bandwidth is at or above the Nyquist frequency 1/(2 Ts)."""
+        nyq = 0.5 / Ts
+        if self.kind != "custom" and not self.bandwidth < nyq:
+            raise ValueError(
+                f"q_bandwidth = {self.bandwidth!r} Hz is invalid: accepted is a bandwidth > 0 and below "
+                f"the Nyquist frequency {nyq:g} Hz (Ts = {Ts:g} s)")
+
+
+def _pad(b: np.ndarray, n: int) -> np.ndarray:
+    b = np.atleast_1d(np.squeeze(np.asarray(b, float)))
+    return np.concatenate((np.zeros(n + 1 - b.size), b)) if b.size < n + 1 else b
+
+
+def design_dob_filters(q: QFilter, Mn: float, Bn: float, Ts: float) -> dict:
+    """Discrete DOB filters at Ts: ``{'bu','au','bx','ax','n'}`` (each of length n+1, a[0] = 1).
+
+    ``bu/au``: ZOH equivalent of Q(s) (u path); ``bx/ax``: Tustin equivalent of
+    ``Q(s)(Mn s^2 + Bn s)`` (x path, position in metres -> force).
+    """
+    V.positive("Mn", Mn)
+    V.nonnegative("Bn", Bn)
+    V.positive("Ts", Ts)
+    q.check_nyquist(Ts)
+    num, den = q.tf()
+    n = den.size - 1
+    bu, au, _ = signal.cont2discrete((num, den), Ts, method="zoh")
+    numx = np.polymul(num, [Mn, Bn, 0.0])
+    bx, ax, _ = signal.cont2discrete((numx, den), Ts, method="bilinear")
+    bu, au, bx, ax = (_pad(c, n) for c in (bu, au, bx, ax))
+    bu, au = bu / au[0], au / au[0]
+    bx, ax = bx / ax[0], ax / ax[0]
+    for name, a in (("u path", au), ("x path", ax)):
+        if n and np.max(np.abs(np.roots(a))) >= 1.0:
+            raise ValueError(f"Q-filter {q!r} discretized at Ts = {Ts:g} s is unstable ({name}): accepted is a stable Q")
+    return {"bu": bu, "au": au, "bx": bx, "ax": ax, "n": n}
+
+
+def pack_dob(f: dict, y0: float) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter block ``[n, bu, au, bx, ax]`` and state block ``[zi_u, zi_x]`` of :func:`dob_block`."""
+    n = f["n"]
+    p = np.concatenate(([float(n)], f["bu"], f["au"], f["bx"], f["ax"]))
+    zx = signal.lfilter_zi(f["bx"], f["ax"]) * y0 if n else np.zeros(0)
+    s = np.concatenate((np.zeros(n), zx))
+    return p, s
+
+
+@njit(cache=True)
+def dob_block(y, u_prev, p, po, s, so):
+    """DOB output tau_hat at t_k (eq (7) filtered by Q): ``Q[u](t_k) - Q Pn^-1 [y](t_k)``.
+
+    ``p[po:]`` holds ``[n, bu, au, bx, ax]``, ``s[so:]`` the states ``[zi_u, zi_x]``.
+    """
+    n = int(p[po])
+    b0 = po + 1
+    bu = p[b0:b0 + n + 1]
+    au = p[b0 + n + 1:b0 + 2 * n + 2]
+    bx = p[b0 + 2 * n + 2:b0 + 3 * n + 3]
+    ax = p[b0 + 3 * n + 3:b0 + 4 * n + 4]
+    zu = s[so:so + n]
+    zx = s[so + n:so + 2 * n]
+    iir_step(u_prev, bu, au, zu)          # advance with u_{k-1}; b[0] = 0 so zu[0] = Q[u](t_k)
+    qu = zu[0] if n > 0 else u_prev
+    qx = iir_step(y, bx, ax, zx)
+    return qu - qx
+
+
+# --------------------------------------------------------------------------------------
+# DOB and PI-DOB controllers
+# --------------------------------------------------------------------------------------
+_TS, _MN, _BN, _K0, _LAM, _KI, _PO = range(7)
+_HDR = 8
+
+
+@njit(cache=True)
+def dob_step(k, t, y, v, ref, u_prev, p, s, sig):
+    """eq (14) + DOB (+ integral of S for PI-DOB): u = Mn xd'' + Bn xd' - K0 S - Mn lam e' - KI int S + tau_hat."""
+    Ts = p[_TS]
+    Mn = p[_MN]
+    lam = p[_LAM]
+    tau_hat = dob_block(y, u_prev, p, _HDR, s, 1)
+    e = y - ref[0]
+    de = v - (ref[1] - 0.5 * Ts * ref[2])
+    S = de + lam * e
+    s[0] += Ts * S
+    u = Mn * ref[2] + p[_BN] * ref[1] - p[_K0] * S - Mn * lam * de - p[_KI] * s[0] + tau_hat
+    sig[0] = tau_hat
+    sig[1] = S
+    sig[2] = s[0]
+    return u
+
+
+@dataclass(frozen=True)
+class DOBController(Controller):
+    """Law (14) of the PADOB paper with the classical linear DOB of Fig. 2 (eqs (3)-(8)).
+
+    ``u = Mn xd'' + Bn xd' - K0 S - Mn lambda e' - KI int_0^t S + tau_hat`` with
+    ``S = e' + lambda e`` (eq (14)), ``tau_hat = Q[u] - Q Pn^-1[x]`` (eq (7) with Q, Fig. 2).
+    ``KI = 0`` is the preset ``DOB``; ``KI > 0`` the preset ``PI-DOB``.
+
+    Parameters
+    ----------
+    Mn, Bn : float
+        Nominal mass [kg] (> 0) and viscous coefficient [N/(m/s)] (>= 0), eq (4).
+    K0, lam : float
+        Gains of eq (14), > 0 (closed-loop poles near -lam and -K0/Mn).
+    KI : float
+        Integral gain on S [N/m], >= 0.
+    q_kind, q_order, q_bandwidth, q_num, q_den :
+        The Q-filter (see :class:`QFilter`).
+
+    Signals: ``tau_hat`` [N], ``S`` [m/s], ``int_S`` [m].
+    """
+
+    Mn: float = 12.0
+    Bn: float = 72.68
+    K0: float = 2400.0
+    lam: float = 60.0
+    KI: float = 0.0
+    q_kind: str = "binomial"
+    q_order: int = 3
+    q_bandwidth: float = 100.0
+    q_num: tuple | None = None
+    q_den: tuple | None = None
+    name: str = "DOB"
+
+    def __post_init__(self):
+        V.positive("Mn", self.Mn)
+        V.nonnegative("Bn", self.Bn)
+        V.positive("K0", self.K0)
+        V.positive("lam", self.lam)
+        V.nonnegative("KI", self.KI)
+        self.qfilter  # validates
+
+    @property
+    def qfilter(self) -> QFilter:
+        return QFilter(self.q_kind, self.q_order, self.q_bandwidth,
+                       None if self.q_num is None else tuple(self.q_num),
+                       None if self.q_den is None else tuple(self.q_den))
+
+    def compile(self, ctx: ControlContext) -> CompiledController:
+        f = design_dob_filters(self.qfilter, self.Mn, self.Bn, ctx.Ts)
+        pb, sb = pack_dob(f, ctx.y0)
+        p = np.zeros(_HDR)
+        p[_TS], p[_MN], p[_BN], p[_K0], p[_LAM], p[_KI] = ctx.Ts, self.Mn, self.Bn, self.K0, self.lam, self.KI
+        p = np.concatenate((p, pb))
+        s = np.concatenate(([0.0], sb))
+        return CompiledController(dob_step, p, s, ("tau_hat", "S", "int_S"))
+
+
+def sensitivity(Mn: float, Bn: float, M: float, B: float, q: QFilter, omega: np.ndarray):
+    """Frequency responses of the DOB loop (python-control): S = 1 - T and T.
+
+    The DOB inner loop around the true plant P = 1/(Ms+B) (input -> velocity) with nominal
+    Pn = 1/(Mn s + Bn): with ``u = u_r + tau_hat``, ``v = P (u_r - S d)`` where
+    ``S = (1 - Q)/(1 - Q + Q P/Pn)`` is the transfer from the disturbance d to the
+    equivalent disturbance (loop gain ``L = Q (P/Pn)/(1 - Q)``, ``S = 1/(1 + L)``) and
+    ``T = 1 - S`` the transfer of measurement noise. For P = Pn, ``S = 1 - Q``, ``T = Q``.
+    Returns (|S|, |T|) at ``omega`` [rad/s].
+    """
+    import control as ct
+
+    num, den = q.tf()
+    Q = ct.tf(num, den)
+    P = ct.tf([1.0], [M, B])
+    Pn = ct.tf([1.0], [Mn, Bn])
+    R = ct.minreal(P / Pn, verbose=False)
+    S_ = ct.minreal((1 - Q) / (1 - Q + Q * R), verbose=False)
+    T_ = ct.minreal(1 - S_, verbose=False)
+    s_mag = np.abs(S_(1j * omega))
+    t_mag = np.abs(T_(1j * omega))
+    return s_mag, t_mag
+
+
+# --------------------------------------------------------------------------------------
+# presets
+# --------------------------------------------------------------------------------------
+def _dob_preset(**params) -> DOBController:
+    """Law (14) with the DOB (Case 1 nominal model; override Mn, Bn for Case 2)."""
+    base = dict(name="DOB")
+    base.update(params)
+    return DOBController(**base)
+
+
+def _pi_dob_preset(**params) -> DOBController:
+    """PI controller on S with the classical linear DOB (the paper's Section IV baseline)."""
+    base = dict(KI=36000.0, name="PI-DOB")
+    base.update(params)
+    return DOBController(**base)
+
+
+def _register():
+    from .registry import register
+
+    register("DOB", _dob_preset, "PADOB paper eq (14) with a classical linear DOB (binomial Q, 100 Hz)")
+    register("PI-DOB", _pi_dob_preset, "PADOB paper Section IV baseline: PI on S with a classical linear DOB")
+
+
+_register()

@@ -1,0 +1,167 @@
+"""PADOB: the paper's claims on a 10-period run, the memory, the decomposition, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from linmotor import scenarios
+from linmotor.control import registry
+from linmotor.control.base import ControlContext
+from linmotor.control.padob import PADOB, learning_filter
+from linmotor.metrics import per_period_max
+from linmotor.reference import PointToPoint, Sinusoid
+
+TS = 2e-4
+REF = Sinusoid.cosine(0.1, math.pi, 0.1)
+
+
+def _ctx(ref=REF, Ts=TS):
+    return ControlContext(Ts=Ts, n_samples=100, reference=ref, y0=0.0)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for case in (1, 2):
+        sc = scenarios.load(f"padob-case{case}")
+        for name in ("PI-DOB", "PADOB"):
+            r = sc.run(name, duration=20.0)
+            out[case, name] = (r, np.array(per_period_max(r.t, r.e, 2.0, r.duration)) * 1e6)
+    return out
+
+
+def test_padob_per_period_error_falls_and_beats_pi_dob(runs):
+    for case in (1, 2):
+        pa = runs[case, "PADOB"][1]
+        pi = runs[case, "PI-DOB"][1]
+        assert len(pa) == 10
+        # falls over the first 10 periods: learning starts at period 3, then strictly decreasing
+        assert np.all(np.diff(pa[2:]) < 0), pa
+        assert pa[-1] < 0.25 * pa[1]
+        # ends at least 3 times below PI-DOB
+        assert pa[-1] * 3.0 <= pi[-1], (case, pa[-1], pi[-1])
+
+
+def test_case2_within_30_percent_of_case1(runs):
+    e1 = runs[1, "PADOB"][1][-1]
+    e2 = runs[2, "PADOB"][1][-1]
+    assert abs(e2 - e1) <= 0.3 * e1, (e1, e2)
+
+
+def test_phase_switch_at_two_periods_of_travel(runs):
+    r = runs[1, "PADOB"][0]
+    ph = r.signals["phase"]
+    xs = r.signals["x_s"]
+    k = int(np.argmax(ph > 0.5))
+    assert k > 0 and np.all(ph[k:] == 1.0) and np.all(ph[:k] == 0.0)
+    assert xs[k] >= 0.8 > xs[k - 1]
+    assert abs(r.t[k] - 4.0) < 0.02  # x_sp = 0.4 m per period: switch after two periods
+    # before the switch PADOB is the DOB law: identical to the DOB preset
+    sc = scenarios.load("padob-case1")
+    d = sc.run("DOB", duration=3.0)
+    np.testing.assert_allclose(r.u[: d.t.size], d.u, atol=1e-9)
+
+
+def test_decomposition_initializes_from_dob_output():
+    """Eqs (12)-(13): over the first PADOB period, a_M(k) + K1 S(k) = even part and
+    b_B(k) + K2 S(k) = odd part (about P/2) of the DOB output of the last DOB period."""
+    sc = scenarios.load("padob-case1")
+    r = sc.run("PADOB-paper", duration=7.0)
+    c = sc.controller("PADOB-paper")
+    k = int(np.argmax(r.signals["phase"] > 0.5))
+    N = 10000
+    tau, S = r.signals["tau_hat"], r.signals["S"]
+    taup = np.empty(N)
+    idx = np.arange(k - N, k)
+    taup[idx % N] = tau[idx]
+    ks = np.arange(k, k + N)
+    j = ks % N
+    jm = (N - j) % N
+    np.testing.assert_allclose(r.signals["a_M"][ks] + c.K1 * S[ks], 0.5 * (taup[j] + taup[jm]), atol=1e-9)
+    np.testing.assert_allclose(r.signals["b_B"][ks] + c.K2 * S[ks], 0.5 * (taup[j] - taup[jm]), atol=1e-9)
+    # friction is odd about P/2 and dominates the odd part: about +-20 N while moving
+    assert 10.0 < np.median(0.5 * (taup[j] - taup[jm])[(j > 1000) & (j < 4000)]) < 30.0
+
+
+def test_paper_variant_is_the_pure_periodic_update():
+    """PADOB-paper: a_M(k) = a_M(k - N) - K1 S(k) exactly (eq (17)), b_B likewise (eq (18))."""
+    sc = scenarios.load("padob-case2")
+    r = sc.run("PADOB-paper", duration=9.0)
+    k = int(np.argmax(r.signals["phase"] > 0.5))
+    N = 10000
+    a, b, S = r.signals["a_M"], r.signals["b_B"], r.signals["S"]
+    c = sc.controller("PADOB-paper")
+    ks = np.arange(k + N, r.t.size)
+    np.testing.assert_allclose(a[ks], a[ks - N] - c.K1 * S[ks], atol=1e-9)
+    np.testing.assert_allclose(b[ks], b[ks - N] - c.K2 * S[ks], atol=1e-9)
+    assert (c.Mn, c.Bn) == (10.0, 60.0)
+
+
+def test_learning_filter_is_zero_phase_unit_dc():
+    q = learning_filter(150.0, 81, TS)
+    np.testing.assert_allclose(q, q[::-1])
+    assert q.sum() == pytest.approx(1.0)
+    assert learning_filter(None, 1, TS).tolist() == [1.0]
+
+
+def test_no_period_raises():
+    ref = PointToPoint(distance=0.1, v_max=0.5, a_max=5.0)
+    assert ref.period is None
+    with pytest.raises(ValueError, match=r"reference.period = None is invalid.*periodic reference"):
+        PADOB().compile(_ctx(ref))
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(period=0.0), ["period", "0.0", "> 0"]),
+    (dict(period=-2.0), ["period", "-2.0"]),
+    (dict(Mn=0.0), ["Mn", "0.0", "> 0"]),
+    (dict(Mn=-3.0), ["Mn", "-3.0"]),
+    (dict(q_order=1), ["q_order", "1", ">= 2"]),
+    (dict(K1=0.0), ["K1", "0.0"]),
+    (dict(K2=-1.0), ["K2", "-1.0"]),
+    (dict(lam=0.0), ["lam", "0.0"]),
+    (dict(learning_taps=80), ["learning_taps", "80", "odd"]),
+    (dict(forgetting=0.0), ["forgetting", "0.0"]),
+    (dict(forgetting=1.5), ["forgetting", "1.5"]),
+])
+def test_bad_parameters_raise(kw, words):
+    with pytest.raises(ValueError) as exc:
+        PADOB(**kw)
+    for w in words:
+        assert w in str(exc.value)
+
+
+def test_compile_time_checks():
+    with pytest.raises(ValueError, match=r"q_bandwidth = 3000.0 Hz is invalid.*Nyquist"):
+        PADOB(q_bandwidth=3000.0).compile(_ctx())
+    with pytest.raises(ValueError, match=r"period = 2.00003 s is invalid.*integer number"):
+        PADOB(period=2.00003).compile(_ctx())
+    with pytest.raises(ValueError, match=r"learning_cutoff = 2600.0 Hz is invalid"):
+        PADOB(learning_cutoff=2600.0).compile(_ctx())
+    cc = PADOB().compile(_ctx())
+    assert cc.signal_names == ("tau_hat", "a_M", "b_B", "S", "phase", "x_s")
+
+
+def test_presets():
+    p = registry.make("PADOB-paper", Mn=10.0, Bn=60.0)
+    assert p.learning_cutoff is None and p.forgetting == 1.0 and p.name == "PADOB-paper"
+    d = registry.make("PADOB")
+    assert d.learning_cutoff == 150.0 and d.name == "PADOB"
+
+
+def test_robust_memory_does_not_grow_where_the_paper_update_does():
+    """40 periods with a one-sample computation delay: the default PADOB settles, while the
+    paper's pure periodic integrator collects high-frequency content (input chatter grows).
+    (The full 100-period comparison is benchmarks/bench_padob_long.py.)"""
+    sc = scenarios.load("padob-case1", {"sim.delay": 1})
+    out = {}
+    for name in ("PADOB", "PADOB-paper"):
+        r = sc.run(name, duration=80.0)
+        pm = np.array(per_period_max(r.t, r.e, 2.0, r.duration))
+        out[name] = (pm, np.max(np.abs(r.u[-10000:])))
+    pm, u_last = out["PADOB"]
+    assert pm[-5:].max() <= 1.5 * pm.min()
+    assert u_last < 100.0
+    assert out["PADOB-paper"][1] > 2.0 * u_last
+    assert out["PADOB-paper"][0][-1] > out["PADOB-paper"][0].min() * 1.5
