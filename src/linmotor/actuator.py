@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 from . import validate as V
@@ -22,5 +23,7 @@ class Actuator:
     u_max: float = math.inf
 
     def __post_init__(self):
-        if not (isinstance(self.u_max, (int, float)) and self.u_max > 0 and not math.isnan(self.u_max)):
+        ok = isinstance(self.u_max, numbers.Real) and not isinstance(self.u_max, bool)  # numpy scalars too
+        if not (ok and self.u_max > 0 and not math.isnan(self.u_max)):
             raise ValueError(f"u_max = {self.u_max!r} is invalid: accepted is a number > 0 (inf for none)")
+        object.__setattr__(self, "u_max", float(self.u_max))

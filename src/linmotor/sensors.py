@@ -50,10 +50,13 @@ class Encoder:
     def __post_init__(self):
         V.nonnegative("resolution", self.resolution)
         V.nonnegative("noise_std", self.noise_std)
-        V.integer("seed", self.seed, minimum=0)
+        # store the checked ints: numpy's default_rng rejects a float seed such as 1.0
+        object.__setattr__(self, "seed", V.integer("seed", self.seed, minimum=0))
         if self.velocity_cutoff is not None:
             V.positive("velocity_cutoff", self.velocity_cutoff)
-        V.integer("velocity_filter_order", self.velocity_filter_order, minimum=1)
+        object.__setattr__(
+            self, "velocity_filter_order", V.integer("velocity_filter_order", self.velocity_filter_order, minimum=1)
+        )
 
     def noise(self, n: int) -> np.ndarray:
         """The noise sequence [m] for ``n`` samples (a length-1 zero array when noiseless)."""

@@ -200,6 +200,8 @@ class Friction(ForceTerm):
         does not creep). Keep ``dv`` below the slowest motion of interest.
     ``model='smooth'``
         ``sgn(v)`` replaced by ``tanh(v / v_eps)``: continuous, steep for small ``v_eps``.
+        The viscous part ``b*|v|*sgn(v) = b*v`` is smooth already and is kept as ``b*v``
+        (so the force is infinitely differentiable and RK4 keeps its fourth order).
 
     Parameters
     ----------
@@ -242,8 +244,9 @@ class Friction(ForceTerm):
     def force(self, x, v):
         """Slip friction force [N] at velocities ``v`` (vectorized; sticking not modelled here)."""
         v = np.asarray(v, dtype=float)
-        s = np.tanh(v / self.v_eps) if self.model == "smooth" else np.sign(v)
-        return _stribeck(v, self.fc, self.fs, self.vs, self.b) * s
+        if self.model == "smooth":  # b |v| sgn(v) = b v needs no smoothing
+            return _stribeck(v, self.fc, self.fs, self.vs, 0.0) * np.tanh(v / self.v_eps) + self.b * v
+        return _stribeck(v, self.fc, self.fs, self.vs, self.b) * np.sign(v)
 
     def encode(self):
         if self.model == "smooth":

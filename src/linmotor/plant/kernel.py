@@ -120,7 +120,13 @@ def net_force(x, v, f, s, ti, pf, anc):
         elif code == TABLE:
             f -= _table(x, pf, o)
         elif code == SMOOTH_FRICTION:
-            f -= _stribeck(v, pf, o) * np.tanh(v / pf[o + 4])
+            # b |v| sgn(v) = b v is smooth already: only the Coulomb-Stribeck part is smoothed
+            # (b |v| tanh(v / v_eps) would put a kink in dF/dv at v = 0 and cost RK4 its order)
+            fr = pf[o]
+            if pf[o + 1] != 0.0:
+                r = v / pf[o + 2]
+                fr += pf[o + 1] * np.exp(-r * r)
+            f -= fr * np.tanh(v / pf[o + 4]) + pf[o + 3] * v
         elif code == LUGRE:
             z = s[ti[j, 2]]
             f -= pf[o] * z + pf[o + 1] * bristle_rate(v, z, pf, o) + pf[o + 2] * v

@@ -62,9 +62,11 @@ class SimOptions:
 
     def __post_init__(self):
         V.positive("Ts", self.Ts)
-        V.integer("substeps", self.substeps, minimum=1)
+        # store the checked int: a float such as 2.0 passes the check but cannot index the loop
+        object.__setattr__(self, "substeps", V.integer("substeps", self.substeps, minimum=1))
         if self.delay not in (0, 1):
             raise ValueError(f"delay = {self.delay!r} is invalid: accepted is 0 or 1 (samples)")
+        object.__setattr__(self, "delay", int(self.delay))
         V.positive("travel", self.travel)
         V.choice("backend", self.backend, ("compiled", "python", "solve_ivp"))
         V.positive("rtol", self.rtol)

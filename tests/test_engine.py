@@ -1,0 +1,353 @@
+"""Tests of linmotor.sim: backends, timing (delay, ZOH, sampling), saturation, seeds,
+divergence, Result and input validation."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from numba import njit  # noqa: E402
+from scipy.signal import cont2discrete  # noqa: E402
+
+from linmotor.actuator import Actuator  # noqa: E402
+from linmotor.control import PIDFF  # noqa: E402
+from linmotor.control.base import CompiledController, Controller  # noqa: E402
+from linmotor.plant import CoggingHarmonics, ExternalForce, Friction, LuGre, Motor, Plant  # noqa: E402
+from linmotor.reference import PointToPoint, Sinusoid  # noqa: E402
+from linmotor.sensors import Encoder  # noqa: E402
+from linmotor.sim import Result, SimOptions, SimulationDiverged, simulate  # noqa: E402
+from linmotor.stage import Stage  # noqa: E402
+
+KF = 69.0
+ZERO_REF = Sinusoid(0.0, 1.0)
+DCARC_REF = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
+
+
+@njit(cache=True)
+def engine_sequence_step(k, t, y, v, ref, u_prev, p, s, sig):
+    """u_k = p[2 + k] + p[0] y_k + p[1] v_k; records u_prev and t."""
+    sig[0] = u_prev
+    sig[1] = t
+    return p[2 + k] + p[0] * y + p[1] * v
+
+
+class Sequence(Controller):
+    """Applies a precomputed input sequence u[k], optionally plus state feedback kx y + kv v."""
+
+    name = "sequence"
+
+    def __init__(self, u, kx: float = 0.0, kv: float = 0.0):
+        self.u = np.asarray(u, dtype=float)
+        self.kx, self.kv = kx, kv
+
+    def compile(self, ctx):
+        p = np.zeros(2 + ctx.n_samples)
+        n = min(ctx.n_samples, self.u.size)
+        p[0], p[1] = self.kx, self.kv
+        p[2 : 2 + n] = self.u[:n]
+        return CompiledController(engine_sequence_step, p, np.zeros(2), ("u_prev", "t"))
+
+
+def dcarc_motor() -> Motor:
+    return Motor.from_normalized(0.1, 0.2, kf=KF)
+
+
+def dcarc_cogging() -> CoggingHarmonics:
+    amps = tuple(np.array([0.02, 0.04, 0.03, 0.006, 0.004]) * KF)
+    return CoggingHarmonics(0.05, amps, (0.3, 1.0, 2.0, 0.7, 1.9))
+
+
+def dcarc_pid() -> PIDFF:
+    return PIDFF(kp=16000, kd=50, ki=300000, mass_ff=0.1, viscous_ff=0.2, coulomb_ff=0.1)
+
+
+def zoh_propagate(motor: Motor, x0, u, Ts):
+    m, b, kf = motor.total_mass, motor.viscous, motor.kf
+    a = np.array([[0.0, 1.0], [0.0, -b / m]])
+    bb = np.array([[0.0], [kf / m]])
+    ad, bd, *_ = cont2discrete((a, bb, np.eye(2), np.zeros((2, 1))), Ts, method="zoh")
+    x = np.zeros((u.size, 2))
+    x[0] = x0
+    for k in range(u.size - 1):
+        x[k + 1] = ad @ x[k] + bd[:, 0] * u[k]
+    return x
+
+
+def assert_results_identical(a: Result, b: Result):
+    for name in ("t", "ref", "state", "y", "v_meas", "u_cmd", "u"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.signals.keys() == b.signals.keys()
+    for k in a.signals:
+        np.testing.assert_array_equal(a.signals[k], b.signals[k], err_msg=k)
+
+
+# --------------------------------------------------------------------------- backends
+def test_rk4_agrees_with_solve_ivp_on_cogging_and_lugre():
+    """Closed loop (PID), cogging + stiff LuGre, ideal encoder, 0.2 s, 10 substeps.
+
+    Tolerance 1e-9 m in position (1/500 of a 0.5 um encoder count). Justification: the
+    reference restarts DOP853 at each of the 1000 samples with rtol = 1e-11 on |x| <= 0.07 m,
+    i.e. a local error budget of ~7e-13 m per sample, which can accumulate to ~7e-10 m in
+    the worst case; RK4's own error at h = 20 us is far smaller. Measured: ~4e-16 m in x,
+    ~3e-12 m/s in v (the reference's own tolerance), ~2e-14 m in the bristle state.
+    """
+    lugre = LuGre(sigma0=1e6, sigma1=1000.0, sigma2=0.5, fc=0.1 * KF, fs=0.05 * KF, vs=0.01)
+    stage = Stage(Plant(dcarc_motor(), (dcarc_cogging(), lugre)), Encoder(0.0), Actuator(10.0))
+    rk = simulate(stage, dcarc_pid(), DCARC_REF, 0.2, substeps=10)
+    ref = simulate(stage, dcarc_pid(), DCARC_REF, 0.2, backend="solve_ivp")
+    assert ref.meta["backend"] == "solve_ivp"
+    dx, dv, dz = np.max(np.abs(rk.state - ref.state), axis=0)
+    assert dx < 1e-9, f"position differs by {dx} m"
+    assert dv < 1e-8, f"velocity differs by {dv} m/s"
+    assert dz < 1e-6 * np.max(np.abs(ref.state[:, 2])), f"bristle state differs by {dz} m"
+    assert np.max(np.abs(ref.state[:, 2])) > 1e-6  # the bristle did deflect
+
+
+def _rich_stage(seed=7, noise=2e-7):
+    forces = (dcarc_cogging(), Friction(fc=0.1 * KF, fs=0.02 * KF), LuGre(1e5, 300.0, 0.1, 1.0))
+    enc = Encoder(0.5e-6, noise_std=noise, seed=seed, velocity_cutoff=800.0, velocity_filter_order=2)
+    return Stage(Plant(dcarc_motor(), forces), enc, Actuator(0.55))
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_python_backend_bit_identical_to_compiled(delay):
+    stage = _rich_stage()
+    a = simulate(stage, dcarc_pid(), DCARC_REF, 0.1, delay=delay)
+    b = simulate(stage, dcarc_pid(), DCARC_REF, 0.1, delay=delay, backend="python")
+    assert a.meta["backend"] == "compiled" and b.meta["backend"] == "python"
+    assert np.any(a.u_cmd != a.u)  # saturation is exercised
+    assert_results_identical(a, b)
+
+
+def test_same_seed_bit_identical_different_seed_differs():
+    a = simulate(_rich_stage(seed=11), dcarc_pid(), DCARC_REF, 0.05)
+    b = simulate(_rich_stage(seed=11), dcarc_pid(), DCARC_REF, 0.05)
+    c = simulate(_rich_stage(seed=12), dcarc_pid(), DCARC_REF, 0.05)
+    assert_results_identical(a, b)
+    assert not np.array_equal(a.y, c.y)
+    assert not np.array_equal(a.state, c.state)
+
+
+# --------------------------------------------------------------------------- timing
+def test_reference_sampled_at_sample_instants():
+    res = simulate(Stage(Plant(Motor(1.0)), Encoder(0.0)), Sequence(np.zeros(50)), DCARC_REF, 0.01, Ts=2e-4)
+    np.testing.assert_array_equal(res.t, np.arange(50) * 2e-4)
+    np.testing.assert_array_equal(res.ref, DCARC_REF.evaluate(res.t))
+    np.testing.assert_array_equal(res.signals["t"], res.t)  # the step gets t_k = k Ts
+
+
+def test_zero_delay_holds_u_k_over_interval_k():
+    u = np.random.default_rng(5).uniform(-1, 1, 300)
+    motor = Motor(1.0, kf=2.0, viscous=3.0)
+    res = simulate(Stage(Plant(motor), Encoder(0.0)), Sequence(u), ZERO_REF, 300 * 1e-3, Ts=1e-3)
+    np.testing.assert_array_equal(res.u, u)
+    np.testing.assert_array_equal(res.signals["u_prev"][1:], u[:-1])
+    assert res.signals["u_prev"][0] == 0.0
+    exact = zoh_propagate(motor, [0.0, 0.0], u, 1e-3)
+    assert np.max(np.abs(res.state - exact)) < 1e-9 * np.max(np.abs(exact))
+
+
+def test_one_sample_delay():
+    """delay = 1: the input applied over interval k is the saturated u_cmd of sample k-1."""
+    u = np.random.default_rng(6).uniform(-2, 2, 300)
+    motor = Motor(1.0, kf=2.0, viscous=3.0)
+    stage = Stage(Plant(motor), Encoder(0.0), Actuator(1.5))
+    res = simulate(stage, Sequence(u), ZERO_REF, 300 * 1e-3, Ts=1e-3, delay=1)
+    assert res.u[0] == 0.0
+    np.testing.assert_array_equal(res.u[1:], np.clip(res.u_cmd[:-1], -1.5, 1.5))
+    np.testing.assert_array_equal(res.u_cmd, u)
+    np.testing.assert_array_equal(res.signals["u_prev"][1:], res.u[:-1])  # u_prev = applied
+    shifted = np.concatenate(([0.0], np.clip(u[:-1], -1.5, 1.5)))
+    exact = zoh_propagate(motor, [0.0, 0.0], shifted, 1e-3)
+    assert np.max(np.abs(res.state - exact)) < 1e-9 * np.max(np.abs(exact))
+
+
+def test_saturation_clips_applied_records_commanded():
+    u = np.random.default_rng(8).uniform(-3, 3, 1000)
+    stage = Stage(Plant(Motor(1.0, viscous=1.0)), Encoder(0.0), Actuator(1.0))
+    res = simulate(stage, Sequence(u), ZERO_REF, 1000 * 2e-4)
+    np.testing.assert_array_equal(res.u_cmd, u)
+    np.testing.assert_array_equal(res.u, np.clip(u, -1.0, 1.0))
+    frac = res.metrics()["saturated_fraction"]
+    assert frac == pytest.approx(np.mean(np.abs(u) > 1.0), abs=0)
+    assert 0.6 < frac < 0.74  # 2/3 expected
+    assert res.metrics()["u_max"] == pytest.approx(np.max(np.abs(u)))
+
+
+def test_external_force_sampled_on_half_substep_grid():
+    """x'' = f(t)/m with quadratic f: RK4 with f at substep start/middle/end is exact."""
+    a, b, c, m = 0.4, -3.0, 50.0, 2.0
+    ext = ExternalForce(bias=a, func=lambda t: b * t + c * t**2)
+    plant = Plant(Motor(m), external=ext, x0=0.001, v0=0.02)
+    res = simulate(Stage(plant, Encoder(0.0)), Sequence(np.zeros(500)), ZERO_REF, 0.1, Ts=2e-4, substeps=3)
+    t = res.t
+    x = 0.001 + 0.02 * t + (a * t**2 / 2 + b * t**3 / 6 + c * t**4 / 12) / m
+    v = 0.02 + (a * t + b * t**2 / 2 + c * t**3 / 3) / m
+    np.testing.assert_allclose(res.x, x, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(res.v, v, rtol=1e-12, atol=1e-15)
+
+
+def test_solve_ivp_rejects_time_varying_external_force():
+    plant = Plant(Motor(1.0), external=ExternalForce(func=np.sin))
+    with pytest.raises(ValueError, match="solve_ivp"):
+        simulate(Stage(plant, Encoder(0.0)), Sequence(np.zeros(5)), ZERO_REF, 1e-3, backend="solve_ivp")
+
+
+def test_float_substeps_accepted():
+    stage = Stage(Plant(Motor(1.0, viscous=2.0)), Encoder(0.0))
+    u = np.linspace(-1, 1, 20)
+    a = simulate(stage, Sequence(u), ZERO_REF, 20 * 2e-4, substeps=2)
+    b = simulate(stage, Sequence(u), ZERO_REF, 20 * 2e-4, substeps=2.0)
+    assert_results_identical(a, b)
+
+
+# --------------------------------------------------------------------------- divergence
+class TestDivergence:
+    stage = Stage(Plant(Motor(1.0), x0=1e-3), Encoder(0.0))
+
+    def test_unstable_controller_nonfinite(self):
+        """Positive feedback u = 1e8 x grows without bound until the state overflows."""
+        with pytest.raises(SimulationDiverged) as info:
+            simulate(self.stage, Sequence(np.zeros(1), kx=1e8), ZERO_REF, 1.0, travel=1e308)
+        exc = info.value
+        assert exc.signal in ("state", "u")
+        assert f"t = {exc.time:.6g} s" in str(exc) and f"signal {exc.signal}" in str(exc)
+        res = exc.result
+        assert isinstance(res, Result)
+        assert res.t[-1] == exc.time and len(res.t) == round(exc.time / 2e-4) + 1
+        assert np.all(np.isfinite(res.state)) and np.all(np.isfinite(res.y))
+        assert np.all(np.isfinite(res.u_cmd[:-1]))
+        assert res.status.startswith("diverged at t =")
+        assert abs(res.x[-1]) > 1e290  # it really ran away
+
+    def test_nonfinite_input_at_known_sample(self):
+        u = np.zeros(100)
+        u[37] = np.nan
+        with pytest.raises(SimulationDiverged, match=r"t = 0\.0074 s \(sample 37, signal u\)") as info:
+            simulate(self.stage, Sequence(u), ZERO_REF, 0.02)
+        res = info.value.result
+        assert info.value.signal == "u" and len(res.t) == 38
+        assert np.all(np.isfinite(res.state)) and np.all(np.isfinite(res.u_cmd[:-1]))
+
+    def test_travel_limit(self):
+        with pytest.raises(SimulationDiverged, match=r"signal x\).*travel range") as info:
+            simulate(self.stage, Sequence(np.zeros(1), kx=1e4), ZERO_REF, 1.0, travel=0.05)
+        exc = info.value
+        assert exc.signal == "x"
+        res = exc.result
+        assert np.all(np.isfinite(res.state)) and np.all(np.abs(res.x - 1e-3) <= 0.05)
+        assert f"t = {exc.time:.6g} s" in str(exc)
+
+    def test_stable_run_does_not_raise(self):
+        res = simulate(self.stage, Sequence(np.zeros(1), kx=-1e4, kv=-100.0), ZERO_REF, 0.05)
+        assert res.status == "ok" and len(res.t) == 250
+
+
+# --------------------------------------------------------------------------- Result
+@pytest.fixture(scope="module")
+def lugre_result():
+    forces = (dcarc_cogging(), LuGre(1e5, 300.0, 0.1, 5.0))
+    stage = Stage(Plant(dcarc_motor(), forces), Encoder(0.5e-6), Actuator(10.0))
+    return simulate(stage, dcarc_pid(), DCARC_REF, 0.05)
+
+
+def test_to_pandas_columns(lugre_result):
+    df = lugre_result.to_pandas()
+    expected = ["y_d", "yd_d", "ydd_d", "yddd_d", "x", "v", "y", "v_meas", "e", "u_cmd", "u", "z1",
+                "ctrl.u_ff", "ctrl.integral"]
+    assert list(df.columns) == expected
+    assert df.index.name == "t" and len(df) == 250
+    np.testing.assert_array_equal(df["e"].to_numpy(), lugre_result.x - lugre_result.ref[:, 0])
+    np.testing.assert_array_equal(df["z1"].to_numpy(), lugre_result.state[:, 2])
+
+
+def test_save_load_round_trip(lugre_result, tmp_path):
+    path = lugre_result.save(tmp_path / "run")
+    assert path.suffix == ".npz" and path.exists()
+    back = Result.load(path)
+    assert_results_identical(lugre_result, back)
+    assert back.meta == lugre_result.meta
+    assert back.windows == lugre_result.windows
+    assert back.final_window == lugre_result.final_window
+    assert back.period == lugre_result.period and back.status == lugre_result.status
+
+
+def test_plot_returns_axes(lugre_result):
+    import matplotlib.pyplot as plt
+
+    ax = lugre_result.plot(signals=("u_ff",))
+    assert len(ax) == 3 and all(isinstance(a, matplotlib.axes.Axes) for a in ax)
+    assert ax[0].get_ylabel() == "e [um]"
+    plt.close("all")
+
+
+def test_meta(lugre_result):
+    m = lugre_result.meta
+    assert m["Ts"] == 2e-4 and m["substeps"] == 10 and m["delay"] == 0 and m["u_max"] == 10.0
+    assert m["resolution"] == 0.5e-6 and m["backend"] == "compiled" and m["controller"] == "PID"
+    assert m["duration"] == pytest.approx(0.05)
+
+
+# --------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        (dict(Ts=0.0), "Ts"),
+        (dict(Ts=-2e-4), "Ts"),
+        (dict(Ts=float("nan")), "Ts"),
+        (dict(Ts=math.inf), "Ts"),
+        (dict(substeps=0), "substeps"),
+        (dict(substeps=1.5), "substeps"),
+        (dict(delay=2), "delay"),
+        (dict(travel=0.0), "travel"),
+        (dict(backend="rk45"), "backend"),
+        (dict(rtol=-1.0), "rtol"),
+    ],
+)
+def test_bad_sim_options(kw, name):
+    with pytest.raises(ValueError, match=rf"^{name} = "):
+        SimOptions(**kw)
+    with pytest.raises(ValueError, match=rf"^{name} = "):
+        simulate(Stage(Plant(Motor(1.0))), Sequence(np.zeros(5)), ZERO_REF, 1e-3, **kw)
+
+
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda: PointToPoint(0.1, v_max=0.0, a_max=1.0), "v_max"),
+        (lambda: PointToPoint(0.1, v_max=-1.0, a_max=1.0), "v_max"),
+        (lambda: PointToPoint(0.1, v_max=1.0, a_max=float("nan")), "a_max"),
+        (lambda: Sinusoid(0.1, 0.0), "omega"),
+        (lambda: Sinusoid(float("inf"), 1.0), "amplitude"),
+        (lambda: Actuator(0.0), "u_max"),
+        (lambda: Actuator(-1.0), "u_max"),
+        (lambda: Actuator(float("nan")), "u_max"),
+        (lambda: Stage(Motor(1.0)), "plant"),
+        (lambda: Stage(Plant(Motor(1.0)), encoder=1e-6), "encoder"),
+    ],
+)
+def test_bad_component_parameters(make, name):
+    with pytest.raises(ValueError, match=rf"^{name} = "):
+        make()
+
+
+def test_bad_simulate_arguments():
+    stage = Stage(Plant(Motor(1.0)), Encoder(0.0))
+    ctrl = Sequence(np.zeros(5))
+    with pytest.raises(ValueError, match=r"^duration = "):
+        simulate(stage, ctrl, ZERO_REF, 0.0)
+    with pytest.raises(ValueError, match=r"^duration = .*at least one sample"):
+        simulate(stage, ctrl, ZERO_REF, 1e-5)
+    with pytest.raises(ValueError, match=r"^stage = "):
+        simulate(Plant(Motor(1.0)), ctrl, ZERO_REF, 1e-3)
+    with pytest.raises(ValueError, match=r"^controller = "):
+        simulate(stage, object(), ZERO_REF, 1e-3)
+    with pytest.raises(ValueError, match=r"^reference = "):
+        simulate(stage, ctrl, lambda t: t, 1e-3)
+    with pytest.raises(ValueError, match="options"):
+        simulate(stage, ctrl, ZERO_REF, 1e-3, SimOptions(), Ts=1e-3)
