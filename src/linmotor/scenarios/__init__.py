@@ -70,14 +70,21 @@ def builtin_names() -> list[str]:
 
 
 def _read(spec: str) -> tuple[dict, str]:
-    """TOML data and a source label for a file path or a built-in name."""
+    """TOML data and a source label for a file path, ``-`` (standard input) or a built-in name."""
     p = Path(spec)
-    if p.suffix == ".toml" or p.exists() or "/" in spec:
+    if spec == "-":
+        import sys
+
+        text, source = sys.stdin.read(), "<stdin>"
+    elif p.suffix == ".toml" or p.exists() or "/" in spec or "\\" in spec:
         if not p.exists():
             raise ScenarioError(f"{spec}: no such file")
         if p.is_dir():
             raise ScenarioError(f"{spec}: is a directory, accepted is a TOML scenario file")
-        text, source = p.read_text(encoding="utf-8", errors="replace"), str(p)
+        try:
+            text, source = p.read_text(encoding="utf-8-sig", errors="replace"), str(p)
+        except OSError as exc:
+            raise ScenarioError(f"{spec}: cannot be read: {exc.strerror or exc}") from None
     else:
         f = _builtin_dir() / f"{spec}.toml"
         if not f.is_file():
@@ -111,14 +118,28 @@ def _set(data: dict, resolved: dict, path: str, value, source: str):
             try:
                 idx = int(rest[:-1])
             except ValueError:
-                raise ScenarioError(f"--set {path}: {where} is not a key path (index must be an integer)") from None
+                idx = rest[:-1].strip("'\"")  # a list entry by name: controllers[PID]
+            if k == "":
+                raise ScenarioError(f"--set {path}: {where} is not a key path (a key is missing before '[')")
+        if idx is None and i == len(keys) - 1 and i > 0 and keys[i - 1] == "params" and isinstance(node, dict):
+            node[k] = value  # a controller parameter: any name (the controller checks it)
+            return
         if not isinstance(rnode, dict) or k not in rnode:
             known = ", ".join(sorted(rnode)) if isinstance(rnode, dict) else "none"
             raise ScenarioError(f"--set {path}: {where} does not exist in {source} (keys there: {known})")
         last = i == len(keys) - 1
+        if isinstance(idx, str):
+            names = [e.get("name") for e in rnode[k]] if isinstance(rnode[k], list) else []
+            names = [n for n in names if isinstance(n, str)]
+            if idx not in names:
+                raise ScenarioError(
+                    f"--set {path}: {where} does not exist in {source} (accepted is an integer index"
+                    + (" or one of the names " + ", ".join(names) if names else "") + ")")
+            idx = names.index(idx)
         if idx is not None:
             if not isinstance(rnode[k], list) or not -len(rnode[k]) <= idx < len(rnode[k]):
-                raise ScenarioError(f"--set {path}: {where} does not exist in {source}")
+                n = len(rnode[k]) if isinstance(rnode[k], list) else 0
+                raise ScenarioError(f"--set {path}: {where} does not exist in {source} ({k} has {n} entries)")
             if k not in node:
                 node[k] = copy.deepcopy(rnode[k])
             if last:
@@ -134,18 +155,35 @@ def _set(data: dict, resolved: dict, path: str, value, source: str):
         node, rnode = node[k], rnode[k]
 
 
+def _loc(loc) -> str:
+    """A pydantic error location as a key path: plant.forces[0].fc."""
+    out = ""
+    for x in loc:
+        if isinstance(x, str) and x in _UNION_TAGS:
+            continue
+        out += f"[{x}]" if isinstance(x, int) else (f".{x}" if out else str(x))
+    return out or "(top level)"
+
+
 def _validate(data: dict, source: str) -> S.ScenarioCfg:
     try:
         return S.ScenarioCfg.model_validate(data)
     except ValidationError as exc:
         err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"] if not (isinstance(x, str) and x in _UNION_TAGS))
+        loc = _loc(err["loc"])
         msg = err["msg"]
         if err["type"] == "extra_forbidden":
             msg = "unknown key (check the spelling; see `linmotor show` for the accepted keys)"
         got = err.get("input")
-        more = f" ({len(exc.errors()) - 1} more error(s))" if len(exc.errors()) > 1 else ""
-        raise ScenarioError(f"{source}: {loc}: {msg}; got {got!r}{more}") from None
+        what = "" if err["type"] == "missing" else f"; got {got!r}"
+        if err["type"] == "missing":
+            msg = "required key is missing"
+        rest = exc.errors()[1:]
+        more = ""
+        if rest:
+            shown = ", ".join(_loc(e["loc"]) for e in rest[:3])
+            more = f" (and {len(rest)} more: {shown}{', ...' if len(rest) > 3 else ''})"
+        raise ScenarioError(f"{source}: {loc}: {msg}{what}{more}") from None
 
 
 _UNION_TAGS = {"cogging_harmonics", "cogging_table", "friction", "lugre", "sinusoid", "cosine", "point_to_point"}
@@ -191,6 +229,14 @@ def load(spec: str, overrides: dict | None = None) -> Scenario:
 
 
 def to_toml(cfg: S.ScenarioCfg) -> str:
-    """The resolved configuration (defaults filled in) as TOML text."""
+    """The resolved configuration (defaults filled in) as TOML text (``load`` reads it back)."""
     d = cfg.model_dump(mode="python", exclude_none=True)
-    return tomli_w.dumps(d)
+    for c in d.get("controllers", []):
+        if not c.get("params"):
+            c.pop("params", None)
+    if not d.get("windows"):
+        d.pop("windows", None)
+    head = (f"# Scenario {cfg.name!r}, resolved (every default filled in).\n"
+            "# Edit it and check it with `linmotor validate FILE`; run it with `linmotor run FILE`.\n"
+            "# The layout of every key: docs/scenarios.md\n")
+    return head + tomli_w.dumps(d)

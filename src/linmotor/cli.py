@@ -1,0 +1,430 @@
+"""The ``linmotor`` command: list, show, validate and run scenarios; reproduce the papers.
+
+Exit codes: 0 on success, 1 when a run fails (e.g. diverges), 2 for bad input (a missing or
+invalid file, an unknown name, a bad option). Errors are one line on stderr, without a
+traceback. Progress bars go to stderr (only when it is a terminal; ``--quiet`` silences
+them), so that ``--json -`` leaves clean JSON on stdout. See docs/cli.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+PAPERS = {"dcarc": "linmotor.papers.dcarc", "padob": "linmotor.papers.padob"}
+"""Paper name -> module with ``reproduce(out_dir, duration=None, progress=None) -> PaperReport``."""
+
+# the summary table's columns (all fields are in the JSON records)
+TABLE_COLUMNS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
+                 "u_rms", "u_max", "saturated_fraction", "duration_s")
+
+
+class UsageError(ValueError):
+    """Bad input on the command line (exit code 2)."""
+
+
+class RunFailed(RuntimeError):
+    """A run failed, e.g. diverged (exit code 1)."""
+
+
+# ---- small helpers ---------------------------------------------------------------------
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error message (and exit code 2)."""
+
+    def error(self, message):
+        raise UsageError(f"{message} (see `{self.prog} --help`)")
+
+
+def _err(msg: str) -> None:
+    print(f"linmotor: error: {' '.join(str(msg).split())}", file=sys.stderr)
+
+
+def _info(msg: str, quiet: bool) -> None:
+    if not quiet:
+        print(msg, file=sys.stderr)
+
+
+def _show_progress(quiet: bool) -> bool:
+    return not quiet and sys.stderr.isatty()
+
+
+def _atomic(path, mode: str = "w"):
+    from .report.summary import atomic_write
+
+    return atomic_write(path, mode)
+
+
+def _clean(v):
+    """JSON-safe values: non-finite floats become null, numpy scalars plain numbers."""
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+        try:
+            v = v.item()
+        except (TypeError, ValueError):
+            pass
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def write_json(records: list, dest: str | Path) -> None:
+    """A list of records as JSON into ``dest`` (``-``: stdout), written atomically."""
+    text = json.dumps(_clean(records), indent=2) + "\n"
+    if str(dest) == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    with _atomic(Path(dest)) as f:
+        f.write(text)
+
+
+def write_csv(records: list, dest: Path) -> None:
+    """Records as CSV (lists as JSON text), written atomically."""
+    import csv
+
+    cols: list = []
+    for r in records:
+        cols += [k for k in r if k not in cols]
+    with _atomic(dest) as f:
+        w = csv.DictWriter(f, fieldnames=cols, lineterminator="\n")
+        w.writeheader()
+        for r in records:
+            w.writerow({k: json.dumps(_clean(v)) if isinstance(v, (list, tuple, dict)) else _clean(v)
+                        for k, v in r.items()})
+
+
+def table_text(records: list) -> str:
+    """The summary table as fixed-width text."""
+    import pandas as pd
+
+    if not records:
+        return "(no runs)"
+    cols = list(TABLE_COLUMNS)
+    for r in records:  # windowed maxima (e.g. constant_speed_e_max_um) after the standard columns
+        cols += [k for k in r if k.endswith("_e_max_um") and k not in cols]
+    df = pd.DataFrame([{k: r.get(k) for k in cols} for r in records])
+    if any(r.get("status", "ok") != "ok" for r in records):
+        df["status"] = [r.get("status", "ok") for r in records]
+    with pd.option_context("display.width", 200, "display.max_columns", 50, "display.max_colwidth", 60):
+        return df.to_string(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-")
+
+
+def _check_out_dir(out: str | None) -> Path | None:
+    if out is None:
+        return None
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a directory")
+    return p
+
+
+def _check_json_dest(dest: str | None) -> None:
+    if dest is None or dest == "-":
+        return
+    p = Path(dest)
+    if p.is_dir():
+        raise UsageError(f"--json {dest}: is a directory, accepted is a file path or - (stdout)")
+    if p.parent != Path("") and p.parent.exists() and not p.parent.is_dir():
+        raise UsageError(f"--json {dest}: {p.parent} is not a directory")
+
+
+def _duration(text: str) -> float:
+    try:
+        d = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number of seconds > 0") from None
+    if not (math.isfinite(d) and d > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number of seconds > 0")
+    return d
+
+
+def _overrides(sets: list | None) -> dict:
+    out = {}
+    for s in sets or []:
+        key, eq, value = s.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise UsageError(f"--set {s!r} is invalid: accepted is key.path=value (e.g. sim.Ts=1e-4)")
+        out[key] = value.strip()
+    return out
+
+
+# ---- commands ----------------------------------------------------------------------------
+
+def cmd_list(args) -> int:
+    from . import scenarios
+    from .control import registry
+
+    names = scenarios.builtin_names()
+    w = max([len(n) for n in names] + [len(n) for n in registry.presets()] + [8])
+    print("Scenarios (linmotor show NAME / linmotor run NAME):")
+    for n in names:
+        try:
+            cfg, _ = scenarios.load_config(n)
+            desc = cfg.description
+        except ValueError as exc:  # a broken built-in must not hide the others
+            desc = f"(invalid: {exc})"
+        print(f"  {n:<{w}}  {' '.join(desc.split())}")
+    print("Controllers (--controller NAME, or preset = NAME in a scenario file):")
+    for n, p in sorted(registry.presets().items()):
+        print(f"  {n:<{w}}  {' '.join(p.description.split())}")
+    return 0
+
+
+def cmd_show(args) -> int:
+    from . import scenarios
+
+    cfg, _ = scenarios.load_config(args.scenario, _overrides(args.set))
+    sys.stdout.write(scenarios.to_toml(cfg))
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from . import scenarios
+
+    s = scenarios.load(args.file, _overrides(args.set))
+    label = "<stdin>" if args.file == "-" else args.file
+    print(f"{label}: OK: scenario {s.name!r}, {len(s.controllers)} controller(s) "
+          f"({', '.join(c.name for c in s.controllers)}), duration {s.duration:g} s, "
+          f"Ts {s.options.Ts:g} s, {s.options.substeps} substeps")
+    return 0
+
+
+def _run_scenario(s, controllers, duration, quiet, label):
+    """Run controllers of a scenario; (results, records, failure message or None)."""
+    from tqdm import tqdm
+
+    from .report.records import record
+    from .sim.engine import SimulationDiverged
+
+    results, records, failed = [], [], None
+    bar = tqdm(controllers, desc=label, unit="run", file=sys.stderr, disable=not _show_progress(quiet),
+               leave=False)
+    for c in bar:
+        bar.set_postfix_str(c)
+        try:
+            res = s.run(c, duration)
+            status = "ok"
+        except SimulationDiverged as exc:
+            res, status = exc.result, str(exc)
+            failed = failed or str(exc)
+        results.append(res)
+        rec = record(res, s.name)
+        rec["status"] = status
+        records.append(rec)
+    bar.close()
+    return results, records, failed
+
+
+def cmd_run(args) -> int:
+    from . import scenarios
+    from .report import html, summary
+
+    s = scenarios.load(args.scenario, _overrides(args.set))
+    names = args.controller or [c.name for c in s.controllers]
+    for n in names:
+        s.controller(n)  # raises ScenarioError naming the accepted controllers
+    if len(set(names)) != len(names):
+        raise UsageError("--controller: a controller is named twice")
+    out = _check_out_dir(args.out)
+    _check_json_dest(args.json)
+    duration = args.duration or s.duration
+    if duration < s.options.Ts:
+        raise UsageError(f"--duration {duration:g} is invalid: accepted is at least one sample period "
+                         f"({s.options.Ts:g} s)")
+
+    results, records, failed = _run_scenario(s, names, duration, args.quiet, s.name)
+
+    table = table_text(records)
+    print(table, file=sys.stderr if args.json == "-" else sys.stdout)
+    if args.json:
+        write_json(records, args.json)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        rep = summary.scenario_report(s, results, out, records)
+        for r in results:
+            r.save(out / f"{_stem(s.name)}-{_stem(r.controller)}.npz")
+        write_json(records, out / "metrics.json")
+        write_csv(records, out / "metrics.csv")
+        html.write_report([rep], out / "report.html", records=records)
+        _info(f"wrote {out}/: {_stem(s.name)}-error.png/.svg, one .npz per controller, "
+              "metrics.json, metrics.csv, report.html", args.quiet)
+    if failed:
+        _err(failed)
+        return 1
+    return 0
+
+
+def _stem(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
+
+
+def _paper_module(name: str):
+    mod = PAPERS[name]
+    try:
+        found = mod in sys.modules or importlib.util.find_spec(mod) is not None
+    except (ModuleNotFoundError, ValueError):
+        found = False
+    if not found:
+        raise UsageError(f"paper {name!r}: its reproduction module {mod} is not installed in this "
+                         f"linmotor (src/linmotor/papers/{name}.py is missing); nothing was run")
+    m = importlib.import_module(mod)
+    if not callable(getattr(m, "reproduce", None)):
+        raise UsageError(f"paper {name!r}: module {mod} has no reproduce(out_dir, duration, progress)")
+    return m
+
+
+def cmd_reproduce(args) -> int:
+    from tqdm import tqdm
+
+    from .report import html
+    from .sim.engine import SimulationDiverged
+
+    names = list(PAPERS) if args.paper == "all" else [args.paper]
+    mods = {n: _paper_module(n) for n in names}  # every module checked before anything runs
+    out = _check_out_dir(args.out) or Path("results")
+    _check_json_dest(args.json)
+    reports, records = [], []
+    for n, m in mods.items():
+        bar = tqdm(desc=f"reproduce {n}", unit="run", file=sys.stderr, disable=not _show_progress(args.quiet),
+                   bar_format="{desc}: {n_fmt} runs done [{elapsed}]{postfix}")
+        started = [0]
+
+        def progress(msg, bar=bar, started=started):
+            if started[0]:
+                bar.update(1)  # the previous run has finished
+            started[0] += 1
+            bar.set_postfix_str(str(msg))
+
+        try:
+            rep = m.reproduce(out / n, duration=args.duration, progress=progress)
+        except SimulationDiverged as exc:
+            bar.close()
+            _err(f"reproduce {n}: {exc}")
+            return 1
+        if started[0]:
+            bar.update(1)
+        bar.set_postfix_str("")
+        bar.close()
+        reports.append(rep)
+        for r in rep.records:
+            r = dict(r)
+            r.setdefault("paper", n)
+            records.append(r)
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(records, out / "metrics.json")
+    write_csv(records, out / "metrics.csv")
+    report = html.write_report(reports, out / "report.html", records=records)
+    if args.json:
+        write_json(records, args.json)
+    table = table_text(records)
+    print(table, file=sys.stderr if args.json == "-" else sys.stdout)
+    print(f"report: {report.resolve()}", file=sys.stderr if args.json == "-" else sys.stdout)
+    return 0
+
+
+# ---- the parser --------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="linmotor", description="Linear-motor stages under digital controllers: "
+                "scenarios, runs and the reproduction of the DCARC and PADOB papers.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    def common(sp):
+        sp.add_argument("-q", "--quiet", action="store_true", help="no progress bars or notes on stderr")
+
+    sp = sub.add_parser("list", help="the built-in scenarios and controllers, one line each")
+    common(sp)
+    sp.set_defaults(func=cmd_list)
+
+    sp = sub.add_parser("show", help="a scenario resolved (every default filled in) as TOML")
+    sp.add_argument("scenario", metavar="FILE|NAME")
+    sp.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a value (repeatable)")
+    common(sp)
+    sp.set_defaults(func=cmd_show)
+
+    sp = sub.add_parser("validate", help="check a scenario file (- reads standard input)")
+    sp.add_argument("file", metavar="FILE")
+    sp.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a value (repeatable)")
+    common(sp)
+    sp.set_defaults(func=cmd_validate)
+
+    sp = sub.add_parser("run", help="run a scenario (all its controllers unless named) and print its metrics")
+    sp.add_argument("scenario", metavar="FILE|NAME")
+    sp.add_argument("--controller", "-c", action="append", metavar="NAME",
+                    help="run only this controller of the scenario (repeatable)")
+    sp.add_argument("--set", action="append", metavar="KEY.PATH=VALUE",
+                    help="override a value, e.g. --set plant.motor.payload=2 (repeatable)")
+    sp.add_argument("--duration", type=_duration, metavar="S", help="simulated time [s] (default: the scenario's)")
+    sp.add_argument("--out", metavar="DIR", help="write the error figure (PNG, SVG), results (.npz), metrics.json")
+    sp.add_argument("--json", metavar="FILE", help="write the metrics records as JSON (- for stdout)")
+    common(sp)
+    sp.set_defaults(func=cmd_run)
+
+    sp = sub.add_parser("reproduce", help="every case of a paper: tables, figures, report.html")
+    sp.add_argument("paper", choices=[*PAPERS, "all"])
+    sp.add_argument("--out", metavar="DIR", help="output directory (default: results/)")
+    sp.add_argument("--json", metavar="FILE", help="also write the metrics records as JSON (- for stdout)")
+    sp.add_argument("--duration", type=_duration, metavar="S", help="shorten every run to S seconds (for tests)")
+    common(sp)
+    sp.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("linmotor")
+    except Exception:  # noqa: BLE001 - not installed as a distribution
+        return "unknown"
+
+
+def main(argv: list | None = None) -> int:
+    """Run the command; returns the exit code (the entry point passes it to sys.exit)."""
+    from .scenarios import ScenarioError
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "command", None):
+            parser.print_help(sys.stderr)
+            return 2
+        return int(args.func(args) or 0)
+    except SystemExit as exc:  # --help, --version
+        return int(exc.code or 0) if isinstance(exc.code, int) else 0
+    except (UsageError, ScenarioError) as exc:
+        _err(exc)
+        return 2
+    except RunFailed as exc:
+        _err(exc)
+        return 1
+    except KeyboardInterrupt:
+        _err("interrupted")
+        return 130
+    except BrokenPipeError:
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the interpreter's flush
+        except OSError:
+            pass
+        return 0
+
+
+def _entry() -> None:  # pragma: no cover - the console script calls main() via sys.exit
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,319 @@
+"""End-to-end tests of the `linmotor` command, run as a subprocess as a user would.
+
+Independent subprocesses are started together and waited for together (each pays Python
+start-up and the numba cache load, a few seconds).
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+from linmotor import cli
+from linmotor.scenarios import builtin_names
+
+EXE = Path(sys.executable).with_name("linmotor")
+FIELDS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
+          "e_max_per_period_um", "u_rms", "u_max", "saturated_fraction", "duration_s", "sim_wall_s")
+PAPERS_PRESENT = all(importlib.util.find_spec(m) is not None for m in cli.PAPERS.values())
+
+
+def command(*args) -> list:
+    """The installed console script if present, else the module (same code)."""
+    if EXE.exists():
+        return [str(EXE), *map(str, args)]
+    return [sys.executable, "-m", "linmotor.cli", *map(str, args)]
+
+
+def start(*args, cwd=None, stdin=None):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen(command(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            stdin=subprocess.PIPE if stdin is not None else subprocess.DEVNULL,
+                            cwd=cwd, text=True, env=env)
+
+
+def finish(p, stdin=None, timeout=240):
+    out, err = p.communicate(stdin, timeout=timeout)
+    return p.returncode, out, err
+
+
+def run(*args, cwd=None, stdin=None):
+    return finish(start(*args, cwd=cwd, stdin=stdin), stdin)
+
+
+REPRODUCE_DURATION = "2"  # padob's tables are per period (2 s): its runs need one full period
+
+
+def reproduced_all(tmp_path_factory):
+    """`linmotor reproduce all --duration 2` run once per test session (shared by test files)."""
+    base = tmp_path_factory.getbasetemp() / "reproduce-all"
+    done = base / "done.txt"
+    if not done.exists():
+        base.mkdir(parents=True, exist_ok=True)
+        p = subprocess.run(command("reproduce", "all", "--out", base / "results", "--duration",
+                                   REPRODUCE_DURATION, "--json", base / "all.json", "--quiet"),
+                           capture_output=True, text=True, timeout=900)
+        (base / "stdout.txt").write_text(p.stdout)
+        (base / "stderr.txt").write_text(p.stderr)
+        done.write_text(str(p.returncode))
+    return (int(done.read_text()), (base / "stdout.txt").read_text(), (base / "stderr.txt").read_text(),
+            base / "results", base / "all.json")
+
+
+# ---- list, show | validate -------------------------------------------------------------------
+
+def test_list_show_validate(tmp_path):
+    p_list = start("list")
+    p_show = start("show", "demo")
+    p_show_set = start("show", "demo", "--set", "plant.motor.payload=3")
+    shell = f"{' '.join(command('show', 'demo'))} | {' '.join(command('validate', '-'))}"
+    p_shell = subprocess.Popen(shell, shell=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    rc, out, err = finish(p_list)
+    assert rc == 0, err
+    lines = out.splitlines()
+    for name in builtin_names():
+        assert any(line.split()[:1] == [name] for line in lines), name
+    assert any(line.split()[:1] == ["PID"] for line in lines)
+
+    rc, toml_text, err = finish(p_show)
+    assert rc == 0, err
+    assert 'name = "demo"' in toml_text
+    rc, out2, _ = finish(p_show_set)
+    assert rc == 0 and "payload = 3" in out2
+
+    # show piped into validate (standard input), and via a file
+    f = tmp_path / "mine.toml"
+    f.write_text(toml_text, encoding="utf-8")
+    p_pipe = start("validate", "-", stdin=toml_text)
+    p_file = start("validate", f)
+    rc, out, err = finish(p_pipe, toml_text)
+    assert rc == 0, err
+    assert "OK" in out and "demo" in out
+    rc, out, err = finish(p_file)
+    assert rc == 0 and "OK" in out and str(f) in out, err
+    rc, out, err = finish(p_shell)  # show | validate - in a shell
+    assert rc == 0 and "OK" in out, err
+
+
+# ---- run ------------------------------------------------------------------------------------
+
+def test_run_with_set_json_stdout_and_out(tmp_path):
+    out_dir = tmp_path / "out"
+    p_json = start("run", "demo", "--set", "plant.motor.payload=2", "--set", "controllers[PID].params.kp=20000",
+                   "--controller", "PID", "--duration", "0.2", "--json", "-", "--out", out_dir)
+    rc, out, err = finish(p_json)
+    assert rc == 0, err
+    records = json.loads(out)  # stdout holds only JSON
+    assert isinstance(records, list) and len(records) == 1
+    rec = records[0]
+    for k in FIELDS:
+        assert k in rec, k
+    assert rec["scenario"] == "demo" and rec["controller"] == "PID"
+    assert rec["duration_s"] == pytest.approx(0.2)
+    assert isinstance(rec["e_max_per_period_um"], list)
+    assert 0 < rec["e_rms_um"] <= rec["e_max_um"]
+    assert "e_max_um" in err  # the table goes to stderr when stdout carries JSON
+    for name in ("demo-error.png", "demo-error.svg", "demo-PID.npz", "metrics.json", "metrics.csv", "report.html"):
+        assert (out_dir / name).is_file(), name
+    assert json.loads((out_dir / "metrics.json").read_text())[0]["controller"] == "PID"
+    assert not [p for p in out_dir.iterdir() if p.name.endswith(".part")]
+    from linmotor.sim import Result
+
+    r = Result.load(out_dir / "demo-PID.npz")
+    assert r.duration == pytest.approx(0.2)
+
+    rc, out, err = in_process(["run", "demo", "--duration", "0.1", "--quiet", "--json", tmp_path / "m.json"])
+    assert rc == 0, err
+    assert "e_max_um" in out  # the metrics table on stdout
+    assert json.loads((tmp_path / "m.json").read_text())[0]["duration_s"] == pytest.approx(0.1)
+    assert err == ""  # --quiet
+
+
+def test_run_that_diverges_exits_1(tmp_path):
+    rc, out, err = run("run", "demo", "--duration", "0.1", "--set", "sim.travel=1e-7", "--json", tmp_path / "d.json")
+    assert rc == 1
+    assert "Traceback" not in err
+    assert "diverged" in err
+    rec = json.loads((tmp_path / "d.json").read_text())[0]
+    assert rec["status"].startswith("simulation of 'PID' diverged")
+
+
+# ---- bad input ------------------------------------------------------------------------------
+
+DEMO = (Path(cli.__file__).parent / "scenarios" / "demo.toml").read_text(encoding="utf-8")
+
+
+def test_bad_input_gives_exit_2_and_one_line(tmp_path):
+    (tmp_path / "notoml.toml").write_text("[plant\nmass = \n", encoding="utf-8")
+    (tmp_path / "unknown.toml").write_text(DEMO.replace("substeps = 10", "substeps = 10\nsubstepz = 3"))
+    (tmp_path / "type.toml").write_text(DEMO.replace("substeps = 10", 'substeps = "ten"'))
+    (tmp_path / "range.toml").write_text(DEMO.replace("Ts = 2e-4", "Ts = -2e-4"))
+    (tmp_path / "ctrl.toml").write_text(DEMO.replace('name = "PID"', 'name = "PIDD"'))
+    out = tmp_path / "out"
+    js = tmp_path / "m.json"
+    cases = {
+        "missing file": (["validate", tmp_path / "missing.toml"], "no such file"),
+        "missing file run": (["run", tmp_path / "missing.toml", "--out", out, "--json", js], "no such file"),
+        "not TOML": (["validate", tmp_path / "notoml.toml"], "not valid TOML"),
+        "unknown key": (["run", tmp_path / "unknown.toml", "--out", out], "sim.substepz: unknown key"),
+        "wrong type": (["validate", tmp_path / "type.toml"], "sim.substeps"),
+        "out of range": (["run", tmp_path / "range.toml", "--json", js], "Ts = -0.0002 is invalid"),
+        "unknown scenario": (["run", "no-such-scenario", "--out", out], "no-such-scenario"),
+        "unknown show": (["show", "no-such-scenario"], "no-such-scenario"),
+        "unknown controller": (["run", "demo", "--controller", "LQR", "--out", out, "--json", js], "'LQR'"),
+        "unknown preset in file": (["validate", tmp_path / "ctrl.toml"], "PIDD"),
+        "set on a missing path": (["run", "demo", "--set", "sim.Tss=1", "--out", out], "sim.Tss does not exist"),
+        "set without =": (["run", "demo", "--set", "sim.Ts"], "key.path=value"),
+        "set wrong type": (["validate", "demo", "--set", "sim.substeps=ten"], "sim.substeps"),
+        "bad duration": (["run", "demo", "--duration", "abc"], "--duration"),
+        "negative duration": (["run", "demo", "--duration", "-1", "--out", out], "--duration"),
+        "unknown command": (["frobnicate"], "frobnicate"),
+        "unknown option": (["run", "demo", "--bogus"], "--bogus"),
+        "unknown paper": (["reproduce", "nopaper"], "nopaper"),
+        "json into a directory": (["run", "demo", "--json", tmp_path], "is a directory"),
+    }
+    # the issue's list as subprocesses (started together); the rest in-process (same code path)
+    sub = ("missing file run", "not TOML", "unknown key", "wrong type", "out of range", "unknown scenario",
+           "unknown controller", "set on a missing path")
+    procs = {k: start(*cases[k][0]) for k in sub}
+    results = {k: finish(p) for k, p in procs.items()}
+    for k, (args, _) in cases.items():
+        if k not in procs:
+            results[k] = in_process(args)
+    for k, (rc, so, se) in results.items():
+        expect = cases[k][1]
+        assert rc == 2, (k, rc, se)
+        assert "Traceback" not in se, (k, se)
+        lines = se.strip().splitlines()
+        assert len(lines) == 1, (k, se)
+        assert lines[0].startswith("linmotor: error: "), (k, se)
+        assert expect in lines[0], (k, se)
+        assert so == "", (k, so)
+    assert not out.exists() and not js.exists()  # nothing half-written
+
+
+def in_process(args):
+    import contextlib
+    import io
+
+    o, e = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
+        rc = cli.main([str(a) for a in args])
+    return rc, o.getvalue(), e.getvalue()
+
+
+def test_no_command_prints_help_and_exits_2():
+    rc, out, err = run()
+    assert rc == 2 and "usage" in err.lower()
+
+
+# ---- reproduce ------------------------------------------------------------------------------
+
+def test_reproduce_says_clearly_when_a_paper_module_is_missing(tmp_path, monkeypatch):
+    # one paper module present (a stand-in), the other missing: nothing runs, exit 2
+    m = stand_in_paper("dcarc")
+    monkeypatch.setitem(sys.modules, m.__name__, m)
+    monkeypatch.setattr(cli, "PAPERS", {"dcarc": m.__name__, "padob": "linmotor.papers.no_such_paper_module"})
+    rc, out, err = in_process(["reproduce", "all", "--out", tmp_path / "r"])
+    assert rc == 2 and out == ""
+    assert "linmotor.papers.no_such_paper_module is not installed" in err and "nothing was run" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
+    if not PAPERS_PRESENT:  # and the real command says the same while the modules are missing
+        rc, out, err = run("reproduce", "all", "--out", tmp_path / "r")
+        assert rc == 2 and "is not installed" in err and not (tmp_path / "r").exists()
+
+
+@pytest.mark.skipif(not PAPERS_PRESENT, reason="src/linmotor/papers/{dcarc,padob}.py not written yet")
+def test_reproduce_all_shortened(tmp_path_factory):
+    rc, so, se, out, js = reproduced_all(tmp_path_factory)
+    assert rc == 0, se
+    check_reproduction(out, so)
+    recs = json.loads(js.read_text())
+    assert {r["paper"] for r in recs} == {"dcarc", "padob"}
+    for k in FIELDS:
+        assert k in recs[0], k
+    assert "e_max_um" in so
+
+
+def check_reproduction(out: Path, stdout: str, papers=("dcarc", "padob")):
+    report = out / "report.html"
+    assert report.is_file()
+    html = report.read_text(encoding="utf-8")
+    assert "data:image/png;base64," in html
+    assert str(report.resolve()) in stdout and "e_max_um" in stdout
+    records = json.loads((out / "metrics.json").read_text())
+    assert records and all(k in records[0] for k in ("scenario", "controller", "e_max_um"))
+    with open(out / "metrics.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(records)
+    pngs = list(out.rglob("*.png"))
+    assert pngs
+    for png in pngs:
+        assert png.with_suffix(".svg").is_file(), png
+    assert not list(out.rglob("*.part"))
+    for p in papers:
+        assert f'id="{p}"' in html
+
+
+# An in-process reproduction with stand-in paper modules built from the demo scenario: it
+# checks the report writer, metrics.json/csv and progress plumbing while the real modules are
+# being written (the real ones are tested above when present).
+
+def stand_in_paper(paper: str, payloads=(0.0, 2.0)):
+    from linmotor import scenarios
+    from linmotor.report import base, figures, records, summary
+
+    def reproduce(out_dir, duration=None, progress=None):
+        import pandas as pd
+
+        out_dir = Path(out_dir)
+        rep = base.PaperReport(paper=paper, title=f"Stand-in for {paper} (demo scenario)")
+        for m in payloads:
+            s = scenarios.load("demo", {"plant.motor.payload": m})
+            if progress:
+                progress(f"demo payload {m}")
+            r = s.run("PID", duration)
+            rec = records.record(r, f"demo-payload{m:g}")
+            rep.records.append(rec)
+            frame = pd.DataFrame({"controller": ["PID"], "e_M paper [µm]": [float("nan")],
+                                  "e_M ours [µm]": [rec["e_max_um"]]})
+            fig = figures.error_panels([r], f"demo, payload {m:g} kg")
+            png = summary.save_figure(fig, out_dir, f"demo-payload{m:g}")
+            rep.sections.append(base.Section(
+                title=f"Payload {m:g} kg", text="Some *text* with a list:\n\n- one\n- two\n",
+                tables=[base.Table(caption="Table I (stand-in)", frame=frame)],
+                figures=[base.Figure(caption=f"Tracking error, payload {m:g} kg", png=png)]))
+        return rep
+
+    mod = types.ModuleType(f"standin_{paper}")
+    mod.reproduce = reproduce
+    return mod
+
+
+@pytest.fixture
+def stand_ins(monkeypatch):
+    mods = {p: stand_in_paper(p) for p in cli.PAPERS}
+    for p, m in mods.items():
+        monkeypatch.setitem(sys.modules, m.__name__, m)
+    monkeypatch.setattr(cli, "PAPERS", {p: m.__name__ for p, m in mods.items()})
+    return mods
+
+
+def test_reproduce_pipeline_with_stand_in_papers(tmp_path, stand_ins, capsys):
+    out = tmp_path / "results"
+    rc = cli.main(["reproduce", "all", "--out", str(out), "--duration", "0.05", "--json", str(tmp_path / "r.json")])
+    so, se = capsys.readouterr()
+    assert rc == 0, se
+    check_reproduction(out, so)
+    recs = json.loads((tmp_path / "r.json").read_text())
+    assert [r["paper"] for r in recs] == ["dcarc", "dcarc", "padob", "padob"]
+    assert (out / "dcarc" / "demo-payload2.svg").is_file()

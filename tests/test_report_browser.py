@@ -1,0 +1,178 @@
+"""report.html opens in a real browser (headless Chromium) and every figure loads.
+
+Chromium is required: without it the test fails with a message saying how to install it
+(`.ci/run` installs it). Set LINMOTOR_SKIP_BROWSER=1 to skip explicitly.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+from linmotor import cli
+
+CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--disable-dev-shm-usage")
+
+
+def command(*args) -> list:
+    exe = Path(sys.executable).with_name("linmotor")
+    if exe.exists():
+        return [str(exe), *map(str, args)]
+    return [sys.executable, "-m", "linmotor.cli", *map(str, args)]
+
+
+REPRODUCE_DURATION = "2"  # padob's tables are per period (2 s): its runs need one full period
+
+
+def reproduced_all(tmp_path_factory):
+    """`linmotor reproduce all --duration 2` run once per test session (the same in tests/test_cli.py)."""
+    base = tmp_path_factory.getbasetemp() / "reproduce-all"
+    done = base / "done.txt"
+    if not done.exists():
+        base.mkdir(parents=True, exist_ok=True)
+        p = subprocess.run(command("reproduce", "all", "--out", base / "results", "--duration",
+                                   REPRODUCE_DURATION, "--json", base / "all.json", "--quiet"),
+                           capture_output=True, text=True, timeout=900)
+        (base / "stdout.txt").write_text(p.stdout)
+        (base / "stderr.txt").write_text(p.stderr)
+        done.write_text(str(p.returncode))
+    return (int(done.read_text()), (base / "stdout.txt").read_text(), (base / "stderr.txt").read_text(),
+            base / "results", base / "all.json")
+
+
+def chromium() -> str:
+    if os.environ.get("LINMOTOR_SKIP_BROWSER") == "1":
+        pytest.skip("LINMOTOR_SKIP_BROWSER=1: browser test skipped on request")
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        exe = shutil.which(name) or (f"/usr/bin/{name}" if os.path.exists(f"/usr/bin/{name}") else None)
+        if exe:
+            return exe
+    pytest.fail("headless Chromium is needed to check report.html: install it with "
+                "`apt-get update && apt-get install -y chromium` (.ci/run does), "
+                "or set LINMOTOR_SKIP_BROWSER=1 to skip this test explicitly")
+
+
+def browse(exe: str, page: Path, tmp_path: Path, *extra) -> subprocess.CompletedProcess:
+    args = [exe, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", *extra, page.resolve().as_uri()]
+    return subprocess.run(args, capture_output=True, text=True, timeout=120)
+
+
+def dom_of(exe, page, tmp_path) -> str:
+    p = browse(exe, page, tmp_path, "--virtual-time-budget=10000", "--dump-dom")
+    assert p.returncode == 0, p.stderr[-2000:]
+    return p.stdout
+
+
+def image_states(dom: str) -> list:
+    return [re.search(r'data-status="(\w+)"', tag).group(1) if "data-status" in tag else "unmarked"
+            for tag in re.findall(r"<img\b[^>]*>", dom)]
+
+
+def stand_in(paper: str, payloads):
+    """A paper module stand-in: demo runs, a table and a figure per payload."""
+    from linmotor import scenarios
+    from linmotor.report import base, figures, records, summary
+
+    def reproduce(out_dir, duration=None, progress=None):
+        import pandas as pd
+
+        rep = base.PaperReport(paper=paper, title=f"Stand-in for {paper}")
+        for m in payloads:
+            s = scenarios.load("demo", {"plant.motor.payload": m})
+            r = s.run("PID", duration)
+            rec = records.record(r, f"demo-payload{m:g}")
+            rep.records.append(rec)
+            png = summary.save_figure(figures.error_panels([r], f"demo, payload {m:g} kg"), out_dir,
+                                      f"demo-payload{m:g}")
+            rep.sections.append(base.Section(
+                title=f"Payload {m:g} kg", text="A paragraph.\n\n| a | b |\n|---|---|\n| 1 | 2 |\n",
+                tables=[base.Table("Ours beside the paper's", pd.DataFrame(
+                    {"controller": ["PID"], "paper [µm]": [1.0], "ours [µm]": [rec["e_max_um"]]}))],
+                figures=[base.Figure(f"Tracking error, payload {m:g} kg", png)]))
+        return rep
+
+    mod = types.ModuleType(f"browser_standin_{paper}")
+    mod.reproduce = reproduce
+    return mod
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """report.html from `reproduce all`: the real papers when present, else stand-ins."""
+    out = tmp_path_factory.mktemp("report")
+    if all(importlib_spec(m) for m in cli.PAPERS.values()):
+        rc, so, se, results, _ = reproduced_all(tmp_path_factory)
+        assert rc == 0, se[-3000:]
+        return results / "report.html"
+    mods = {"dcarc": stand_in("dcarc", (0.0, 2.0)), "padob": stand_in("padob", (1.0,))}
+    old = dict(cli.PAPERS)
+    try:
+        for p, m in mods.items():
+            sys.modules[m.__name__] = m
+            cli.PAPERS[p] = m.__name__
+        rc = cli.main(["reproduce", "all", "--out", str(out), "--duration", "0.05", "--quiet"])
+    finally:
+        cli.PAPERS.clear()
+        cli.PAPERS.update(old)
+        for m in mods.values():
+            sys.modules.pop(m.__name__, None)
+    assert rc == 0
+    return out / "report.html"
+
+
+def importlib_spec(mod):
+    import importlib.util
+
+    return importlib.util.find_spec(mod) is not None
+
+
+@pytest.fixture(scope="module")
+def exe():
+    return chromium()
+
+
+def test_every_figure_loads_in_chromium(exe, report, tmp_path):  # exe first: skip/fail before the runs
+    for page in [report]:
+        assert page.is_file()
+        dom = dom_of(exe, page, tmp_path)
+        states = image_states(dom)
+        n_img = page.read_text(encoding="utf-8").count("<img ")
+        assert n_img > 0 and len(states) == n_img, (page, states)
+        assert states == ["loaded"] * n_img, (page, states)
+        m = re.search(r'data-figures="(\d+) total, (\d+) loaded, (\d+) failed"', dom)
+        assert m and m.group(1) == m.group(2) == str(n_img) and m.group(3) == "0", m
+        assert "Summary of all runs" in dom
+        # LINMOTOR_SCREENSHOT=path keeps the screenshot for a person to look at
+        shot = Path(os.environ.get("LINMOTOR_SCREENSHOT") or tmp_path / "screenshot.png")
+        p = browse(exe, page, tmp_path, f"--screenshot={shot}", "--window-size=1280,2000", "--hide-scrollbars")
+        assert p.returncode == 0 and shot.is_file() and shot.stat().st_size > 10_000, p.stderr[-2000:]
+
+
+def test_the_check_detects_a_missing_figure(tmp_path):
+    """A negative control: a report whose PNG is gone is reported as failed."""
+    exe = chromium()
+    from linmotor.report import base, html
+
+    rep = base.PaperReport(paper="x", title="broken", sections=[
+        base.Section(title="s", figures=[base.Figure("gone", tmp_path / "gone.png")])])
+    page = html.write_report([rep], tmp_path / "report.html", records=[])
+    assert image_states(dom_of(exe, page, tmp_path)) == ["failed"]
+
+
+def test_markdown_converter_handles_the_assumption_files_constructs():
+    from linmotor.report.html import markdown_to_html
+
+    h = markdown_to_html("# Title\n\nA *b* **c** `d|e`.\n\n- one\n- two\n  more\n\n1. x\n\n"
+                         "| k | v |\n|---|:-:|\n| `a|b` | (||x|| <= 1) |\n", shift=2)
+    assert "<h3>Title</h3>" in h and "<em>b</em>" in h and "<strong>c</strong>" in h
+    assert "<li>two more</li>" in h and "<ol><li>x</li></ol>" in h
+    assert "<td><code>a|b</code></td><td>(||x|| &lt;= 1)</td>" in h
