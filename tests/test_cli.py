@@ -227,12 +227,8 @@ def test_reproduce_says_clearly_when_a_paper_module_is_missing(tmp_path, monkeyp
     assert "linmotor.papers.no_such_paper_module is not installed" in err and "nothing was run" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "r").exists()
-    if not PAPERS_PRESENT:  # and the real command says the same while the modules are missing
-        rc, out, err = run("reproduce", "all", "--out", tmp_path / "r")
-        assert rc == 2 and "is not installed" in err and not (tmp_path / "r").exists()
 
 
-@pytest.mark.skipif(not PAPERS_PRESENT, reason="src/linmotor/papers/{dcarc,padob}.py not written yet")
 def test_reproduce_all_shortened(tmp_path_factory):
     rc, so, se, out, js = reproduced_all(tmp_path_factory)
     assert rc == 0, se

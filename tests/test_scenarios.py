@@ -49,12 +49,10 @@ def test_every_builtin_loads_and_round_trips_through_to_toml(tmp_path, name):
 
 def test_paper_scenarios_ship_under_their_issue_names():
     names = set(builtin_names())
-    # the scenario files are written by the paper engineers; check the names they chose
-    for prefix in ("dcarc-", "padob-"):
-        if not any(n.startswith(prefix) for n in names):
-            pytest.skip(f"no {prefix}* scenarios shipped yet")
-    assert "padob-case1" in names and "padob-case2" in names
-    assert "dcarc-case1-set1" in names
+    expected = {"dcarc-case1-set1", "dcarc-case1-set2", "dcarc-case2", "dcarc-case2-payload",
+                "padob-case1", "padob-case2"} | {
+        f"dcarc-case3-{v}{p}" for v in ("v0.02", "v0.002", "v0.0002") for p in ("", "-payload")}
+    assert expected <= names, sorted(expected - names)
 
 
 def test_file_and_builtin_give_the_same_scenario(tmp_path):
@@ -213,18 +211,16 @@ def test_unknown_controller_in_a_scenario():
 
 # ---- the documented examples stay valid ---------------------------------------------------------
 
-DOCS = __import__("pathlib").Path(__file__).resolve().parents[1] / "docs"
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("doc", ["scenarios.md", "README_cli_section.md"])
+@pytest.mark.parametrize("doc", ["docs/scenarios.md", "README.md"])
 def test_toml_examples_in_the_docs_are_valid_scenarios(tmp_path, doc):
     import re
 
-    path = DOCS / doc
-    if not path.is_file():
-        pytest.skip(f"docs/{doc} is not in this checkout")
+    path = ROOT / doc
     blocks = re.findall(r"```toml\n(.*?)```", path.read_text(encoding="utf-8"), flags=re.S)
-    assert blocks, f"no TOML example in docs/{doc}"
+    assert blocks, f"no TOML example in {doc}"
     for i, text in enumerate(blocks):
         s = load(str(write(tmp_path, text, f"example{i}.toml")))
         assert s.controllers and s.config.plant.motor.payload > 0

@@ -312,6 +312,10 @@ def cmd_reproduce(args) -> int:
             bar.close()
             _err(f"reproduce {n}: {exc}")
             return 1
+        except ValueError as exc:  # e.g. a --duration too short for the paper's tables
+            bar.close()
+            _err(f"reproduce {n}: {exc}")
+            return 2
         if started[0]:
             bar.update(1)
         bar.set_postfix_str("")

@@ -29,7 +29,7 @@ Controllers (presets):
 ``PI-DOB``
     the Section IV baseline "PI controller with a classical linear DOB": the same law with a
     PI action on the composite error, ``- K0 S - KI int S dt`` (the paper gives no PI
-    structure; see docs/assumptions_padob.md).
+    structure; see docs/assumptions.md (PADOB section)).
 
 The desired velocity entering ``e'`` is taken at ``t_k - Ts/2`` (``xd' - Ts/2 xd''``) to
 match the backward-difference velocity estimate, which is the mean velocity over the last

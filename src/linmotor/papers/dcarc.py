@@ -31,7 +31,7 @@ PAPER_TABLES = {
 }
 CASE1_PERIOD = 2 * math.pi / 5.0
 
-#: the true plant's cogging in the controller's basis (docs/assumptions_dcarc.md)
+#: the true plant's cogging in the controller's basis (docs/assumptions.md (DCARC section))
 TRUE_AMPLITUDES = (0.02, 0.04, 0.03, 0.006, 0.004)
 TRUE_PHASES = (0.3, 1.0, 2.0, 0.7, 1.9)
 
@@ -121,7 +121,7 @@ def _case1(out_dir, duration, progress, report):
         text = ("Sinusoid 0.15 sin(5t - pi/2) + 0.15 m through the initialization filter (23), "
                 f"{'no payload' if payload == 0 else '5 kg payload'}; {sc.duration if duration is None else duration:g} s. "
                 "The paper's numbers are experiments on the real gantry; ours are simulations of the plant "
-                "of docs/assumptions_dcarc.md, so only the ordering and ratios are comparable.")
+                "of docs/assumptions.md (DCARC section), so only the ordering and ratios are comparable.")
         report.sections.append(Section(
             title=f"Case 1, {setn} ({'Table I' if setn == 'set1' else 'Table II'})", text=text,
             tables=[Table(f"Case 1 {setn}: ours vs the paper's {'Table I' if setn == 'set1' else 'Table II'}", table),

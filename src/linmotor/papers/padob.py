@@ -5,7 +5,7 @@
 and returns a :class:`~linmotor.report.base.PaperReport`: per-period maximum error tables,
 tracking-error figures (like Figs 5 and 7), estimated vs actual detent and friction (like
 Figs 6 and 8), and the Q-filter study the paper names as future work (:func:`q_study`).
-Values the paper leaves open are listed in docs/assumptions_padob.md.
+Values the paper leaves open are listed in docs/assumptions.md (PADOB section).
 """
 
 from __future__ import annotations
@@ -192,6 +192,10 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
     for case, name in CASES.items():
         sc = scenarios.load(name)
         dur = duration or sc.duration
+        period = sc.reference.period
+        if dur < period:  # the per-period table needs one complete period
+            raise ValueError(f"duration = {dur!r} is invalid for {name}: accepted is at least one task "
+                             f"period ({period:g} s)")
         Mn, Bn = _nominal(case)
         results = {}
         for ctrl in CONTROLLERS:
@@ -217,7 +221,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
         last = df.iloc[-1]
         text = (f"Plant M = 12 kg, B = 72.38 N/(m/s); nominal Mn = {Mn:g}, Bn = {Bn:g}. Ts = 0.2 ms, 0.5 µm "
                 f"encoder, detent pitch 0.03 m, binomial Q of order 3 at 100 Hz, K0 = 2400, lambda = 60, "
-                f"K1 = K2 = 1200 (docs/assumptions_padob.md). Last period: PI-DOB {last['PI-DOB']:.2f} µm, "
+                f"K1 = K2 = 1200 (docs/assumptions.md (PADOB section)). Last period: PI-DOB {last['PI-DOB']:.2f} µm, "
                 f"PADOB {last['PADOB']:.2f} µm (ratio {last['PI-DOB'] / last['PADOB']:.1f}), PADOB-paper "
                 f"{last['PADOB-paper']:.2f} µm. The split of the learned total into â_M and b̂_B is not unique "
                 "after learning (both laws add a multiple of the same S); the even/odd parts of the total "

@@ -4,7 +4,7 @@
 papers' ``reproduce`` functions return and writes ``report.html``: a summary table of every
 record at the top, then per paper its sections (text, tables with the paper's numbers beside
 ours, figures), and the assumptions made where the papers are silent (read from
-``docs/assumptions_<paper>.md`` when present). A small inline script marks each ``<img>``
+``the paper's section of docs/assumptions.md`` when present). A small inline script marks each ``<img>``
 ``data-status="loaded"`` or ``"failed"`` after the page has loaded (the browser test reads it).
 """
 
@@ -300,13 +300,18 @@ def _rel(p: Path, base: Path) -> str:
         return Path(p).resolve().as_uri()
 
 
-def find_assumptions(paper: str) -> Path | None:
-    """docs/assumptions_<paper>.md in the working directory or the source checkout, if present."""
-    name = f"assumptions_{paper}.md"
+def find_assumptions(paper: str) -> str | None:
+    """The paper's section of docs/assumptions.md (working directory or source checkout), if present.
+
+    The section is the ``## `` heading whose title starts with the paper's name (DCARC, PADOB).
+    """
     here = Path(__file__).resolve()
     for d in (Path.cwd() / "docs", here.parents[3] / "docs" if len(here.parents) > 3 else None):
-        if d is not None and (d / name).is_file():
-            return d / name
+        f = None if d is None else d / "assumptions.md"
+        if f is not None and f.is_file():
+            for part in re.split(r"^(?=## )", f.read_text(encoding="utf-8"), flags=re.M):
+                if part.lower().startswith(f"## {paper.lower()}"):
+                    return part
     return None
 
 
@@ -343,10 +348,10 @@ def render_report(reports: list, base: Path, records: list | None = None, title:
         if a is not None:
             sub.append(f'<li><a href="#{aid}">Assumptions where the paper is silent</a></li>')
             parts.append(f'<h3 id="{aid}">Assumptions where the paper is silent</h3>'
-                         f'<div class="assumptions">{markdown_to_html(a.read_text(encoding="utf-8"), shift=3)}</div>'
-                         f'<p class="meta">From {_h.escape(a.name)}.</p>')
+                         f'<div class="assumptions">{markdown_to_html(a, shift=2)}</div>'
+                         '<p class="meta">From docs/assumptions.md.</p>')
         elif rep.paper in ("dcarc", "padob"):
-            parts.append(f'<p class="meta">No assumptions file (docs/assumptions_{_h.escape(rep.paper)}.md) '
+            parts.append(f'<p class="meta">No assumptions file (docs/assumptions.md, section {_h.escape(rep.paper)}) '
                          "was found beside this installation.</p>")
         toc.append(f'<li><a href="#{pid}">{_inline(rep.title)}</a><ul>{"".join(sub)}</ul></li>')
         body.append("\n".join(parts))
