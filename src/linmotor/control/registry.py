@@ -9,7 +9,6 @@ modules listed in ``_BUILTIN_MODULES`` are imported on first use.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -38,8 +37,7 @@ def _load() -> None:
     global _loaded
     if not _loaded:
         for mod in _BUILTIN_MODULES:
-            if importlib.util.find_spec(mod) is not None:
-                importlib.import_module(mod)
+            importlib.import_module(mod)
         _loaded = True
 
 
