@@ -44,6 +44,7 @@ from numba import njit
 
 from .. import validate as V
 from .base import CompiledController, ControlContext, Controller
+from .registry import preset
 from .projection import check_bounds, projected_update
 
 # ---- parameter layout ------------------------------------------------------------------
@@ -471,45 +472,12 @@ def condition_32(ks1: float, k1: float, k2: float, theta_min, theta_max=None, *,
 FAST_GAMMA = (100.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 1000.0)
 
 
-def _dcarc1(**params) -> DCARC:
-    """DCARC1 of Section V: cogging compensation on, the paper's Gamma, theta(0) and bounds."""
-    base = dict(name="DCARC1")
-    base.update(params)
-    return DCARC(**base)
+_DCARC2_GAMMA = PAPER_GAMMA[:3] + (0.0,) * 6 + PAPER_GAMMA[9:]  # cogging rates 0
 
-
-def _dcarc2(**params) -> DCARC:
-    """DCARC2 of Section V: no cogging compensation (cogging rates 0)."""
-    g = list(PAPER_GAMMA)
-    g[3:9] = [0.0] * 6
-    base = dict(name="DCARC2", gamma=tuple(g))
-    base.update(params)
-    return DCARC(**base)
-
-
-def _dcarc1_fast(**params) -> DCARC:
-    """DCARC1-fast (beyond the paper): error-differenced velocity, eq (37) adaptation, faster M."""
-    base = dict(name="DCARC1-fast", gamma=FAST_GAMMA, velocity="error_difference",
-                adaptation="integration_by_parts")
-    base.update(params)
-    return DCARC(**base)
-
-
-def _arc(**params) -> ARC:
-    """ARC of Section III.C with the paper's DCARC1 settings (state regressor)."""
-    base = dict(name="ARC")
-    base.update(params)
-    return ARC(**base)
-
-
-def _register():
-    from .registry import register
-
-    register("ARC", _arc, "ARC with state regressor, DCARC paper eqs (12)-(22), paper's DCARC1 settings")
-    register("DCARC1", _dcarc1, "DCARC with cogging compensation, DCARC paper Section V (eqs (24)-(35))")
-    register("DCARC2", _dcarc2, "DCARC without cogging compensation (cogging rates 0), DCARC paper Section V")
-    register("DCARC1-fast", _dcarc1_fast,
-             "DCARC1 beyond the paper: error-differenced velocity, eq (37) adaptation, gamma_M = 100")
-
-
-_register()
+preset("ARC", ARC, "ARC with state regressor, DCARC paper eqs (12)-(22), paper's DCARC1 settings")
+preset("DCARC1", DCARC, "DCARC with cogging compensation, DCARC paper Section V (eqs (24)-(35))")
+preset("DCARC2", DCARC, "DCARC without cogging compensation (cogging rates 0), DCARC paper Section V",
+       gamma=_DCARC2_GAMMA)
+preset("DCARC1-fast", DCARC,
+       "DCARC1 beyond the paper: error-differenced velocity, eq (37) adaptation, gamma_M = 100",
+       gamma=FAST_GAMMA, velocity="error_difference", adaptation="integration_by_parts")

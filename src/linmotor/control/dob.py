@@ -48,6 +48,7 @@ from scipy import signal
 from .. import validate as V
 from ..sensors import iir_step
 from .base import CompiledController, ControlContext, Controller
+from .registry import preset
 
 __all__ = ["QFilter", "DOBController", "design_dob_filters", "dob_block", "pack_dob", "sensitivity"]
 
@@ -307,25 +308,6 @@ def sensitivity(Mn: float, Bn: float, M: float, B: float, q: QFilter, omega: np.
 # --------------------------------------------------------------------------------------
 # presets
 # --------------------------------------------------------------------------------------
-def _dob_preset(**params) -> DOBController:
-    """Law (14) with the DOB (Case 1 nominal model; override Mn, Bn for Case 2)."""
-    base = dict(name="DOB")
-    base.update(params)
-    return DOBController(**base)
-
-
-def _pi_dob_preset(**params) -> DOBController:
-    """PI controller on S with the classical linear DOB (the paper's Section IV baseline)."""
-    base = dict(KI=36000.0, name="PI-DOB")
-    base.update(params)
-    return DOBController(**base)
-
-
-def _register():
-    from .registry import register
-
-    register("DOB", _dob_preset, "PADOB paper eq (14) with a classical linear DOB (binomial Q, 100 Hz)")
-    register("PI-DOB", _pi_dob_preset, "PADOB paper Section IV baseline: PI on S with a classical linear DOB")
-
-
-_register()
+preset("DOB", DOBController, "PADOB paper eq (14) with a classical linear DOB (binomial Q, 100 Hz)")
+preset("PI-DOB", DOBController, "PADOB paper Section IV baseline: PI on S with a classical linear DOB",
+       KI=36000.0)

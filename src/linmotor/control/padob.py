@@ -44,6 +44,7 @@ from scipy import signal
 
 from .. import validate as V
 from .base import CompiledController, ControlContext, Controller
+from .registry import preset
 from .dob import QFilter, design_dob_filters, dob_block, pack_dob
 
 __all__ = ["PADOB", "learning_filter"]
@@ -237,25 +238,6 @@ class PADOB(Controller):
         return CompiledController(padob_step, p, s, ("tau_hat", "a_M", "b_B", "S", "phase", "x_s"))
 
 
-def _padob_preset(**params) -> PADOB:
-    """Robust PADOB (default): zero-phase 150 Hz FIR low-pass on the memory."""
-    base = dict(name="PADOB")
-    base.update(params)
-    return PADOB(**base)
-
-
-def _padob_paper_preset(**params) -> PADOB:
-    """PADOB exactly as published: the pure periodic update (17)-(18)."""
-    base = dict(learning_cutoff=None, learning_taps=1, forgetting=1.0, name="PADOB-paper")
-    base.update(params)
-    return PADOB(**base)
-
-
-def _register():
-    from .registry import register
-
-    register("PADOB", _padob_preset, "PADOB paper (12)-(18) with a zero-phase low-pass on the memory (robust, default)")
-    register("PADOB-paper", _padob_paper_preset, "PADOB paper (12)-(18) exactly as published (pure periodic update)")
-
-
-_register()
+preset("PADOB", PADOB, "PADOB paper (12)-(18) with a zero-phase low-pass on the memory (robust, default)")
+preset("PADOB-paper", PADOB, "PADOB paper (12)-(18) exactly as published (pure periodic update)",
+       learning_cutoff=None, learning_taps=1, forgetting=1.0)

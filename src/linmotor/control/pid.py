@@ -9,6 +9,7 @@ from numba import njit
 
 from .. import validate as V
 from .base import CompiledController, ControlContext, Controller
+from .registry import preset
 from .friction_shape import sf
 
 # parameter layout
@@ -68,18 +69,7 @@ class PIDFF(Controller):
         return CompiledController(pid_step, p, np.zeros(1), ("u_ff", "integral"))
 
 
-def _pid_preset(**params) -> PIDFF:
-    """The DCARC paper's PID of eq (39): Kp = 16000, Kd = 50, Ki = 300000 from eqs (40)-(41),
-    feedforward with the offline estimates theta(0) = (0.1, 0.2, 0.1) in volts."""
-    base = dict(kp=16000.0, kd=50.0, ki=300000.0, mass_ff=0.1, viscous_ff=0.2, coulomb_ff=0.1, name="PID")
-    base.update(params)
-    return PIDFF(**base)
-
-
-def _register():
-    from .registry import register
-
-    register("PID", _pid_preset, "PID with feedforward, DCARC paper eq (39), Kp=16000 Kd=50 Ki=300000")
-
-
-_register()
+# the DCARC paper's PID of eq (39): Kp, Kd, Ki from eqs (40)-(41) with k1 = 300, ks = 50,
+# gamma5 = 1000; feedforward with the offline estimates theta(0) = (0.1, 0.2, 0.1) in volts
+preset("PID", PIDFF, "PID with feedforward, DCARC paper eq (39), Kp=16000 Kd=50 Ki=300000",
+       kp=16000.0, kd=50.0, ki=300000.0, mass_ff=0.1, viscous_ff=0.2, coulomb_ff=0.1)

@@ -2,7 +2,8 @@
 
 A preset is a factory ``f(**params) -> Controller`` with default parameters; a scenario's
 ``[[controllers]]`` entry names a preset and may override its parameters. Modules that
-define controllers register their presets with :func:`register` when imported; the
+define controllers register their presets with :func:`preset` (a class and its default
+parameters) or :func:`register` (any factory) when imported; the
 modules listed in ``_BUILTIN_MODULES`` are imported on first use.
 """
 
@@ -28,9 +29,20 @@ class Preset:
 
 def register(name: str, factory: Callable[..., Controller], description: str) -> None:
     """Register a preset under ``name`` (names are unique)."""
-    if name in _PRESETS and _PRESETS[name].factory is not factory:
+    if name in _PRESETS and _PRESETS[name].description != description:
         raise ValueError(f"controller preset {name!r} is registered twice")
     _PRESETS[name] = Preset(name, factory, description)
+
+
+def preset(name: str, cls: type, description: str, **defaults) -> None:
+    """Register ``cls`` under ``name`` with default parameters: the factory builds
+    ``cls(name=name, **defaults, **overrides)``."""
+
+    def factory(**params):
+        return cls(**{"name": name, **defaults, **params})
+
+    factory.__doc__ = f"{name}: {description}"
+    register(name, factory, description)
 
 
 def _load() -> None:
