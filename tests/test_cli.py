@@ -7,7 +7,6 @@ start-up and the numba cache load, a few seconds).
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import os
 import subprocess
@@ -20,17 +19,10 @@ import pytest
 from linmotor import cli
 from linmotor.scenarios import builtin_names
 
-EXE = Path(sys.executable).with_name("linmotor")
+from helpers import command, reproduced_all
+
 FIELDS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
           "e_max_per_period_um", "u_rms", "u_max", "saturated_fraction", "duration_s", "sim_wall_s")
-PAPERS_PRESENT = all(importlib.util.find_spec(m) is not None for m in cli.PAPERS.values())
-
-
-def command(*args) -> list:
-    """The installed console script if present, else the module (same code)."""
-    if EXE.exists():
-        return [str(EXE), *map(str, args)]
-    return [sys.executable, "-m", "linmotor.cli", *map(str, args)]
 
 
 def start(*args, cwd=None, stdin=None):
@@ -47,25 +39,6 @@ def finish(p, stdin=None, timeout=240):
 
 def run(*args, cwd=None, stdin=None):
     return finish(start(*args, cwd=cwd, stdin=stdin), stdin)
-
-
-REPRODUCE_DURATION = "2"  # padob's tables are per period (2 s): its runs need one full period
-
-
-def reproduced_all(tmp_path_factory):
-    """`linmotor reproduce all --duration 2` run once per test session (shared by test files)."""
-    base = tmp_path_factory.getbasetemp() / "reproduce-all"
-    done = base / "done.txt"
-    if not done.exists():
-        base.mkdir(parents=True, exist_ok=True)
-        p = subprocess.run(command("reproduce", "all", "--out", base / "results", "--duration",
-                                   REPRODUCE_DURATION, "--json", base / "all.json", "--quiet"),
-                           capture_output=True, text=True, timeout=900)
-        (base / "stdout.txt").write_text(p.stdout)
-        (base / "stderr.txt").write_text(p.stderr)
-        done.write_text(str(p.returncode))
-    return (int(done.read_text()), (base / "stdout.txt").read_text(), (base / "stderr.txt").read_text(),
-            base / "results", base / "all.json")
 
 
 # ---- list, show | validate -------------------------------------------------------------------

@@ -11,71 +11,15 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from numba import njit  # noqa: E402
-from scipy.signal import cont2discrete  # noqa: E402
 
 from linmotor.actuator import Actuator  # noqa: E402
-from linmotor.control import PIDFF  # noqa: E402
-from linmotor.control.base import CompiledController, Controller  # noqa: E402
-from linmotor.plant import CoggingHarmonics, ExternalForce, Friction, LuGre, Motor, Plant  # noqa: E402
+from linmotor.plant import ExternalForce, Friction, LuGre, Motor, Plant  # noqa: E402
 from linmotor.reference import PointToPoint, Sinusoid  # noqa: E402
 from linmotor.sensors import Encoder  # noqa: E402
 from linmotor.sim import Result, SimOptions, SimulationDiverged, simulate  # noqa: E402
 from linmotor.stage import Stage  # noqa: E402
 
-KF = 69.0
-ZERO_REF = Sinusoid(0.0, 1.0)
-DCARC_REF = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
-
-
-@njit(cache=True)
-def engine_sequence_step(k, t, y, v, ref, u_prev, p, s, sig):
-    """u_k = p[2 + k] + p[0] y_k + p[1] v_k; records u_prev and t."""
-    sig[0] = u_prev
-    sig[1] = t
-    return p[2 + k] + p[0] * y + p[1] * v
-
-
-class Sequence(Controller):
-    """Applies a precomputed input sequence u[k], optionally plus state feedback kx y + kv v."""
-
-    name = "sequence"
-
-    def __init__(self, u, kx: float = 0.0, kv: float = 0.0):
-        self.u = np.asarray(u, dtype=float)
-        self.kx, self.kv = kx, kv
-
-    def compile(self, ctx):
-        p = np.zeros(2 + ctx.n_samples)
-        n = min(ctx.n_samples, self.u.size)
-        p[0], p[1] = self.kx, self.kv
-        p[2 : 2 + n] = self.u[:n]
-        return CompiledController(engine_sequence_step, p, np.zeros(2), ("u_prev", "t"))
-
-
-def dcarc_motor() -> Motor:
-    return Motor.from_normalized(0.1, 0.2, kf=KF)
-
-
-def dcarc_cogging() -> CoggingHarmonics:
-    amps = tuple(np.array([0.02, 0.04, 0.03, 0.006, 0.004]) * KF)
-    return CoggingHarmonics(0.05, amps, (0.3, 1.0, 2.0, 0.7, 1.9))
-
-
-def dcarc_pid() -> PIDFF:
-    return PIDFF(kp=16000, kd=50, ki=300000, mass_ff=0.1, viscous_ff=0.2, coulomb_ff=0.1)
-
-
-def zoh_propagate(motor: Motor, x0, u, Ts):
-    m, b, kf = motor.total_mass, motor.viscous, motor.kf
-    a = np.array([[0.0, 1.0], [0.0, -b / m]])
-    bb = np.array([[0.0], [kf / m]])
-    ad, bd, *_ = cont2discrete((a, bb, np.eye(2), np.zeros((2, 1))), Ts, method="zoh")
-    x = np.zeros((u.size, 2))
-    x[0] = x0
-    for k in range(u.size - 1):
-        x[k + 1] = ad @ x[k] + bd[:, 0] * u[k]
-    return x
+from helpers import DCARC_REF, KF, ZERO_REF, Sequence, dcarc_cogging, dcarc_motor, dcarc_pid, zoh_propagate  # noqa: E402
 
 
 def assert_results_identical(a: Result, b: Result):

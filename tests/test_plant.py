@@ -11,12 +11,9 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg
-from numba import njit
-from scipy.signal import cont2discrete
 
 from linmotor.actuator import Actuator
 from linmotor.control import PIDFF
-from linmotor.control.base import CompiledController, Controller
 from linmotor.plant import CoggingHarmonics, CoggingTable, ExternalForce, Friction, LuGre, Motor, Plant
 from linmotor.plant import kernel
 from linmotor.plant.forces import KARNOPP
@@ -25,57 +22,9 @@ from linmotor.sensors import Encoder
 from linmotor.sim import simulate
 from linmotor.stage import Stage
 
-KF = 69.0
-ZERO_REF = Sinusoid(0.0, 1.0)  # y_d = 0: the sequence controller ignores it anyway
+from helpers import KF, ZERO_REF, Sequence, dcarc_cogging, dcarc_motor, zoh_propagate
 
 
-@njit(cache=True)
-def sequence_step(k, t, y, v, ref, u_prev, p, s, sig):
-    """u_k = p[2 + k] + p[0] y_k + p[1] v_k (a precomputed sequence plus optional feedback)."""
-    sig[0] = u_prev
-    return p[2 + k] + p[0] * y + p[1] * v
-
-
-class Sequence(Controller):
-    """Applies a precomputed input sequence u[k] (zero after its end)."""
-
-    name = "sequence"
-
-    def __init__(self, u, kx: float = 0.0, kv: float = 0.0):
-        self.u = np.asarray(u, dtype=float)
-        self.kx, self.kv = kx, kv
-
-    def compile(self, ctx):
-        p = np.zeros(2 + ctx.n_samples)
-        n = min(ctx.n_samples, self.u.size)
-        p[0], p[1] = self.kx, self.kv
-        p[2 : 2 + n] = self.u[:n]
-        return CompiledController(sequence_step, p, np.zeros(1), ("u_prev",))
-
-
-def dcarc_motor() -> Motor:
-    return Motor.from_normalized(0.1, 0.2, kf=KF)
-
-
-def dcarc_cogging() -> CoggingHarmonics:
-    amps = tuple(np.array([0.02, 0.04, 0.03, 0.006, 0.004]) * KF)
-    return CoggingHarmonics(0.05, amps, (0.3, 1.0, 2.0, 0.7, 1.9))
-
-
-def zoh_propagate(motor: Motor, x0, u, Ts):
-    """Exact ZOH discretization of m x'' = kf u - B x' (scipy.signal.cont2discrete)."""
-    m, b, kf = motor.total_mass, motor.viscous, motor.kf
-    a = np.array([[0.0, 1.0], [0.0, -b / m]])
-    bb = np.array([[0.0], [kf / m]])
-    ad, bd, *_ = cont2discrete((a, bb, np.eye(2), np.zeros((2, 1))), Ts, method="zoh")
-    x = np.zeros((u.size, 2))
-    x[0] = x0
-    for k in range(u.size - 1):
-        x[k + 1] = ad @ x[k] + bd[:, 0] * u[k]
-    return x
-
-
-# --------------------------------------------------------------------------- linear plant
 class TestLinearPlant:
     def test_matches_exact_zoh_discretization(self):
         """Viscous motor under a random held input: RK4 trajectory equals the exact ZOH map."""

@@ -18,35 +18,12 @@ import pytest
 
 from linmotor import cli
 
+from helpers import reproduced_all
+
 CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
                   "--disable-dev-shm-usage")
 
-
-def command(*args) -> list:
-    exe = Path(sys.executable).with_name("linmotor")
-    if exe.exists():
-        return [str(exe), *map(str, args)]
-    return [sys.executable, "-m", "linmotor.cli", *map(str, args)]
-
-
-REPRODUCE_DURATION = "2"  # padob's tables are per period (2 s): its runs need one full period
-
-
-def reproduced_all(tmp_path_factory):
-    """`linmotor reproduce all --duration 2` run once per test session (the same in tests/test_cli.py)."""
-    base = tmp_path_factory.getbasetemp() / "reproduce-all"
-    done = base / "done.txt"
-    if not done.exists():
-        base.mkdir(parents=True, exist_ok=True)
-        p = subprocess.run(command("reproduce", "all", "--out", base / "results", "--duration",
-                                   REPRODUCE_DURATION, "--json", base / "all.json", "--quiet"),
-                           capture_output=True, text=True, timeout=900)
-        (base / "stdout.txt").write_text(p.stdout)
-        (base / "stderr.txt").write_text(p.stderr)
-        done.write_text(str(p.returncode))
-    return (int(done.read_text()), (base / "stdout.txt").read_text(), (base / "stderr.txt").read_text(),
-            base / "results", base / "all.json")
 
 
 def chromium() -> str:

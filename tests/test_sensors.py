@@ -8,38 +8,16 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from numba import njit
 from scipy import signal
 
 from linmotor.actuator import Actuator
 from linmotor.control import PIDFF
-from linmotor.control.base import CompiledController, Controller
 from linmotor.plant import CoggingHarmonics, Friction, Motor, Plant
-from linmotor.reference import Sinusoid
 from linmotor.sensors import Encoder, iir_step, quantize
 from linmotor.sim import simulate
 from linmotor.stage import Stage
 
-ZERO_REF = Sinusoid(0.0, 1.0)
-DCARC_REF = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
-
-
-@njit(cache=True)
-def sensor_sequence_step(k, t, y, v, ref, u_prev, p, s, sig):
-    return p[k]
-
-
-class Sequence(Controller):
-    name = "sequence"
-
-    def __init__(self, u):
-        self.u = np.asarray(u, dtype=float)
-
-    def compile(self, ctx):
-        p = np.zeros(ctx.n_samples)
-        n = min(ctx.n_samples, self.u.size)
-        p[:n] = self.u[:n]
-        return CompiledController(sensor_sequence_step, p, np.zeros(1))
+from helpers import DCARC_REF, ZERO_REF, Sequence  # noqa: E402
 
 
 def _slack(x, q):

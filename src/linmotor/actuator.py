@@ -6,7 +6,6 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from . import validate as V
 
 
 @dataclass(frozen=True)

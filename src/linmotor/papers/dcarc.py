@@ -17,7 +17,6 @@ import pandas as pd
 
 from .. import scenarios
 from ..control import registry
-from ..control.arc import theta_names
 from ..metrics import e_max, l2
 from ..report.base import Figure, PaperReport, Section, Table
 from ..report.figures import error_panels, plt, save

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .forces import HARMONIC, KARNOPP, LUGRE, SMOOTH_FRICTION, TABLE
+from .forces import HARMONIC, LUGRE, SMOOTH_FRICTION, TABLE
 
 # header of pf
 M_TOTAL, KF, VISCOUS, HEADER = 0, 1, 2, 3
