@@ -159,6 +159,15 @@ def rhs(s, u, fext, ti, pf, ds, anc):
     ds[1] = f / pf[M_TOTAL]
 
 
+@njit(inline="always", **_JIT)
+def _ext_force(fext, f0, i):
+    """External force at the start, middle and end of substep ``i`` (length-1 ``fext``: constant)."""
+    if fext.shape[0] == 1:
+        return fext[0], fext[0], fext[0]
+    j = f0 + 2 * i
+    return fext[j], fext[j + 1], fext[j + 2]
+
+
 @njit(**_JIT)
 def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
     """Advance ``s`` in place over one sample interval by ``nsub`` RK4 steps of length ``h``.
@@ -168,7 +177,6 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
     ``fext`` means a constant force. ``work`` is (5, n) scratch, ``anc`` (n_terms, 3) scratch.
     """
     n = s.shape[0]
-    const = fext.shape[0] == 1
     set_anchors(s[0], ti, pf, anc)
     if n == 2:  # no bristle states: scalar RK4 in registers
         x = s[0]
@@ -178,14 +186,7 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
         im = 1.0 / pf[M_TOTAL]
         dum = work[0]
         for i in range(nsub):
-            if const:
-                fa = fext[0]
-                fb = fa
-                fc = fa
-            else:
-                fa = fext[f0 + 2 * i]
-                fb = fext[f0 + 2 * i + 1]
-                fc = fext[f0 + 2 * i + 2]
+            fa, fb, fc = _ext_force(fext, f0, i)
             a1 = net_force(x, v, ku + fa - b * v, dum, ti, pf, anc) * im
             x2 = x + 0.5 * h * v
             v2 = v + 0.5 * h * a1
@@ -207,14 +208,7 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
     k4 = work[3]
     tmp = work[4]
     for i in range(nsub):
-        if const:
-            fa = fext[0]
-            fb = fa
-            fc = fa
-        else:
-            fa = fext[f0 + 2 * i]
-            fb = fext[f0 + 2 * i + 1]
-            fc = fext[f0 + 2 * i + 2]
+        fa, fb, fc = _ext_force(fext, f0, i)
         rhs(s, u, fa, ti, pf, k1, anc)
         for j in range(n):
             tmp[j] = s[j] + 0.5 * h * k1[j]

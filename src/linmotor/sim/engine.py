@@ -215,7 +215,7 @@ def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u
             sol = solve_ivp(f, (k * Ts, (k + 1) * Ts), xs, method="DOP853", rtol=opt.rtol, atol=opt.atol)
             xs[:] = sol.y[:, -1]
         else:
-            rk4_interval(xs, u_applied, fext, 0 if fext.shape[0] == 1 else 2 * nsub * k, nsub, h, ti, pf, work, anc)
+            rk4_interval(xs, u_applied, fext, 2 * nsub * k, nsub, h, ti, pf, work, anc)
         if not np.all(np.isfinite(xs)):
             return NONFINITE_STATE, k
         if xs[0] < lo or xs[0] > hi:

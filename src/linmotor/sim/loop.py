@@ -47,7 +47,6 @@ def run_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref,
     sig = np.zeros(out_sig.shape[1])
     noisy = noise.shape[0] > 1
     filtered = nz > 0
-    const_f = fext.shape[0] == 1
     Ts = h * nsub
     y_prev = 0.0
     u_applied = 0.0
@@ -76,7 +75,7 @@ def run_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref,
             u_applied = u_pending
             u_pending = us
         out_ua[k] = u_applied
-        rk4_interval(xs, u_applied, fext, 0 if const_f else 2 * nsub * k, nsub, h, ti, pf, work, anc)
+        rk4_interval(xs, u_applied, fext, 2 * nsub * k, nsub, h, ti, pf, work, anc)
         for j in range(ns):
             if not np.isfinite(xs[j]):
                 return NONFINITE_STATE, k
