@@ -239,7 +239,7 @@ def check_reproduction(out: Path, stdout: str, papers=("dcarc", "padob")):
 
 def stand_in_paper(paper: str, payloads=(0.0, 2.0)):
     from linmotor import scenarios
-    from linmotor.report import base, figures, records, summary
+    from linmotor.report import base, figures, records
 
     def reproduce(out_dir, duration=None, progress=None):
         import pandas as pd
@@ -256,7 +256,7 @@ def stand_in_paper(paper: str, payloads=(0.0, 2.0)):
             frame = pd.DataFrame({"controller": ["PID"], "e_M paper [µm]": [float("nan")],
                                   "e_M ours [µm]": [rec["e_max_um"]]})
             fig = figures.error_panels([r], f"demo, payload {m:g} kg")
-            png = summary.save_figure(fig, out_dir, f"demo-payload{m:g}")
+            png = figures.save(fig, out_dir, f"demo-payload{m:g}")
             rep.sections.append(base.Section(
                 title=f"Payload {m:g} kg", text="Some *text* with a list:\n\n- one\n- two\n",
                 tables=[base.Table(caption="Table I (stand-in)", frame=frame)],

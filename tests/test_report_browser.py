@@ -57,7 +57,7 @@ def image_states(dom: str) -> list:
 def stand_in(paper: str, payloads):
     """A paper module stand-in: demo runs, a table and a figure per payload."""
     from linmotor import scenarios
-    from linmotor.report import base, figures, records, summary
+    from linmotor.report import base, figures, records
 
     def reproduce(out_dir, duration=None, progress=None):
         import pandas as pd
@@ -68,7 +68,7 @@ def stand_in(paper: str, payloads):
             r = s.run("PID", duration)
             rec = records.record(r, f"demo-payload{m:g}")
             rep.records.append(rec)
-            png = summary.save_figure(figures.error_panels([r], f"demo, payload {m:g} kg"), out_dir,
+            png = figures.save(figures.error_panels([r], f"demo, payload {m:g} kg"), out_dir,
                                       f"demo-payload{m:g}")
             rep.sections.append(base.Section(
                 title=f"Payload {m:g} kg", text="A paragraph.\n\n| a | b |\n|---|---|\n| 1 | 2 |\n",

@@ -17,12 +17,13 @@ import os
 import sys
 from pathlib import Path
 
+from .report.files import atomic_write
+from .report.records import TABLE_COLUMNS
+
 PAPERS = {"dcarc": "linmotor.papers.dcarc", "padob": "linmotor.papers.padob"}
 """Paper name -> module with ``reproduce(out_dir, duration=None, progress=None) -> PaperReport``."""
 
 # the summary table's columns (all fields are in the JSON records)
-TABLE_COLUMNS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
-                 "u_rms", "u_max", "saturated_fraction", "duration_s")
 
 
 class UsageError(ValueError):
@@ -55,12 +56,6 @@ def _show_progress(quiet: bool) -> bool:
     return not quiet and sys.stderr.isatty()
 
 
-def _atomic(path, mode: str = "w"):
-    from .report.summary import atomic_write
-
-    return atomic_write(path, mode)
-
-
 def _clean(v):
     """JSON-safe values: non-finite floats become null, numpy scalars plain numbers."""
     if isinstance(v, dict):
@@ -84,7 +79,7 @@ def write_json(records: list, dest: str | Path) -> None:
         sys.stdout.write(text)
         sys.stdout.flush()
         return
-    with _atomic(Path(dest)) as f:
+    with atomic_write(Path(dest)) as f:
         f.write(text)
 
 
@@ -95,7 +90,7 @@ def write_csv(records: list, dest: Path) -> None:
     cols: list = []
     for r in records:
         cols += [k for k in r if k not in cols]
-    with _atomic(dest) as f:
+    with atomic_write(dest) as f:
         w = csv.DictWriter(f, fieldnames=cols, lineterminator="\n")
         w.writeheader()
         for r in records:

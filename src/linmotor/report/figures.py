@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .files import atomic_write  # noqa: E402
+
 
 def error_panels(results: list, title: str, window: tuple | None = None, signal: str = "e"):
     """One panel per result (tracking error [um] vs time [s]), the same axis scales for all.
@@ -37,11 +39,10 @@ def error_panels(results: list, title: str, window: tuple | None = None, signal:
 
 
 def save(fig, out_dir, stem: str) -> Path:
-    """Write ``stem``.png and ``stem``.svg into out_dir; return the PNG path."""
+    """Write ``stem``.png and ``stem``.svg into out_dir (each atomically); return the PNG path."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    png = out / f"{stem}.png"
-    fig.savefig(png, dpi=120)
-    fig.savefig(out / f"{stem}.svg")
+    for ext, kw in (("png", {"dpi": 120}), ("svg", {})):
+        with atomic_write(out / f"{stem}.{ext}", "wb") as f:
+            fig.savefig(f, format=ext, **kw)
     plt.close(fig)
-    return png
+    return out / f"{stem}.png"

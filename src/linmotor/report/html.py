@@ -15,9 +15,10 @@ import html as _h
 import math
 import os
 import re
-import tempfile
 import time
 from pathlib import Path
+
+from .files import atomic_write
 
 __all__ = ["markdown_to_html", "write_report", "render_report", "find_assumptions"]
 
@@ -387,15 +388,6 @@ def write_report(reports: list, path, records: list | None = None, title: str | 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     text = render_report(reports, path.parent, records, title)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with atomic_write(path) as f:
+        f.write(text)
     return path

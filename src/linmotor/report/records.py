@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from ..sim import Result
 
+#: the columns of the metrics tables (command line and reports)
+TABLE_COLUMNS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
+                 "u_rms", "u_max", "saturated_fraction", "duration_s")
+
 
 def record(result: Result, scenario: str | None = None) -> dict:
     """A flat record of a run: scenario, controller, the standard metrics and windowed metrics.
