@@ -207,41 +207,17 @@ def _case3(out_dir, duration, progress, report):
                     results.append(r)
         table = pd.DataFrame(rows).set_index(["scenario", "controller"])
         figs = [Figure(f"Case 3{payload}: DCARC1 tracking errors (like Fig. {figs_no[0]})",
-                       save(_panels_own_time(results, f"Case 3{payload}: DCARC1 (like Fig. {figs_no[0]})"), out_dir,
+                       save(error_panels(results, f"Case 3{payload}: DCARC1 (like Fig. {figs_no[0]})", sharex=False), out_dir,
                             f"dcarc_case3{payload}_errors"))]
         figs.append(Figure(f"Case 3{payload}: constant-speed portions (like Fig. {figs_no[1]})",
-                           save(_panels_own_time(results, f"Case 3{payload}: constant-speed portions (like Fig. {figs_no[1]})",
-                                                 window="constant_speed"), out_dir, f"dcarc_case3{payload}_constant_speed")))
+                           save(error_panels(results, f"Case 3{payload}: constant-speed portions (like Fig. {figs_no[1]})",
+                                            window="constant_speed", sharex=False), out_dir, f"dcarc_case3{payload}_constant_speed")))
         report.sections.append(Section(
             title=f"Case 3{payload or ' (no payload)'}",
             text=("Low-speed point-to-point out and back at 0.02, 0.002, 0.0002 m/s (a_max 0.5, 0.05, 0.005 m/s^2, "
                   "travel 0.1, 0.01, 0.001 m) with a 20 nm measurement. The paper reports errors within 10 um "
                   "during acceleration and within 3 um at constant speed."),
             tables=[Table(f"Case 3{payload}: metrics", table)], figures=figs))
-
-
-def _panels_own_time(results, title, window=None):
-    """Error panels with the same error scale; each run on its own time axis."""
-    n = len(results)
-    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 0.6), squeeze=False)
-    lim = 0.0
-    for ax, r in zip(axes[:, 0], results):
-        t, e = r.t, r.e * 1e6
-        if window is not None and r.windows.get(window):
-            w0, w1 = r.windows[window][0]
-            m = (t >= w0) & (t <= w1)
-            t, e = t[m], e[m]
-        ax.plot(t, e, lw=0.6)
-        lim = max(lim, float(np.max(np.abs(e))) if e.size else 0.0)
-        ax.set_title(r.meta.get("title", r.controller), fontsize=9)
-        ax.set_ylabel("e [µm]")
-        ax.grid(True, alpha=0.3)
-    for ax in axes[:, 0]:
-        ax.set_ylim(-1.05 * lim, 1.05 * lim)
-    axes[-1, 0].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return fig
 
 
 def reproduce(out_dir, duration=None, progress=None) -> PaperReport:

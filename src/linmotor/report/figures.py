@@ -13,18 +13,21 @@ import numpy as np  # noqa: E402
 from .files import atomic_write  # noqa: E402
 
 
-def error_panels(results: list, title: str, window: tuple | None = None, signal: str = "e"):
-    """One panel per result (tracking error [um] vs time [s]), the same axis scales for all.
+def error_panels(results: list, title: str, window=None, signal: str = "e", sharex: bool = True):
+    """One panel per result (tracking error [um] vs time [s]), the same error scale for all.
 
-    ``window=(t0, t1)`` magnifies a time window (e.g. a constant-speed portion).
+    ``window=(t0, t1)`` magnifies a time window; ``window="constant_speed"`` (a window name)
+    shows each result's first window of that name. ``sharex=False`` gives each run its own
+    time axis (runs of different durations).
     """
     n = len(results)
-    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 0.6), sharex=True, sharey=True, squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 0.6), sharex=sharex, sharey=True, squeeze=False)
     lim = 0.0
     for ax, r in zip(axes[:, 0], results):
         t, e = r.t, getattr(r, signal) * 1e6
-        if window is not None:
-            m = (t >= window[0]) & (t <= window[1])
+        w = r.windows[window][0] if isinstance(window, str) and r.windows.get(window) else window
+        if isinstance(w, tuple):
+            m = (t >= w[0]) & (t <= w[1])
             t, e = t[m], e[m]
         ax.plot(t, e, lw=0.6)
         lim = max(lim, float(np.max(np.abs(e))) if e.size else 0.0)
