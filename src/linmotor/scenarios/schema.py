@@ -7,10 +7,16 @@ are built (:mod:`linmotor.scenarios.build`). See docs/scenarios.md for the full 
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field
+
+# defaults come from the objects the configuration builds, so they cannot drift apart
+from ..actuator import Actuator
+from ..plant import CoggingTable, Friction, LuGre, Motor
+from ..reference import InitializationFilter, PointToPoint, Sinusoid
+from ..sensors import Encoder
+from ..sim.engine import SimOptions
 
 
 class _Strict(BaseModel):
@@ -21,9 +27,9 @@ class MotorCfg(_Strict):
     """Mover: ``mass`` and ``viscous`` in the plant's units (see PlantCfg.units)."""
 
     mass: float
-    viscous: float = 0.0
-    payload: float = 0.0          # kg, always SI
-    kf: float = 1.0               # N/V
+    viscous: float = Motor.viscous
+    payload: float = Motor.payload  # kg, always SI
+    kf: float = Motor.kf            # N/V
     ke: float | None = None       # V/(m/s): with R, adds B = kf*ke/R
     R: float | None = None        # ohm
 
@@ -41,19 +47,19 @@ class CoggingTableCfg(_Strict):
     positions: list[float]
     forces: list[float]
     period: float | None = None
-    method: Literal["cubic", "linear"] = "cubic"
+    method: Literal["cubic", "linear"] = CoggingTable.method
 
 
 class FrictionCfg(_Strict):
     type: Literal["friction"]
     fc: float
-    fs: float = 0.0
-    vs: float = 0.1
-    b: float = 0.0
-    model: Literal["karnopp", "smooth"] = "karnopp"
-    dv: float = 1e-5
-    tau_stick: float = 1e-4
-    v_eps: float = 1e-4
+    fs: float = Friction.fs
+    vs: float = Friction.vs
+    b: float = Friction.b
+    model: Literal["karnopp", "smooth"] = Friction.model
+    dv: float = Friction.dv
+    tau_stick: float = Friction.tau_stick
+    v_eps: float = Friction.v_eps
 
 
 class LuGreCfg(_Strict):
@@ -62,8 +68,8 @@ class LuGreCfg(_Strict):
     sigma1: float
     sigma2: float
     fc: float
-    fs: float = 0.0
-    vs: float = 0.01
+    fs: float = LuGre.fs
+    vs: float = LuGre.vs
 
 
 ForceCfg = Annotated[
@@ -96,26 +102,26 @@ class PlantCfg(_Strict):
 
 
 class EncoderCfg(_Strict):
-    resolution: float = 0.5e-6
-    noise_std: float = 0.0
-    seed: int = 0
-    velocity_cutoff: float | None = None
-    velocity_filter_order: int = 1
+    resolution: float = Encoder.resolution
+    noise_std: float = Encoder.noise_std
+    seed: int = Encoder.seed
+    velocity_cutoff: float | None = Encoder.velocity_cutoff
+    velocity_filter_order: int = Encoder.velocity_filter_order
 
 
 class ActuatorCfg(_Strict):
-    u_max: float = math.inf
+    u_max: float = Actuator.u_max
 
 
 class SimCfg(_Strict):
-    Ts: float = 2e-4
-    substeps: int = 10
-    delay: int = 0
-    travel: float = 10.0
+    Ts: float = SimOptions.Ts
+    substeps: int = SimOptions.substeps
+    delay: int = SimOptions.delay
+    travel: float = SimOptions.travel
 
 
 class InitFilterCfg(_Strict):
-    beta: list[float] = [150.0, 7500.0, 125000.0]
+    beta: list[float] = list(InitializationFilter.beta)
 
 
 class SinusoidCfg(_Strict):
@@ -124,8 +130,8 @@ class SinusoidCfg(_Strict):
     type: Literal["sinusoid"]
     amplitude: float
     omega: float
-    phase: float = 0.0
-    offset: float = 0.0
+    phase: float = Sinusoid.phase
+    offset: float = Sinusoid.offset
     init_filter: InitFilterCfg | None = None
 
 
@@ -135,7 +141,7 @@ class CosineCfg(_Strict):
     type: Literal["cosine"]
     amplitude: float
     omega: float
-    offset: float = 0.0
+    offset: float = Sinusoid.offset
     init_filter: InitFilterCfg | None = None
 
 
@@ -144,11 +150,11 @@ class PointToPointCfg(_Strict):
     distance: float
     v_max: float
     a_max: float
-    j_max: float | None = None
-    start: float = 0.0
-    dwell: float = 0.0
-    repeats: int = 1
-    start_delay: float = 0.0
+    j_max: float | None = PointToPoint.j_max
+    start: float = PointToPoint.start
+    dwell: float = PointToPoint.dwell
+    repeats: int = PointToPoint.repeats
+    start_delay: float = PointToPoint.start_delay
     init_filter: InitFilterCfg | None = None
 
 
