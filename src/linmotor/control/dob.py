@@ -224,12 +224,8 @@ def dob_step(k, t, y, v, ref, u_prev, p, s, sig):
 
 
 @dataclass(frozen=True)
-class DOBController(Controller):
-    """Law (14) of the PADOB paper with the classical linear DOB of Fig. 2 (eqs (3)-(8)).
-
-    ``u = Mn xd'' + Bn xd' - K0 S - Mn lambda e' - KI int_0^t S + tau_hat`` with
-    ``S = e' + lambda e`` (eq (14)), ``tau_hat = Q[u] - Q Pn^-1[x]`` (eq (7) with Q, Fig. 2).
-    ``KI = 0`` is the preset ``DOB``; ``KI > 0`` the preset ``PI-DOB``.
+class DOBLaw(Controller):
+    """What the DOB-based laws share: the nominal model, the gains of eq (14), the Q-filter.
 
     Parameters
     ----------
@@ -237,32 +233,25 @@ class DOBController(Controller):
         Nominal mass [kg] (> 0) and viscous coefficient [N/(m/s)] (>= 0), eq (4).
     K0, lam : float
         Gains of eq (14), > 0 (closed-loop poles near -lam and -K0/Mn).
-    KI : float
-        Integral gain on S [N/m], >= 0.
     q_kind, q_order, q_bandwidth, q_num, q_den :
         The Q-filter (see :class:`QFilter`).
-
-    Signals: ``tau_hat`` [N], ``S`` [m/s], ``int_S`` [m].
     """
 
     Mn: float = 12.0
     Bn: float = 72.68
     K0: float = 2400.0
     lam: float = 60.0
-    KI: float = 0.0
     q_kind: str = "binomial"
     q_order: int = 3
     q_bandwidth: float = 100.0
     q_num: tuple | None = None
     q_den: tuple | None = None
-    name: str = "DOB"
 
     def __post_init__(self):
         V.positive("Mn", self.Mn)
         V.nonnegative("Bn", self.Bn)
         V.positive("K0", self.K0)
         V.positive("lam", self.lam)
-        V.nonnegative("KI", self.KI)
         self.qfilter  # validates
 
     @property
@@ -271,9 +260,37 @@ class DOBController(Controller):
                        None if self.q_num is None else tuple(self.q_num),
                        None if self.q_den is None else tuple(self.q_den))
 
+    def dob_arrays(self, ctx: ControlContext) -> tuple[np.ndarray, np.ndarray]:
+        """The DOB's packed filter parameters and states for a run (see :func:`pack_dob`)."""
+        return pack_dob(design_dob_filters(self.qfilter, self.Mn, self.Bn, ctx.Ts), ctx.y0)
+
+
+@dataclass(frozen=True)
+class DOBController(DOBLaw):
+    """Law (14) of the PADOB paper with the classical linear DOB of Fig. 2 (eqs (3)-(8)).
+
+    ``u = Mn xd'' + Bn xd' - K0 S - Mn lambda e' - KI int_0^t S + tau_hat`` with
+    ``S = e' + lambda e`` (eq (14)), ``tau_hat = Q[u] - Q Pn^-1[x]`` (eq (7) with Q, Fig. 2).
+    ``KI = 0`` is the preset ``DOB``; ``KI > 0`` the preset ``PI-DOB``. The nominal model,
+    gains and Q-filter are those of :class:`DOBLaw`.
+
+    Parameters
+    ----------
+    KI : float
+        Integral gain on S [N/m], >= 0.
+
+    Signals: ``tau_hat`` [N], ``S`` [m/s], ``int_S`` [m].
+    """
+
+    KI: float = 0.0
+    name: str = "DOB"
+
+    def __post_init__(self):
+        super().__post_init__()
+        V.nonnegative("KI", self.KI)
+
     def compile(self, ctx: ControlContext) -> CompiledController:
-        f = design_dob_filters(self.qfilter, self.Mn, self.Bn, ctx.Ts)
-        pb, sb = pack_dob(f, ctx.y0)
+        pb, sb = self.dob_arrays(ctx)
         p = np.zeros(_HDR)
         p[_TS], p[_MN], p[_BN], p[_K0], p[_LAM], p[_KI] = ctx.Ts, self.Mn, self.Bn, self.K0, self.lam, self.KI
         p = np.concatenate((p, pb))

@@ -43,9 +43,9 @@ from numba import njit
 from scipy import signal
 
 from .. import validate as V
-from .base import CompiledController, ControlContext, Controller
+from .base import CompiledController, ControlContext
+from .dob import DOBLaw, dob_block
 from .registry import preset
-from .dob import QFilter, design_dob_filters, dob_block, pack_dob
 
 __all__ = ["PADOB", "learning_filter"]
 
@@ -140,7 +140,7 @@ def learning_filter(cutoff: float | None, taps: int, Ts: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class PADOB(Controller):
+class PADOB(DOBLaw):
     """Periodic adaptive DOB: eqs (7)-(8), (12)-(14), (16)-(18) of the PADOB paper.
 
     Parameters
@@ -152,8 +152,9 @@ class PADOB(Controller):
     K1, K2 : float
         Adaptation gains of (17) and (18) [N/(m/s)], > 0. The learning contracts at every
         frequency of the ideal loop when ``K1 + K2 < 2 K0``.
-    q_kind, q_order, q_bandwidth :
-        The DOB's Q-filter (:class:`linmotor.control.dob.QFilter`).
+    q_kind, q_order, q_bandwidth, q_num, q_den :
+        The DOB's Q-filter (:class:`linmotor.control.dob.QFilter`); these and Mn, Bn, K0,
+        lam are the fields of :class:`linmotor.control.dob.DOBLaw`.
     period : float or None
         Task period P_t [s], > 0; None takes the reference's period (an error if it has none).
     learning_cutoff : float or None
@@ -168,15 +169,8 @@ class PADOB(Controller):
     ``x_s`` [m].
     """
 
-    Mn: float = 12.0
-    Bn: float = 72.68
-    K0: float = 2400.0
-    lam: float = 60.0
     K1: float = 1200.0
     K2: float = 1200.0
-    q_kind: str = "binomial"
-    q_order: int = 3
-    q_bandwidth: float = 100.0
     period: float | None = None
     learning_cutoff: float | None = 150.0
     learning_taps: int = 81
@@ -184,11 +178,9 @@ class PADOB(Controller):
     name: str = "PADOB"
 
     def __post_init__(self):
-        V.positive("Mn", self.Mn)
-        V.nonnegative("Bn", self.Bn)
-        for nm in ("K0", "lam", "K1", "K2"):
+        super().__post_init__()
+        for nm in ("K1", "K2"):
             V.positive(nm, getattr(self, nm))
-        QFilter(self.q_kind, self.q_order, self.q_bandwidth)
         if self.period is not None:
             V.positive("period", self.period)
         if self.learning_cutoff is not None:
@@ -222,8 +214,7 @@ class PADOB(Controller):
         xsp = float(np.trapezoid(np.abs(ctx.reference.evaluate(tt)[:, 1]), tt))
         if not xsp > 0.0:
             raise ValueError(f"x_sp = {xsp!r} m is invalid: accepted is a reference that moves (travel per period > 0)")
-        f = design_dob_filters(QFilter(self.q_kind, self.q_order, self.q_bandwidth), self.Mn, self.Bn, Ts)
-        pb, sb = pack_dob(f, ctx.y0)
+        pb, sb = self.dob_arrays(ctx)
         L = N + m + 1
         hdr = np.zeros(_HDR)
         hdr[[_TS, _MN, _BN, _K0, _LAM, _K1, _K2]] = Ts, self.Mn, self.Bn, self.K0, self.lam, self.K1, self.K2
