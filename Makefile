@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m linmotor.demo
+	$(VENV)/bin/linmotor reproduce all --out results/
 
 test: $(STAMP)
 	$(PY) -m pytest -q
