@@ -224,3 +224,8 @@ def test_toml_examples_in_the_docs_are_valid_scenarios(tmp_path, doc):
     for i, text in enumerate(blocks):
         s = load(str(write(tmp_path, text, f"example{i}.toml")))
         assert s.controllers and s.config.plant.motor.payload > 0
+
+
+def test_unknown_controller_parameter_names_the_accepted_ones():
+    with pytest.raises(ScenarioError, match=r"parameter 'kpp' is invalid for PID: accepted are kp, kd, ki"):
+        load("demo", {"controllers[0].params.kpp": "1"})

@@ -9,6 +9,7 @@ modules listed in ``_BUILTIN_MODULES`` are imported on first use.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -38,7 +39,13 @@ def preset(name: str, cls: type, description: str, **defaults) -> None:
     """Register ``cls`` under ``name`` with default parameters: the factory builds
     ``cls(name=name, **defaults, **overrides)``."""
 
+    accepted = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else None
+
     def factory(**params):
+        unknown = sorted(set(params) - set(accepted)) if accepted is not None else []
+        if unknown:
+            raise ValueError(f"parameter {unknown[0]!r} is invalid for {name}: accepted are "
+                             + ", ".join(accepted))
         return cls(**{"name": name, **defaults, **params})
 
     factory.__doc__ = f"{name}: {description}"
