@@ -136,10 +136,19 @@ def test_external_force_sampled_on_half_substep_grid():
     np.testing.assert_allclose(res.v, v, rtol=1e-12, atol=1e-15)
 
 
-def test_solve_ivp_rejects_time_varying_external_force():
-    plant = Plant(Motor(1.0), external=ExternalForce(func=np.sin))
-    with pytest.raises(ValueError, match="solve_ivp"):
-        simulate(Stage(plant, Encoder(0.0)), Sequence(np.zeros(5)), ZERO_REF, 1e-3, backend="solve_ivp")
+def test_solve_ivp_with_time_varying_external_force_matches_rk4():
+    """The accuracy reference integrates a time-varying external force where the solver asks."""
+    from linmotor.plant import SineStep
+
+    ext = ExternalForce(bias=0.2, func=SineStep(amplitude=1.5, frequency=40.0, phase=0.3, step=0.7, step_time=0.0101))
+    plant = Plant(Motor(1.3, viscous=2.0), external=ext)
+    stage = Stage(plant, Encoder(0.0))
+    u = np.random.default_rng(2).uniform(-1, 1, 100)
+    a = simulate(stage, Sequence(u), ZERO_REF, 0.02, Ts=2e-4, substeps=10)
+    b = simulate(stage, Sequence(u), ZERO_REF, 0.02, Ts=2e-4, backend="solve_ivp")
+    # the step at 10.1 ms falls inside a substep: RK4 on the sampled grid smears it over one substep
+    assert np.max(np.abs(a.x - b.x)) < 1e-9
+    assert np.max(np.abs(b.x)) > 1e-5  # the force moved the stage
 
 
 def test_float_substeps_accepted():

@@ -17,8 +17,7 @@ import os
 import sys
 from pathlib import Path
 
-from .report.files import atomic_write
-from .report.records import TABLE_COLUMNS
+from .files import OutputSet, atomic_write, check_writable_dir, check_writable_file, file_stem
 
 PAPERS = {"dcarc": "linmotor.papers.dcarc", "padob": "linmotor.papers.padob"}
 """Paper name -> module with ``reproduce(out_dir, duration=None, progress=None) -> PaperReport``."""
@@ -102,6 +101,8 @@ def table_text(records: list) -> str:
     """The summary table as fixed-width text."""
     import pandas as pd
 
+    from .report.records import TABLE_COLUMNS
+
     if not records:
         return "(no runs)"
     cols = list(TABLE_COLUMNS)
@@ -118,19 +119,32 @@ def _check_out_dir(out: str | None) -> Path | None:
     if out is None:
         return None
     p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a directory")
+    try:
+        check_writable_dir(p, "--out")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     return p
 
 
 def _check_json_dest(dest: str | None) -> None:
     if dest is None or dest == "-":
         return
-    p = Path(dest)
-    if p.is_dir():
-        raise UsageError(f"--json {dest}: is a directory, accepted is a file path or - (stdout)")
-    if p.parent != Path("") and p.parent.exists() and not p.parent.is_dir():
-        raise UsageError(f"--json {dest}: {p.parent} is not a directory")
+    try:
+        check_writable_file(Path(dest), "--json")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _check_stems(names: list, scenario: str) -> None:
+    """Refuse controller names whose result files would overwrite each other."""
+    seen: dict = {}
+    for n in names:
+        stem = file_stem(n)
+        if stem in seen and seen[stem] != n:
+            raise UsageError(f"controller names {seen[stem]!r} and {n!r} of {scenario!r} are invalid together: "
+                             f"both are written as {file_stem(scenario)}_{stem}.npz; accepted are names that "
+                             "differ in letters, digits, '-', '.' or '_'")
+        seen[stem] = n
 
 
 def _duration(text: str) -> float:
@@ -184,10 +198,19 @@ def cmd_show(args) -> int:
     return 0
 
 
-def cmd_validate(args) -> int:
+def _load(spec: str, sets, quiet: bool):
+    """Load a scenario; say so when a local file shadows the built-in scenario of the same name."""
     from . import scenarios
 
-    s = scenarios.load(args.file, _overrides(args.set))
+    if spec != "-" and Path(spec).exists() and spec in scenarios.builtin_names():
+        _info(f"linmotor: note: {spec!r} is the file ./{spec}, not the built-in scenario {spec!r} "
+              f"(name the built-in one from another directory, or the file as ./{spec})", quiet)
+    return scenarios.load(spec, _overrides(sets))
+
+
+def cmd_validate(args) -> int:
+    s = _load(args.file, args.set, args.quiet)
+    _check_stems([c.name for c in s.controllers], s.name)
     label = "<stdin>" if args.file == "-" else args.file
     print(f"{label}: OK: scenario {s.name!r}, {len(s.controllers)} controller(s) "
           f"({', '.join(c.name for c in s.controllers)}), duration {s.duration:g} s, "
@@ -222,37 +245,42 @@ def _run_scenario(s, controllers, duration, quiet, label):
 
 
 def cmd_run(args) -> int:
-    from . import scenarios
-    from .report import html, summary
+    from .scenarios import ScenarioError
 
-    s = scenarios.load(args.scenario, _overrides(args.set))
+    s = _load(args.scenario, args.set, args.quiet)
     names = args.controller or [c.name for c in s.controllers]
     for n in names:
         s.controller(n)  # raises ScenarioError naming the accepted controllers
     if len(set(names)) != len(names):
         raise UsageError("--controller: a controller is named twice")
+    _check_stems(names, s.name)
     out = _check_out_dir(args.out)
     _check_json_dest(args.json)
     duration = args.duration or s.duration
-    if duration < s.options.Ts:
-        raise UsageError(f"--duration {duration:g} is invalid: accepted is at least one sample period "
-                         f"({s.options.Ts:g} s)")
+    if args.duration is not None:
+        try:
+            s.check(duration, source=f"{args.scenario} with --duration {args.duration:g}")
+        except ScenarioError as exc:
+            raise UsageError(str(exc)) from None
 
     results, records, failed = _run_scenario(s, names, duration, args.quiet, s.name)
 
     table = table_text(records)
-    print(table, file=sys.stderr if args.json == "-" else sys.stdout)
+    _print(table, sys.stderr if args.json == "-" else sys.stdout)
     if args.json:
         write_json(records, args.json)
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        rep = summary.scenario_report(s, results, out, records)
-        for r in results:
-            r.save(out / f"{_stem(s.name)}-{_stem(r.controller)}.npz")
-        write_json(records, out / "metrics.json")
-        write_csv(records, out / "metrics.csv")
-        html.write_report([rep], out / "report.html", records=records)
-        _info(f"wrote {out}/: {_stem(s.name)}-error.png/.svg, one .npz per controller, "
+        from .report import html, summary
+
+        with OutputSet(out) as staged:
+            rep = summary.scenario_report(s, results, staged.path, records)
+            for r in results:
+                r.save(staged.path / f"{file_stem(s.name)}_{file_stem(r.controller)}.npz")
+            write_json(records, staged.path / "metrics.json")
+            write_csv(records, staged.path / "metrics.csv")
+            html.write_report([rep], staged.path / "report.html", records=records)
+            staged.publish()
+        _info(f"wrote {out}/: {file_stem(s.name).lower().replace('-', '_')}_error.png/.svg, one .npz per controller, "
               "metrics.json, metrics.csv, report.html", args.quiet)
     if failed:
         _err(failed)
@@ -260,8 +288,9 @@ def cmd_run(args) -> int:
     return 0
 
 
-def _stem(name: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
+def _print(text: str, stream) -> None:
+    stream.write(text + "\n")
+    stream.flush()
 
 
 def _paper_module(name: str):
@@ -287,49 +316,50 @@ def cmd_reproduce(args) -> int:
 
     names = list(PAPERS) if args.paper == "all" else [args.paper]
     mods = {n: _paper_module(n) for n in names}  # every module checked before anything runs
-    out = _check_out_dir(args.out) or Path("results")
+    out = _check_out_dir(args.out or "results")
     _check_json_dest(args.json)
     reports, records = [], []
-    for n, m in mods.items():
-        bar = tqdm(desc=f"reproduce {n}", unit="run", file=sys.stderr, disable=not _show_progress(args.quiet),
-                   bar_format="{desc}: {n_fmt} runs done [{elapsed}]{postfix}")
-        started = [0]
+    with OutputSet(out) as staged:
+        for n, m in mods.items():
+            bar = tqdm(desc=f"reproduce {n}", unit="run", file=sys.stderr, disable=not _show_progress(args.quiet),
+                       bar_format="{desc}: {n_fmt} runs done [{elapsed}]{postfix}")
+            started = [0]
 
-        def progress(msg, bar=bar, started=started):
+            def progress(msg, bar=bar, started=started):
+                if started[0]:
+                    bar.update(1)  # the previous run has finished
+                started[0] += 1
+                bar.set_postfix_str(str(msg))
+
+            try:
+                rep = m.reproduce(staged.path / n, duration=args.duration, progress=progress)
+            except SimulationDiverged as exc:
+                bar.close()
+                _err(f"reproduce {n}: {exc}")
+                return 1
+            except ValueError as exc:  # e.g. a --duration too short for the paper's tables
+                bar.close()
+                _err(f"reproduce {n}: {exc}")
+                return 2
             if started[0]:
-                bar.update(1)  # the previous run has finished
-            started[0] += 1
-            bar.set_postfix_str(str(msg))
-
-        try:
-            rep = m.reproduce(out / n, duration=args.duration, progress=progress)
-        except SimulationDiverged as exc:
+                bar.update(1)
+            bar.set_postfix_str("")
             bar.close()
-            _err(f"reproduce {n}: {exc}")
-            return 1
-        except ValueError as exc:  # e.g. a --duration too short for the paper's tables
-            bar.close()
-            _err(f"reproduce {n}: {exc}")
-            return 2
-        if started[0]:
-            bar.update(1)
-        bar.set_postfix_str("")
-        bar.close()
-        reports.append(rep)
-        for r in rep.records:
-            r = dict(r)
-            r.setdefault("paper", n)
-            records.append(r)
+            reports.append(rep)
+            for r in rep.records:
+                r = dict(r)
+                r.setdefault("paper", n)
+                records.append(r)
 
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(records, out / "metrics.json")
-    write_csv(records, out / "metrics.csv")
-    report = html.write_report(reports, out / "report.html", records=records)
+        write_json(records, staged.path / "metrics.json")
+        write_csv(records, staged.path / "metrics.csv")
+        html.write_report(reports, staged.path / "report.html", records=records)
+        staged.publish()
     if args.json:
         write_json(records, args.json)
-    table = table_text(records)
-    print(table, file=sys.stderr if args.json == "-" else sys.stdout)
-    print(f"report: {report.resolve()}", file=sys.stderr if args.json == "-" else sys.stdout)
+    stream = sys.stderr if args.json == "-" else sys.stdout
+    _print(table_text(records), stream)
+    _print(f"report: {(out / 'report.html').resolve()}", stream)
     return 0
 
 
@@ -391,17 +421,49 @@ def _version() -> str:
         return "unknown"
 
 
-def main(argv: list | None = None) -> int:
-    """Run the command; returns the exit code (the entry point passes it to sys.exit)."""
-    from .scenarios import ScenarioError
+class Terminated(BaseException):
+    """SIGTERM (or SIGHUP) received: unwinds like Ctrl-C, so that partial outputs are removed."""
 
+
+def _on_signal(signum, frame):  # noqa: ARG001 - signal handler signature
+    raise Terminated(signum)
+
+
+def _streams() -> None:
+    """Standard streams that never fail on a character they cannot encode."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.reconfigure(errors="backslashreplace")
+        except (AttributeError, ValueError, OSError):
+            pass
+
+
+def main(argv: list | None = None) -> int:
+    """Run the command; returns the exit code (the entry point passes it to sys.exit).
+
+    Every failure is one line on stderr: exit 2 for bad input, 1 when a run or the environment
+    fails (a full disk, an unwritable file), 130/143 when interrupted; an unexpected error is
+    one line too, with a request to report it.
+    """
+    import signal
+
+    _streams()
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        try:
+            signal.signal(sig, _on_signal)
+        except (ValueError, OSError):  # not the main thread
+            pass
     parser = build_parser()
     try:
+        from .scenarios.build import ScenarioError
+
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
-            parser.print_help(sys.stderr)
-            return 2
-        return int(args.func(args) or 0)
+            raise UsageError("a command is missing: accepted are " + ", ".join(_COMMANDS)
+                             + " (see `linmotor --help`)")
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return code
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0) if isinstance(exc.code, int) else 0
     except (UsageError, ScenarioError) as exc:
@@ -411,14 +473,42 @@ def main(argv: list | None = None) -> int:
         _err(exc)
         return 1
     except KeyboardInterrupt:
-        _err("interrupted")
+        _err("interrupted; nothing half-written was left")
         return 130
+    except Terminated as exc:
+        _err(f"terminated by signal {exc.args[0]}; nothing half-written was left")
+        return 128 + int(exc.args[0])
     except BrokenPipeError:
         try:
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the interpreter's flush
         except OSError:
             pass
         return 0
+    except OSError as exc:  # the environment failed: a full disk, a file that cannot be written
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        _err(f"cannot write{where}: {exc.strerror or exc}")
+        _quiet_exit()
+        return 1
+    except MemoryError:
+        _err("out of memory: shorten the run (duration) or raise the sample period (sim.Ts)")
+        return 1
+    except Exception as exc:  # noqa: BLE001 - last resort: one line, never a traceback
+        _err(f"unexpected error {type(exc).__name__}: {exc} (please report this, with the command line)")
+        return 1
+
+
+def _quiet_exit() -> None:
+    """Make the interpreter's final flush of a failing stdout silent (e.g. a full disk)."""
+    try:
+        sys.stdout.flush()
+    except OSError:
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115
+        except OSError:
+            pass
+
+
+_COMMANDS = ("list", "show", "validate", "run", "reproduce")
 
 
 def _entry() -> None:  # pragma: no cover - the console script calls main() via sys.exit

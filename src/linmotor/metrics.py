@@ -2,7 +2,13 @@
 
 All errors are computed in metres; the ``*_um`` keys of :func:`summary` are in micrometres.
 The tracking error is ``e = x - y_d``: the true position of the mover against the desired
-trajectory the controller tracks (what a reference interferometer would read).
+trajectory the controller tracks (what a reference interferometer would read). The measured
+error ``e_meas = y - y_d`` is what the controller (and a user on a real machine, and the
+papers' figures) sees: the ``e_meas_*`` keys.
+
+A diverged run's last row holds the state the failing interval reached; its error may be
+huge or non-finite, and a non-finite error makes e_max and L2 infinite (never NaN, never a
+small number that hides the blow-up).
 """
 
 from __future__ import annotations
@@ -20,25 +26,43 @@ def _in(t, t0, t1):
 
 
 def l2(e) -> float:
-    """L2[e] = sqrt(1/T int e^2 dt): the RMS of the sampled error."""
+    """L2[e] = sqrt(1/T int e^2 dt): the RMS of the sampled error (inf if any sample is not finite)."""
     e = np.asarray(e, float)
-    return float(np.sqrt(np.mean(e * e)))
+    if not np.all(np.isfinite(e)):
+        return math.inf
+    with np.errstate(over="ignore"):
+        return float(np.sqrt(np.mean(e * e)))
 
 
 def e_max(e) -> float:
-    """e_M = max |e|."""
+    """e_M = max |e| (inf if any sample is not finite)."""
+    e = np.asarray(e, float)
+    if not np.all(np.isfinite(e)):
+        return math.inf
     return float(np.max(np.abs(e)))
 
 
 def rms(x) -> float:
-    return l2(x)
+    """RMS of the finite samples (a diverged run's last row has no input)."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
+
+
+def peak(x) -> float:
+    """max |x| over the finite samples."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(np.max(np.abs(x))) if x.size else 0.0
 
 
 def saturated_fraction(u_cmd, u_max: float) -> float:
     """Fraction of samples whose commanded input exceeds the saturation level."""
     if math.isinf(u_max):
         return 0.0
-    return float(np.mean(np.abs(np.asarray(u_cmd)) > u_max))
+    u = np.asarray(u_cmd, float)
+    u = u[np.isfinite(u)]
+    return float(np.mean(np.abs(u) > u_max)) if u.size else 0.0
 
 
 def chattering_index(u) -> float:
@@ -48,21 +72,29 @@ def chattering_index(u) -> float:
     5 kHz); of order 1 for an input that switches from sample to sample.
     """
     u = np.asarray(u, float)
+    u = u[np.isfinite(u)]
     if u.size < 2:
         return 0.0
     den = rms(u)
     return float(rms(np.diff(u)) / den) if den > 0 else 0.0
 
 
-def per_period_max(t, e, period: float, t_end: float) -> list[float]:
-    """max |e| in each complete period [i P, (i+1) P) inside [0, t_end]."""
-    out = []
+def _periods(t, period: float, t_end: float):
     n = int(math.floor(t_end / period + 1e-9))
     for i in range(n):
         m = (t >= i * period - 1e-12) & (t < (i + 1) * period - 1e-12)
         if np.any(m):
-            out.append(float(np.max(np.abs(e[m]))))
-    return out
+            yield m
+
+
+def per_period_max(t, e, period: float, t_end: float) -> list[float]:
+    """max |e| in each complete period [i P, (i+1) P) inside [0, t_end]."""
+    return [e_max(e[m]) for m in _periods(t, period, t_end)]
+
+
+def per_period_rms(t, e, period: float, t_end: float) -> list[float]:
+    """L2[e] in each complete period [i P, (i+1) P) inside [0, t_end]."""
+    return [l2(e[m]) for m in _periods(t, period, t_end)]
 
 
 def window_metrics(t, e, u, t0: float, t1: float) -> dict:
@@ -72,25 +104,33 @@ def window_metrics(t, e, u, t0: float, t1: float) -> dict:
 
 
 def summary(result) -> dict:
-    """The standard metrics of a result (keys as in the command line's JSON records)."""
-    t, e = result.t, result.e
+    """The standard metrics of a result (keys as in the command line's JSON records).
+
+    ``e_*``: the true error x - y_d; ``e_meas_*``: the measured error y - y_d. ``u_peak`` is the
+    peak commanded input (``u_max`` is the same number under its former name, kept for one
+    release: it is not the actuator limit ``actuator.u_max``).
+    """
+    t = result.t
     u, uc = result.u, result.u_cmd
     duration = result.duration
     f0, f1 = result.final_window
     mf = _in(t, f0, f1)
-    out = {
-        "e_max_um": e_max(e) * 1e6,
-        "e_rms_um": l2(e) * 1e6,
-        "e_final_um": e_max(e[mf]) * 1e6,
-        "e_rms_final_um": l2(e[mf]) * 1e6,
-        "u_rms": rms(u),
-        "u_max": float(np.max(np.abs(uc))),
-        "saturated_fraction": saturated_fraction(uc, result.meta.get("u_max", math.inf)),
-        "chattering": chattering_index(u),
-        "duration_s": duration,
-    }
+    out = {}
+    for key, e in (("e", result.e), ("e_meas", result.e_meas)):
+        out[f"{key}_max_um"] = e_max(e) * 1e6
+        out[f"{key}_rms_um"] = l2(e) * 1e6
+        out[f"{key}_final_um"] = e_max(e[mf]) * 1e6
+        out[f"{key}_rms_final_um"] = l2(e[mf]) * 1e6
+    out["u_rms"] = rms(u)
+    out["u_peak"] = peak(uc)
+    out["u_max"] = out["u_peak"]
+    out["saturated_fraction"] = saturated_fraction(uc, result.meta.get("u_max", math.inf))
+    out["chattering"] = chattering_index(u)
+    out["duration_s"] = duration
     if result.period:
-        out["e_max_per_period_um"] = [x * 1e6 for x in per_period_max(t, e, result.period, duration)]
+        for key, e in (("e", result.e), ("e_meas", result.e_meas)):
+            out[f"{key}_max_per_period_um"] = [x * 1e6 for x in per_period_max(t, e, result.period, duration)]
+            out[f"{key}_rms_per_period_um"] = [x * 1e6 for x in per_period_rms(t, e, result.period, duration)]
     for name, wins in result.windows.items():
         if not wins:
             continue
@@ -98,6 +138,7 @@ def summary(result) -> dict:
         for t0, t1 in wins:
             m |= (t >= t0) & (t <= t1)
         if np.any(m):
-            out[f"{name}_e_max_um"] = e_max(e[m]) * 1e6
-            out[f"{name}_e_rms_um"] = l2(e[m]) * 1e6
+            out[f"{name}_e_max_um"] = e_max(result.e[m]) * 1e6
+            out[f"{name}_e_rms_um"] = l2(result.e[m]) * 1e6
+            out[f"{name}_e_meas_max_um"] = e_max(result.e_meas[m]) * 1e6
     return out

@@ -16,10 +16,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
-from scipy import signal
+from .jit import njit
 
 from . import validate as V
+
+
+def _signal():
+    """scipy.signal, imported when a filter is designed (it is slow to import)."""
+    from scipy import signal
+
+    return signal
 
 
 @dataclass(frozen=True)
@@ -64,17 +70,25 @@ class Encoder:
             return np.zeros(1)
         return np.random.default_rng(self.seed).normal(0.0, self.noise_std, n)
 
+    def check(self, Ts: float) -> None:
+        """ValueError if the encoder cannot be sampled at Ts (velocity cut-off at or above Nyquist)."""
+        nyq = 0.5 / Ts
+        if self.velocity_cutoff is not None and not self.velocity_cutoff < nyq:
+            raise ValueError(
+                f"velocity_cutoff = {self.velocity_cutoff!r} Hz is invalid at Ts = {Ts!r} s: accepted is a "
+                f"cut-off below the Nyquist frequency {nyq:g} Hz"
+            )
+
+    def quantized(self, x):
+        """``x`` rounded to the encoder's resolution (the quantizer of the loop, in Python)."""
+        return quantize.py_func(x, float(self.resolution))
+
     def velocity_filter(self, Ts: float) -> tuple[np.ndarray, np.ndarray]:
         """IIR coefficients (b, a) of the velocity low-pass at sample time Ts (identity if none)."""
+        self.check(Ts)
         if self.velocity_cutoff is None:
             return np.array([1.0]), np.array([1.0])
-        nyq = 0.5 / Ts
-        if not self.velocity_cutoff < nyq:
-            raise ValueError(
-                f"velocity_cutoff = {self.velocity_cutoff!r} is invalid: accepted is a cut-off "
-                f"below the Nyquist frequency {nyq:g} Hz"
-            )
-        b, a = signal.butter(self.velocity_filter_order, self.velocity_cutoff, fs=1.0 / Ts)
+        b, a = _signal().butter(self.velocity_filter_order, self.velocity_cutoff, fs=1.0 / Ts)
         return b / a[0], a / a[0]
 
 

@@ -40,7 +40,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
+from ..jit import njit
 
 from .. import validate as V
 from .base import CompiledController, ControlContext, Controller

@@ -42,13 +42,19 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
-from scipy import signal
+from ..jit import njit
 
 from .. import validate as V
 from ..sensors import iir_step
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
+
+def _signal():
+    """scipy.signal, imported when a filter is designed (it is slow to import)."""
+    from scipy import signal
+
+    return signal
+
 
 __all__ = ["QFilter", "DOBController", "design_dob_filters", "dob_block", "pack_dob", "sensitivity"]
 
@@ -128,7 +134,7 @@ class QFilter:
                 den = np.polymul(den, [1.0 / w, 1.0])
             num = np.array([1.0])
         else:
-            num, den = signal.butter(self.order, 2.0 * math.pi * self.bandwidth, analog=True)
+            num, den = _signal().butter(self.order, 2.0 * math.pi * self.bandwidth, analog=True)
         return num / den[0], den / den[0]
 
     def check_nyquist(self, Ts: float) -> None:
@@ -157,9 +163,9 @@ def design_dob_filters(q: QFilter, Mn: float, Bn: float, Ts: float) -> dict:
     q.check_nyquist(Ts)
     num, den = q.tf()
     n = den.size - 1
-    bu, au, _ = signal.cont2discrete((num, den), Ts, method="zoh")
+    bu, au, _ = _signal().cont2discrete((num, den), Ts, method="zoh")
     numx = np.polymul(num, [Mn, Bn, 0.0])
-    bx, ax, _ = signal.cont2discrete((numx, den), Ts, method="bilinear")
+    bx, ax, _ = _signal().cont2discrete((numx, den), Ts, method="bilinear")
     bu, au, bx, ax = (_pad(c, n) for c in (bu, au, bx, ax))
     bu, au = bu / au[0], au / au[0]
     bx, ax = bx / ax[0], ax / ax[0]
@@ -173,7 +179,7 @@ def pack_dob(f: dict, y0: float) -> tuple[np.ndarray, np.ndarray]:
     """Parameter block ``[n, bu, au, bx, ax]`` and state block ``[zi_u, zi_x]`` of :func:`dob_block`."""
     n = f["n"]
     p = np.concatenate(([float(n)], f["bu"], f["au"], f["bx"], f["ax"]))
-    zx = signal.lfilter_zi(f["bx"], f["ax"]) * y0 if n else np.zeros(0)
+    zx = _signal().lfilter_zi(f["bx"], f["ax"]) * y0 if n else np.zeros(0)
     s = np.concatenate((np.zeros(n), zx))
     return p, s
 

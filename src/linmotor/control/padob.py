@@ -39,13 +39,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
-from scipy import signal
+from ..jit import njit
 
 from .. import validate as V
 from .base import CompiledController, ControlContext
 from .dob import DOBLaw, dob_block
 from .registry import preset
+
+def _signal():
+    """scipy.signal, imported when a filter is designed (it is slow to import)."""
+    from scipy import signal
+
+    return signal
+
 
 __all__ = ["PADOB", "learning_filter"]
 
@@ -135,7 +141,7 @@ def learning_filter(cutoff: float | None, taps: int, Ts: float) -> np.ndarray:
         raise ValueError(
             f"learning_cutoff = {cutoff!r} Hz is invalid: accepted is a frequency > 0 and below the "
             f"Nyquist frequency {nyq:g} Hz, or None for no filter")
-    h = signal.firwin(taps, cutoff, fs=1.0 / Ts)
+    h = _signal().firwin(taps, cutoff, fs=1.0 / Ts)
     return h / np.sum(h)
 
 
@@ -201,9 +207,10 @@ class PADOB(DOBLaw):
         Nf = P / Ts
         N = int(round(Nf))
         if abs(Nf - N) > 1e-6 or N < 2:
+            what = "period" if self.period is not None else "the reference's period"
             raise ValueError(
-                f"period = {P!r} s is invalid at Ts = {Ts!r} s: accepted is an integer number (>= 2) of "
-                f"sample periods (period/Ts = {Nf!r})")
+                f"{what} = {P!r} s is invalid at Ts = {Ts!r} s: accepted is an integer number (>= 2) of "
+                f"sample periods (period/Ts = {Nf!r}); change sim.Ts, the reference or the parameter period")
         q = learning_filter(self.learning_cutoff, self.learning_taps, Ts)
         m = (q.size - 1) // 2
         if m >= N:

@@ -17,7 +17,7 @@ All functions are numba ``@njit`` and work in place on 1-D float arrays.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ..jit import njit
 
 from .. import validate as V
 

@@ -80,3 +80,23 @@ def make(preset: str, **params) -> Controller:
         return _PRESETS[preset].factory(**params)
     except TypeError as exc:  # unknown keyword
         raise ValueError(f"controller {preset!r}: {exc}") from None
+
+
+def parameters(controller: Controller) -> dict:
+    """Every parameter of a built controller (its dataclass fields but ``name``), TOML-ready.
+
+    Tuples become lists; a field left at None is omitted (None is its default: TOML has no null).
+    """
+    if not dataclasses.is_dataclass(controller):
+        return {}
+    out = {}
+    for f in dataclasses.fields(controller):
+        if f.name == "name" or not f.init:
+            continue
+        v = getattr(controller, f.name)
+        if v is None:
+            continue
+        if dataclasses.is_dataclass(v):
+            continue  # a nested description is rebuilt from the flat parameters
+        out[f.name] = list(v) if isinstance(v, tuple) else v
+    return out

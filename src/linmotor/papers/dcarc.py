@@ -103,7 +103,7 @@ def _case1(out_dir, duration, progress, report):
         paper_ctrls = [res[n] for n in ("PID", "DCARC1", "DCARC2") if n in res]
         figs = [Figure(f"Tracking errors, Case 1 {setn} (PID, DCARC1, DCARC2; like Fig. {fig_no})",
                        save(error_panels(paper_ctrls, f"Case 1 {setn}: tracking error (like Fig. {fig_no})"),
-                            out_dir, f"dcarc_case1_{setn}_errors"))]
+                            out_dir, f"dcarc_case1_{setn}_error"))]
         if "DCARC1-fast" in res:
             figs.append(Figure(f"Tracking errors, Case 1 {setn}, with the DCARC1-fast variant",
                                save(error_panels([res["DCARC1"], res["DCARC1-fast"]],
@@ -164,11 +164,11 @@ def _case2(out_dir, duration, progress, report):
             rows.append({"controller": name, "e_M [um]": rec["e_max_um"], "L2[e] [um]": rec["e_rms_um"],
                          "e_M const. speed [um]": rec.get("constant_speed_e_max_um", np.nan),
                          "L2[e] const. speed [um]": rec.get("constant_speed_e_rms_um", np.nan),
-                         "max |u| [V]": rec["u_max"], "saturated fraction": rec["saturated_fraction"]})
+                         "max |u| [V]": rec["u_peak"], "saturated fraction": rec["saturated_fraction"]})
         table = pd.DataFrame(rows).set_index("controller")
         paper = [res[n] for n in ("PID", "DCARC1", "DCARC2") if n in res]
         figs = [Figure(f"{nm}: tracking errors (like Fig. {figs_no[0]})",
-                       save(error_panels(paper, f"{nm}: tracking error (like Fig. {figs_no[0]})"), out_dir, f"{nm}_errors"))]
+                       save(error_panels(paper, f"{nm}: tracking error (like Fig. {figs_no[0]})"), out_dir, f"{nm}_error"))]
         wins = paper[0].windows.get("constant_speed", [])
         if wins:
             w = wins[0]
@@ -208,7 +208,7 @@ def _case3(out_dir, duration, progress, report):
         table = pd.DataFrame(rows).set_index(["scenario", "controller"])
         figs = [Figure(f"Case 3{payload}: DCARC1 tracking errors (like Fig. {figs_no[0]})",
                        save(error_panels(results, f"Case 3{payload}: DCARC1 (like Fig. {figs_no[0]})", sharex=False), out_dir,
-                            f"dcarc_case3{payload}_errors"))]
+                            f"dcarc_case3{payload}_error"))]
         figs.append(Figure(f"Case 3{payload}: constant-speed portions (like Fig. {figs_no[1]})",
                            save(error_panels(results, f"Case 3{payload}: constant-speed portions (like Fig. {figs_no[1]})",
                                             window="constant_speed", sharex=False), out_dir, f"dcarc_case3{payload}_constant_speed")))

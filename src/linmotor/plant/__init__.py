@@ -1,6 +1,6 @@
 """What the world does: the motor, its cogging and friction forces, external forces."""
 
-from .forces import CoggingHarmonics, CoggingTable, ExternalForce, ForceTerm, Friction, LuGre
+from .forces import CoggingHarmonics, CoggingTable, ExternalForce, ForceTerm, Friction, LuGre, SineStep
 from .motor import Motor
 from .plant import CompiledPlant, Plant
 
@@ -14,4 +14,5 @@ __all__ = [
     "LuGre",
     "Motor",
     "Plant",
+    "SineStep",
 ]

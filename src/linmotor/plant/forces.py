@@ -16,7 +16,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .. import validate as V
 
@@ -156,6 +155,8 @@ class CoggingTable(ForceTerm):
         """Per-interval polynomial coefficients c0..c3 in powers of (x - x_i)."""
         xs, fs, _ = self._knots
         if self.method == "cubic":
+            from scipy.interpolate import CubicSpline
+
             c = CubicSpline(xs, fs, bc_type="periodic").c  # shape (4, n): c[0] * dx^3 ...
             return np.column_stack((c[3], c[2], c[1], c[0]))
         slope = np.diff(fs) / np.diff(xs)
@@ -291,6 +292,26 @@ class LuGre(ForceTerm):
 
     def encode(self):
         return LUGRE, np.array([self.sigma0, self.sigma1, self.sigma2, self.fc, self.fs, self.vs])
+
+
+@dataclass(frozen=True)
+class SineStep:
+    """``amplitude sin(2 pi frequency t + phase) + step (t >= step_time)`` [N], a picklable f(t)."""
+
+    amplitude: float = 0.0
+    frequency: float = 0.0
+    phase: float = 0.0
+    step: float = 0.0
+    step_time: float = 0.0
+
+    def __post_init__(self):
+        for n in ("amplitude", "phase", "step", "step_time"):
+            V.finite(n, getattr(self, n))
+        V.nonnegative("frequency", self.frequency)
+
+    def __call__(self, t):
+        t = np.asarray(t, float)
+        return self.amplitude * np.sin(2 * np.pi * self.frequency * t + self.phase) + self.step * (t >= self.step_time)
 
 
 @dataclass(frozen=True)

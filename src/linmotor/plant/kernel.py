@@ -8,7 +8,7 @@ State vector: ``s = [x, v, z_1, ...]`` (position [m], velocity [m/s], LuGre bris
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ..jit import njit
 
 from .forces import HARMONIC, LUGRE, SMOOTH_FRICTION, TABLE
 

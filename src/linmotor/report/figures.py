@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .files import atomic_write  # noqa: E402
+from ..files import atomic_write, file_stem  # noqa: E402
 
 
 def error_panels(results: list, title: str, window=None, signal: str = "e", sharex: bool = True):
@@ -42,8 +42,13 @@ def error_panels(results: list, title: str, window=None, signal: str = "e", shar
 
 
 def save(fig, out_dir, stem: str) -> Path:
-    """Write ``stem``.png and ``stem``.svg into out_dir (each atomically); return the PNG path."""
+    """Write ``stem``.png and ``stem``.svg into out_dir (each atomically); return the PNG path.
+
+    Every figure file name has one style: lower case, words joined by ``_``
+    (``dcarc_case2_payload_error.png``); ``stem`` is brought to it.
+    """
     out = Path(out_dir)
+    stem = file_stem(stem).lower().replace("-", "_")
     for ext, kw in (("png", {"dpi": 120}), ("svg", {})):
         with atomic_write(out / f"{stem}.{ext}", "wb") as f:
             fig.savefig(f, format=ext, **kw)

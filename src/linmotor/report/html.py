@@ -4,7 +4,7 @@
 papers' ``reproduce`` functions return and writes ``report.html``: a summary table of every
 record at the top, then per paper its sections (text, tables with the paper's numbers beside
 ours, figures), and the assumptions made where the papers are silent (read from
-``the paper's section of docs/assumptions.md`` when present). A small inline script marks each ``<img>``
+the paper's section of the assumptions text shipped with the package, docs/assumptions.md). A small inline script marks each ``<img>``
 ``data-status="loaded"`` or ``"failed"`` after the page has loaded (the browser test reads it).
 """
 
@@ -18,12 +18,13 @@ import re
 import time
 from pathlib import Path
 
-from .files import atomic_write
+from ..files import atomic_write
 
 __all__ = ["markdown_to_html", "write_report", "render_report", "find_assumptions"]
 
 SUMMARY_COLUMNS = ("paper", "scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
-                   "u_rms", "u_max", "saturated_fraction", "duration_s", "sim_wall_s", "status")
+                   "e_meas_max_um", "e_meas_rms_um", "u_rms", "u_peak", "u_unit", "saturated_fraction",
+                   "duration_s", "sim_wall_s", "status")
 
 CSS = """
 :root { --fg:#1d2330; --muted:#5b6475; --line:#d9dde5; --accent:#2c5d9e; --bg:#fff; --alt:#f5f7fa; }
@@ -261,7 +262,7 @@ def records_html(records: list) -> str:
     if not records:
         return "<p>(no runs)</p>"
     cols = [c for c in SUMMARY_COLUMNS if any(c in r for r in records)]
-    win = sorted({k for r in records for k in r if k.endswith(("_e_max_um", "_e_rms_um")) and k not in cols})
+    win = sorted({k for r in records for k in r if k.endswith(("_e_max_um", "_e_rms_um", "_e_meas_max_um")) and k not in cols})
     df = pd.DataFrame([{c: r.get(c) for c in cols + win} for r in records])
     if "status" in df and (df["status"].fillna("ok") == "ok").all():
         df = df.drop(columns="status")
@@ -273,7 +274,7 @@ def _label(field: str) -> str:
     for suffix, unit in (("_um", " [µm]"), ("_s", " [s]")):
         if field.endswith(suffix):
             return field[: -len(suffix)].replace("_", " ") + unit
-    return {"u_rms": "u rms [V]", "u_max": "u max [V]", "saturated_fraction": "saturated fraction"}.get(
+    return {"u_rms": "u rms", "u_peak": "u peak", "u_unit": "u unit", "saturated_fraction": "saturated fraction"}.get(
         field, field.replace("_", " "))
 
 
@@ -302,17 +303,16 @@ def _rel(p: Path, base: Path) -> str:
 
 
 def find_assumptions(paper: str) -> str | None:
-    """The paper's section of docs/assumptions.md (working directory or source checkout), if present.
+    """The paper's section of the assumptions text shipped with the package (docs/assumptions.md).
 
     The section is the ``## `` heading whose title starts with the paper's name (DCARC, PADOB).
     """
-    here = Path(__file__).resolve()
-    for d in (Path.cwd() / "docs", here.parents[3] / "docs" if len(here.parents) > 3 else None):
-        f = None if d is None else d / "assumptions.md"
-        if f is not None and f.is_file():
-            for part in re.split(r"^(?=## )", f.read_text(encoding="utf-8"), flags=re.M):
-                if part.lower().startswith(f"## {paper.lower()}"):
-                    return part
+    from importlib import resources
+
+    text = resources.files("linmotor.report").joinpath("assumptions.md").read_text(encoding="utf-8")
+    for part in re.split(r"^(?=## )", text, flags=re.M):
+        if part.lower().startswith(f"## {paper.lower()}"):
+            return part
     return None
 
 
@@ -370,7 +370,8 @@ def render_report(reports: list, base: Path, records: list | None = None, title:
 <main>
 <h1>{_h.escape(title)}</h1>
 <p class="meta">Written by linmotor on {stamp}: {len(records)} runs, {n_fig} figures.
-Errors in µm (true position minus desired), inputs in V. Files beside this report:
+Errors in µm: e = x − y_d with the true position x, e_meas = y − y_d with the measured one;
+inputs in the unit of each run (column u unit: V for an amplifier command, N for a force). Files beside this report:
 metrics.json, metrics.csv and every figure as PNG and SVG.</p>
 <nav class="toc"><strong>Contents</strong><ul><li><a href="#summary">Summary of all runs</a></li>{"".join(toc)}</ul></nav>
 <h2 id="summary">Summary of all runs</h2>

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from . import figures
 from .base import Figure, PaperReport, Section, Table
-from .records import TABLE_COLUMNS
+from .records import TABLE_COLUMNS, input_unit
 
 
 def scenario_section(scenario, results: list, out_dir, records: list) -> Section:
@@ -20,11 +20,13 @@ def scenario_section(scenario, results: list, out_dir, records: list) -> Section
     cols = [c for c in TABLE_COLUMNS if c != "scenario"]
     frame = pd.DataFrame([{c: r.get(c) for c in cols} for r in records]).set_index("controller")
     sec = Section(title=f"Scenario {scenario.name}", text=scenario.description)
-    sec.tables.append(Table(caption=f"{scenario.name}: metrics (errors in µm, inputs in V)", frame=frame))
+    unit = input_unit(scenario.stage.plant.motor.kf)
+    sec.tables.append(Table(caption=f"{scenario.name}: metrics (errors in µm, inputs in {unit}; e = x − y_d the "
+                                    "true error, e_meas = y − y_d the measured one)", frame=frame))
     ok = [r for r in results if len(r.t)]
     if ok:
         fig = figures.error_panels(ok, f"{scenario.name}: tracking error")
-        png = figures.save(fig, out_dir, f"{_stem(scenario.name)}-error")
+        png = figures.save(fig, out_dir, f"{scenario.name}_error")
         sec.figures.append(Figure(caption=f"{scenario.name}: tracking error e = x − y_d [µm] against time, "
                                           "one panel per controller, shared axes", png=png))
     return sec
@@ -33,9 +35,3 @@ def scenario_section(scenario, results: list, out_dir, records: list) -> Section
 def scenario_report(scenario, results: list, out_dir, records: list) -> PaperReport:
     return PaperReport(paper=scenario.paper or "scenario", title=f"Scenario {scenario.name}",
                        sections=[scenario_section(scenario, results, out_dir, records)], records=list(records))
-
-
-def _stem(name: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
-
-

@@ -17,7 +17,7 @@ from pathlib import Path
 import tomli_w
 from pydantic import ValidationError
 
-from ..sim import Result, SimOptions, simulate
+from ..sim import Result, SimOptions, check, simulate
 from ..stage import Stage
 from . import schema as S
 from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage
@@ -48,6 +48,23 @@ class Scenario:
             f"controller = {name!r} is invalid for scenario {self.name!r}: accepted is one of "
             + ", ".join(c.name for c in self.controllers)
         )
+
+    def check(self, duration: float | None = None, source: str | None = None) -> None:
+        """Raise the ScenarioError (file, key path, value, what is accepted) that running any of
+        the controllers for ``duration`` would raise before its first sample; runs nothing."""
+        from .build import at
+
+        src = source or self.name
+        d = self.duration if duration is None else duration
+        from ..sim.engine import check_timing
+
+        with at(src, "sim"):
+            check_timing(self.stage, d, self.options)
+        with at(src, "encoder"):
+            self.stage.encoder.check(self.options.Ts)
+        for i, c in enumerate(self.controllers):
+            with at(src, f"controllers[{i}] ({c.name})"):
+                check(self.stage, c, self.reference, d, self.options)
 
     def run(self, controller: str, duration: float | None = None) -> Result:
         """Simulate one of the scenario's controllers (raises SimulationDiverged on divergence)."""
@@ -221,19 +238,31 @@ def load(spec: str, overrides: dict | None = None) -> Scenario:
                 f"{source}: windows[{i}]: ({w.t0!r}, {w.t1!r}) is invalid: accepted is 0 <= t0 < t1 <= duration"
             )
         windows.append(w)
-    return Scenario(
+    sc = Scenario(
         name=cfg.name, description=cfg.description, paper=cfg.paper, stage=stage,
         reference=build_reference(cfg.reference, source), controllers=build_controllers(cfg, source),
         duration=cfg.duration, options=build_options(cfg, source), windows=tuple(windows), config=cfg,
     )
+    sc.check(source=source)  # whatever a run would reject before its first sample
+    return sc
 
 
 def to_toml(cfg: S.ScenarioCfg) -> str:
     """The resolved configuration (defaults filled in) as TOML text (``load`` reads it back)."""
+    from ..control import registry
+
     d = cfg.model_dump(mode="python", exclude_none=True)
-    for c in d.get("controllers", []):
-        if not c.get("params"):
-            c.pop("params", None)
+    for c in d.get("controllers", []):  # every parameter, the preset's values resolved
+        params = dict(c.get("params") or {})
+        params.setdefault("name", c["name"])
+        try:
+            full = registry.parameters(registry.make(c.get("preset") or c["name"], **params))
+        except ValueError:
+            full = {k: v for k, v in params.items() if k != "name"}  # load() reports the error
+        c["preset"] = c.get("preset") or c["name"]
+        c["params"] = full
+        if not c["params"]:
+            c.pop("params")
     if not d.get("windows"):
         d.pop("windows", None)
     head = (f"# Scenario {cfg.name!r}, resolved (every default filled in).\n"

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 
-import numpy as np
+
 
 from ..actuator import Actuator
 from ..control import registry
-from ..plant import CoggingHarmonics, CoggingTable, ExternalForce, Friction, LuGre, Motor, Plant
+from ..plant import CoggingHarmonics, CoggingTable, ExternalForce, Friction, LuGre, Motor, Plant, SineStep
 from ..reference import InitializationFilter, PointToPoint, Sinusoid
 from ..sensors import Encoder
 from ..sim import SimOptions
@@ -34,12 +34,8 @@ def at(source: str, path: str):
 def _external(cfg: S.ExternalCfg, scale: float) -> ExternalForce:
     if cfg.amplitude == 0.0 and cfg.step == 0.0:
         return ExternalForce(bias=cfg.bias * scale)
-    a, f, ph, st, t0 = cfg.amplitude * scale, cfg.frequency, cfg.phase, cfg.step * scale, cfg.step_time
-
-    def func(t):
-        t = np.asarray(t, float)
-        return a * np.sin(2 * np.pi * f * t + ph) + st * (t >= t0)
-
+    func = SineStep(amplitude=cfg.amplitude * scale, frequency=cfg.frequency, phase=cfg.phase,
+                    step=cfg.step * scale, step_time=cfg.step_time)
     return ExternalForce(bias=cfg.bias * scale, func=func)
 
 

@@ -16,7 +16,7 @@ from ..actuator import Actuator
 from ..plant import CoggingTable, Friction, LuGre, Motor
 from ..reference import InitializationFilter, PointToPoint, Sinusoid
 from ..sensors import Encoder
-from ..sim.engine import SimOptions
+from ..sim.options import SimOptions
 
 
 class _Strict(BaseModel):

@@ -15,62 +15,20 @@ Backends:
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba.core.registry import CPUDispatcher
-from scipy.integrate import solve_ivp
 
+from .. import jit
 from .. import validate as V
 from ..control.base import ControlContext, Controller
-from ..plant.kernel import rhs_py, rk4_interval
 from ..reference.base import Reference
-from ..sensors import iir_step, quantize
 from ..stage import Stage
-from .loop import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL, run_loop
+from .options import SimOptions
+from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL
 from .result import Result
-
-
-@dataclass(frozen=True)
-class SimOptions:
-    """How the digital loop is simulated.
-
-    Parameters
-    ----------
-    Ts : float
-        Sample period of the controller [s], > 0 (default 0.2 ms, 5 kHz).
-    substeps : int
-        RK4 steps per sample interval, >= 1 (default 10).
-    delay : int
-        0: u_k acts over [t_k, t_{k+1}); 1: one-sample computation delay, u_k acts over
-        [t_{k+1}, t_{k+2}).
-    travel : float
-        The run stops (diverged) when |x - x0| exceeds this distance [m], > 0.
-    backend : {'compiled', 'python', 'solve_ivp'}
-    rtol, atol : float
-        Tolerances of the solve_ivp backend.
-    """
-
-    Ts: float = 2e-4
-    substeps: int = 10
-    delay: int = 0
-    travel: float = 10.0
-    backend: str = "compiled"
-    rtol: float = 1e-11
-    atol: float = 1e-14
-
-    def __post_init__(self):
-        V.positive("Ts", self.Ts)
-        # store the checked int: a float such as 2.0 passes the check but cannot index the loop
-        object.__setattr__(self, "substeps", V.integer("substeps", self.substeps, minimum=1))
-        if self.delay not in (0, 1):
-            raise ValueError(f"delay = {self.delay!r} is invalid: accepted is 0 or 1 (samples)")
-        object.__setattr__(self, "delay", int(self.delay))
-        V.positive("travel", self.travel)
-        V.choice("backend", self.backend, ("compiled", "python", "solve_ivp"))
-        V.positive("rtol", self.rtol)
-        V.positive("atol", self.atol)
 
 
 class SimulationDiverged(RuntimeError):
@@ -95,12 +53,81 @@ def _ext_grid(stage: Stage, n: int, opt: SimOptions) -> np.ndarray:
     return ext.sample(np.arange(2 * opt.substeps * n + 1) * (0.5 * h))
 
 
-def simulate(stage: Stage, controller: Controller, reference: Reference, duration: float,
-             options: SimOptions | None = None, **kw) -> Result:
-    """Run ``controller`` on ``stage`` along ``reference`` for ``duration`` seconds.
+@dataclass
+class Prepared:
+    """A run checked and ready: the compiled controller and plant, the sampled inputs."""
 
-    Keyword arguments are :class:`SimOptions` fields (``Ts=``, ``substeps=``, ...).
-    Raises :class:`SimulationDiverged` (with the partial result) if the run diverges.
+    stage: Stage
+    controller: Controller
+    reference: Reference          # started from the plant's initial state
+    options: SimOptions
+    duration: float
+    n: int
+    cc: object                    # CompiledController
+    cp: object                    # CompiledPlant
+    t: np.ndarray | None = None
+    ref: np.ndarray | None = None
+    noise: np.ndarray | None = None
+    fext: np.ndarray | None = None
+    vb: np.ndarray | None = None
+    va: np.ndarray | None = None
+
+
+#: memory a run may take, as a fraction of this machine's physical memory
+MEMORY_FRACTION = 0.5
+#: longest run accepted: estimated wall time [s] (at ``STEP_COST`` per RK4 substep)
+MAX_WALL_S = 24 * 3600.0
+#: a generous upper bound of the cost of one RK4 substep with the controller [s]
+STEP_COST = 2e-7
+
+
+def _physical_memory() -> float:
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 8e9
+
+
+def estimate(stage: Stage, n: int, opt: SimOptions, n_signals: int = 8) -> tuple[float, float]:
+    """(bytes, seconds) a run of ``n`` samples needs: recorded arrays, external-force grid, RK4 work."""
+    ns = stage.plant.n_states
+    per_sample = 8.0 * (ns + 4 + 5 + n_signals + 2)
+    ext = 8.0 * 2 * opt.substeps if stage.plant.external.time_varying else 0.0
+    return n * (per_sample + ext), n * opt.substeps * STEP_COST
+
+
+def _check_size(stage: Stage, n: int, opt: SimOptions, duration: float) -> None:
+    mem, wall = estimate(stage, n, opt)
+    limit = MEMORY_FRACTION * _physical_memory()
+    if mem > limit:
+        raise ValueError(
+            f"duration = {duration!r} s is invalid at Ts = {opt.Ts!r} s and {opt.substeps} substeps: the run "
+            f"needs about {mem / 1e9:.3g} GB of memory, accepted is at most {limit / 1e9:.3g} GB on this machine "
+            "(shorten the run, or raise Ts)")
+    if wall > MAX_WALL_S:
+        raise ValueError(
+            f"substeps = {opt.substeps!r} is invalid with duration = {duration!r} s at Ts = {opt.Ts!r} s: "
+            f"{n * opt.substeps:.3g} RK4 steps would take about {wall / 3600:.3g} h, accepted is at most "
+            f"{MAX_WALL_S / 3600:g} h (fewer substeps or a shorter run)")
+
+
+def check_timing(stage: Stage, duration: float, opt: SimOptions) -> int:
+    """The number of samples of a run, after checking that this machine can hold and run it."""
+    V.positive("duration", duration)
+    n = int(round(duration / opt.Ts))
+    if n < 1:
+        raise ValueError(f"Ts = {opt.Ts!r} s is invalid for duration = {duration!r} s: accepted is a sample "
+                         "period no longer than the run")
+    _check_size(stage, n, opt, duration)
+    return n
+
+
+def prepare(stage: Stage, controller: Controller, reference: Reference, duration: float,
+            options: SimOptions | None = None, *, sample: bool = True, **kw) -> Prepared:
+    """Check a run and compile its parts; with ``sample=False`` only check (no numba, no big arrays).
+
+    Every error a run can raise before its first sample is raised here, as a ValueError
+    naming the parameter, the value and what is accepted.
     """
     opt = options if options is not None else SimOptions(**kw)
     if options is not None and kw:
@@ -111,76 +138,127 @@ def simulate(stage: Stage, controller: Controller, reference: Reference, duratio
         raise ValueError(f"controller = {controller!r} is invalid: accepted is a linmotor Controller")
     if not isinstance(reference, Reference):
         raise ValueError(f"reference = {reference!r} is invalid: accepted is a linmotor Reference")
-    V.positive("duration", duration)
-    n = int(round(duration / opt.Ts))
-    if n < 1:
-        raise ValueError(f"duration = {duration!r} is invalid: accepted is at least one sample period ({opt.Ts} s)")
-
+    n = check_timing(stage, duration, opt)
     plant = stage.plant
     cp = plant.compile()
-    xs = plant.initial_state()
+    stage.encoder.check(opt.Ts)
     ref_obj = reference.start_from(plant.x0, plant.v0, 0.0)
-    t = np.arange(n) * opt.Ts
-    ref = np.ascontiguousarray(ref_obj.evaluate(t), dtype=np.float64)
-    noise = stage.encoder.noise(n)
-    q = float(stage.encoder.resolution)
-    vb, va = stage.encoder.velocity_filter(opt.Ts)
-    fext = _ext_grid(stage, n, opt)
-    y0 = quantize(plant.x0 + noise[0], q)
+    noise = stage.encoder.noise(n) if sample else np.zeros(1)
+    y0 = stage.encoder.quantized(plant.x0 + noise[0])
     cc = controller.compile(ControlContext(Ts=opt.Ts, n_samples=n, reference=ref_obj, y0=y0))
-    nsig = len(cc.signal_names)
+    prep = Prepared(stage, controller, ref_obj, opt, float(duration), n, cc, cp)
+    if sample:
+        prep.t = np.arange(n) * opt.Ts
+        prep.ref = np.ascontiguousarray(ref_obj.evaluate(prep.t), dtype=np.float64)
+        prep.noise = noise
+        prep.vb, prep.va = stage.encoder.velocity_filter(opt.Ts)
+        prep.fext = _ext_grid(stage, n, opt)
+    return prep
 
-    out_state = np.zeros((n, cp.n_states))
+
+def check(stage: Stage, controller: Controller, reference: Reference, duration: float,
+          options: SimOptions | None = None) -> None:
+    """Raise the ValueError that :func:`simulate` would raise before running, without running."""
+    prepare(stage, controller, reference, duration, options, sample=False)
+
+
+def simulate(stage: Stage, controller: Controller, reference: Reference, duration: float,
+             options: SimOptions | None = None, **kw) -> Result:
+    """Run ``controller`` on ``stage`` along ``reference`` for ``duration`` seconds.
+
+    Keyword arguments are :class:`SimOptions` fields (``Ts=``, ``substeps=``, ...).
+    Raises :class:`SimulationDiverged` (with the partial result) if the run diverges.
+    """
+    return run(prepare(stage, controller, reference, duration, options, **kw))
+
+
+def run(prep: Prepared) -> Result:
+    """Run a prepared simulation (see :func:`prepare`)."""
+    if prep.t is None:
+        raise ValueError("prepared = a check-only preparation is invalid: accepted is prepare(..., sample=True)")
+    stage, controller, opt, n, cc, cp = prep.stage, prep.controller, prep.options, prep.n, prep.cc, prep.cp
+    plant, ref_obj, t, ref = stage.plant, prep.reference, prep.t, prep.ref
+    xs = plant.initial_state()
+    q = float(stage.encoder.resolution)
+    nsig = len(cc.signal_names)
+    out_state = np.zeros((n + 1, cp.n_states))  # one row more: the state after a failing interval
     out_y, out_v, out_u, out_ua = (np.zeros(n) for _ in range(4))
     out_sig = np.zeros((n, nsig))
     u_max = float(stage.actuator.u_max)
     h = opt.Ts / opt.substeps
     lo, hi = plant.x0 - opt.travel, plant.x0 + opt.travel
 
-    args = (cc.step, cc.params, cc.state, xs, cp.ti, cp.pf, opt.substeps, h, fext, noise, q, vb, va, ref,
-            u_max, opt.delay, lo, hi, out_state, out_y, out_v, out_u, out_ua, out_sig)
+    jit.load()  # numba from here on (see linmotor.jit)
+    from numba.core.registry import CPUDispatcher
+
+    from ..plant.kernel import rhs_py
+    from .loop import run_loop
+
+    step = jit.resolve(cc.step)
+    args = (step, cc.params, cc.state, xs, cp.ti, cp.pf, opt.substeps, h, prep.fext, prep.noise, q, prep.vb,
+            prep.va, ref, u_max, opt.delay, lo, hi, out_state, out_y, out_v, out_u, out_ua, out_sig)
     backend = opt.backend
-    if backend == "compiled" and not isinstance(cc.step, CPUDispatcher):
+    if backend == "compiled" and not isinstance(step, CPUDispatcher):
         backend = "python"  # a plain Python step function cannot be called from compiled code
     wall = time.perf_counter()
     if backend == "compiled":
         status, kend = run_loop(*args)
     else:
-        status, kend = _python_loop(*args, backend=backend, opt=opt, rhs=rhs_py(cp.ti, cp.pf))
+        status, kend = _python_loop(*args, backend=backend, opt=opt, rhs=rhs_py(cp.ti, cp.pf),
+                                    ext=plant.external)
     wall = time.perf_counter() - wall
 
-    m = n if status == OK else kend + 1
+    duration = prep.duration
     meta = {
         "controller": controller.name, "Ts": opt.Ts, "substeps": opt.substeps, "delay": opt.delay,
-        "u_max": u_max, "resolution": q, "duration": m * opt.Ts, "backend": backend, "sim_wall_s": wall,
+        "u_max": u_max, "resolution": q, "kf": float(plant.motor.kf), "duration": n * opt.Ts, "backend": backend, "sim_wall_s": wall,
     }
     wins: dict = {}
     for w in ref_obj.windows(duration):
         wins.setdefault(w.name, []).append((w.t0, w.t1))
-    res = Result(
-        t=t[:m], ref=ref[:m], state=out_state[:m], y=out_y[:m], v_meas=out_v[:m], u_cmd=out_u[:m],
-        u=out_ua[:m], signals={name: out_sig[:m, j].copy() for j, name in enumerate(cc.signal_names)},
-        meta=meta, windows=wins, final_window=ref_obj.final_window(m * opt.Ts), period=ref_obj.period,
-    )
-    if status != OK:
-        tk = float(t[kend])
-        if status == NONFINITE_INPUT:
-            sig, what = "u", f"controller {controller.name!r} returned u = {out_u[kend]!r}"
-        elif status == NONFINITE_STATE:
-            sig, what = "state", f"the plant state became non-finite over [{tk:.6g}, {tk + opt.Ts:.6g}] s"
-        else:
-            sig, what = "x", f"position x left the travel range [{lo:g}, {hi:g}] m over [{tk:.6g}, {tk + opt.Ts:.6g}] s"
-        res.status = f"diverged at t = {tk:.6g} s (sample {kend}): {what}"
-        raise SimulationDiverged(
-            f"simulation of {controller.name!r} diverged at t = {tk:.6g} s (sample {kend}, signal {sig}): {what}",
-            res, tk, sig,
+    if status == OK:
+        return Result(
+            t=t, ref=ref, state=out_state[:n], y=out_y, v_meas=out_v, u_cmd=out_u, u=out_ua,
+            signals={name: out_sig[:, j].copy() for j, name in enumerate(cc.signal_names)},
+            meta=meta, windows=wins, final_window=ref_obj.final_window(n * opt.Ts), period=ref_obj.period,
         )
-    return res
+    # a diverged run keeps its samples up to the failing one, plus a last row at t_{k+1} with the
+    # state the failing interval reached (the blow-up), so that its metrics show it
+    m = kend + 2
+    out_state[kend + 1] = xs
+    tl = np.append(t[:kend + 1], (kend + 1) * opt.Ts)
+    refl = np.vstack((ref[:kend + 1], ref_obj.evaluate(tl[-1:])))
+    nan = np.array([np.nan])
+    yl = float(stage.encoder.quantized(xs[0])) if np.isfinite(xs[0]) else np.nan
+    meta["duration"] = m * opt.Ts - opt.Ts
+    res = Result(
+        t=tl, ref=refl, state=out_state[:m].copy(), y=np.append(out_y[:kend + 1], yl),
+        v_meas=np.append(out_v[:kend + 1], nan), u_cmd=np.append(out_u[:kend + 1], nan),
+        u=np.append(out_ua[:kend + 1], nan),
+        signals={name: np.append(out_sig[:kend + 1, j], nan) for j, name in enumerate(cc.signal_names)},
+        meta=meta, windows=wins, final_window=ref_obj.final_window(meta["duration"]), period=ref_obj.period,
+    )
+    tk = float(t[kend])
+    if status == NONFINITE_INPUT:
+        sig, what = "u", f"controller {controller.name!r} returned u = {out_u[kend]!r}"
+    elif status == NONFINITE_STATE:
+        sig, what = "state", f"the plant state became non-finite over [{tk:.6g}, {tk + opt.Ts:.6g}] s"
+    else:
+        sig, what = "x", (f"position x = {xs[0]:.6g} m left the travel range [{lo:g}, {hi:g}] m over "
+                          f"[{tk:.6g}, {tk + opt.Ts:.6g}] s")
+    res.status = f"diverged at t = {tk:.6g} s (sample {kend}): {what}"
+    raise SimulationDiverged(
+        f"simulation of {controller.name!r} diverged at t = {tk:.6g} s (sample {kend}, signal {sig}): {what}",
+        res, tk, sig,
+    )
 
 
 def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u_max, delay, lo, hi,
-                 out_state, out_y, out_v, out_u, out_ua, out_sig, *, backend, opt, rhs):
+                 out_state, out_y, out_v, out_u, out_ua, out_sig, *, backend, opt, rhs, ext=None):
     """The loop of :func:`linmotor.sim.loop.run_loop` in Python (same order of operations)."""
+    from ..plant.kernel import rk4_interval
+    from ..sensors import iir_step, quantize
+
     n = ref.shape[0]
     work = np.zeros((5, xs.shape[0]))
     anc = np.zeros((max(ti.shape[0], 1), 3))
@@ -207,11 +285,12 @@ def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u
             u_applied, u_pending = u_pending, us
         out_ua[k] = u_applied
         if backend == "solve_ivp":
-            if fext.shape[0] == 1:
+            if ext is None or not ext.time_varying:
                 f = lambda tt, ss, _u=u_applied, _f=fext[0]: rhs(tt, ss, _u, _f)  # noqa: E731
-            else:
-                raise ValueError("backend = 'solve_ivp' is invalid for a time-varying external force: "
-                                 "accepted is a plant with a constant external force")
+            else:  # the external force evaluated where the integrator asks for it
+                f = lambda tt, ss, _u=u_applied: rhs(tt, ss, _u, float(ext.sample(np.array([tt]))[0]))  # noqa: E731
+            from scipy.integrate import solve_ivp
+
             sol = solve_ivp(f, (k * Ts, (k + 1) * Ts), xs, method="DOP853", rtol=opt.rtol, atol=opt.atol)
             xs[:] = sol.y[:, -1]
         else:

@@ -17,7 +17,7 @@ from numba import njit, types
 from ..plant.kernel import rk4_interval
 from ..sensors import iir_step, quantize
 
-OK, NONFINITE_STATE, TRAVEL, NONFINITE_INPUT = 0, 1, 2, 3
+from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL  # noqa: F401
 
 
 # The controller's step is passed as a first-class function of a fixed signature

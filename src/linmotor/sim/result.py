@@ -106,12 +106,13 @@ class Result:
             "period": self.period, "status": self.status, "signal_names": list(self.signals),
         }
         arrays = {f"sig_{i}": v for i, v in enumerate(self.signals.values())}
-        tmp = path.with_name(path.name + ".part.npz")
-        np.savez_compressed(
-            tmp, t=self.t, ref=self.ref, state=self.state, y=self.y, v_meas=self.v_meas,
-            u_cmd=self.u_cmd, u=self.u, meta=np.array(json.dumps(meta, default=float)), **arrays,
-        )
-        tmp.replace(path)
+        from ..files import atomic_write
+
+        with atomic_write(path, "wb") as f:
+            np.savez_compressed(
+                f, t=self.t, ref=self.ref, state=self.state, y=self.y, v_meas=self.v_meas,
+                u_cmd=self.u_cmd, u=self.u, meta=np.array(json.dumps(meta, default=float)), **arrays,
+            )
         return path
 
     @classmethod

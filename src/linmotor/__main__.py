@@ -1,0 +1,7 @@
+"""``python -m linmotor``: the ``linmotor`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

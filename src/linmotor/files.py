@@ -1,0 +1,275 @@
+"""Writing outputs so that they are never lost, replaced by accident or half-written.
+
+* :func:`atomic_write` writes one file through a uniquely named temporary file in the same
+  directory, renamed over the target when complete; the file gets the mode an ordinary new
+  file gets under the user's umask (or keeps the mode of the file it replaces). A target
+  that is not a regular file (a device such as /dev/null, a FIFO) is written through, never
+  replaced; a symbolic link is followed (the file it points to is replaced, the link stays).
+* :class:`OutputSet` writes a whole output directory: every file goes into a private staging
+  directory beside it, and :meth:`OutputSet.publish` swaps the staging directory with the
+  output directory in one atomic ``renameat2(RENAME_EXCHANGE)`` (files of the old directory
+  that the new set does not contain are carried over as hard links first). The directory
+  therefore holds the complete previous set or the complete new set, whatever happens;
+  publishers of the same directory take turns (an ``flock`` on its parent). An interrupted
+  writer removes its staging directory; one killed outright leaves it behind, and the next
+  writer of the same directory removes it (its name carries the dead writer's pid).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import errno
+import fcntl
+import os
+import shutil
+import stat
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+__all__ = ["OutputSet", "atomic_write", "check_writable_dir", "check_writable_file", "file_stem"]
+
+_STAGE = ".linmotor-staging-"
+
+
+def file_stem(name: str) -> str:
+    """``name`` as a file-name stem: letters, digits, ``-``, ``.`` and ``_`` kept, the rest ``_``."""
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(name))
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _target(path: Path) -> Path:
+    """The path a write lands on: a symbolic link's target (followed), else the path."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
+@contextmanager
+def _write_through(path: Path, mode: str):
+    flags = os.O_WRONLY
+    if stat.S_ISFIFO(path.stat().st_mode):
+        flags |= os.O_NONBLOCK  # fails at once (ENXIO) when no process reads the FIFO
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:
+            raise OSError(exc.errno, "it is a FIFO that no process reads", str(path)) from None
+        raise
+    if flags & os.O_NONBLOCK:
+        os.set_blocking(fd, True)
+    with os.fdopen(fd, mode, encoding=None if "b" in mode else "utf-8") as f:
+        yield f
+
+
+@contextmanager
+def atomic_write(path, mode: str = "w"):
+    """Write ``path`` completely or not at all (see the module doc); yields a file object."""
+    path = _target(Path(path))
+    if path.exists() and not path.is_file() and not path.is_dir():
+        with _write_through(path, mode) as f:  # /dev/null, a FIFO, a terminal: never replaced
+            yield f
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        perm = stat.S_IMODE(path.stat().st_mode)
+    except FileNotFoundError:
+        perm = 0o666 & ~_umask()
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        os.fchmod(fd, perm)
+        with os.fdopen(fd, mode, encoding=None if "b" in mode else "utf-8") as f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+# ---- checks made before anything runs --------------------------------------------------------
+
+def _name_max(directory: Path) -> int:
+    try:
+        return int(os.pathconf(directory, "PC_NAME_MAX"))
+    except (OSError, ValueError):
+        return 255
+
+
+def _existing_ancestor(p: Path) -> Path:
+    p = p.absolute()
+    while not p.exists():
+        if p.is_symlink():  # a dangling link
+            raise OSError(errno.ENOENT, "a symbolic link points to nothing", str(p))
+        p = p.parent
+    return p
+
+
+def _check_components(p: Path, what: str) -> None:
+    for part in p.absolute().parts:
+        if len(os.fsencode(part)) > 255:
+            raise ValueError(f"{what} {p}: the name {part[:20]}... is too long for the file system "
+                             f"({len(os.fsencode(part))} bytes, accepted is at most 255)")
+    anc = _existing_ancestor(p)
+    if not anc.is_dir():
+        raise ValueError(f"{what} {p}: {anc} is not a directory, so nothing can be created below it")
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {p}: {anc} is not writable (permission denied)")
+
+
+def check_writable_dir(p: Path, what: str = "--out") -> None:
+    """ValueError (with the path and the reason) unless ``p`` can be made an output directory."""
+    try:
+        if p.exists() and not p.is_dir():
+            raise ValueError(f"{what} {p}: exists and is not a directory; accepted is a directory path")
+        _check_components(p if p.exists() else p.parent, what)
+        if p.exists():
+            parent = p.absolute().parent
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise ValueError(f"{what} {p}: its parent {parent} is not writable, so the new set cannot be "
+                                 "published beside it (permission denied)")
+        elif len(os.fsencode(p.name)) + len(_STAGE) + 16 > _name_max(_existing_ancestor(p.parent)):
+            raise ValueError(f"{what} {p}: the name is too long for the file system")
+    except OSError as exc:
+        raise ValueError(f"{what} {p}: {exc.strerror or exc}") from None
+
+
+def check_writable_file(p: Path, what: str = "--json") -> None:
+    """ValueError (with the path and the reason) unless ``p`` can be written as a file."""
+    try:
+        t = _target(p)
+        if t.is_dir():
+            raise ValueError(f"{what} {p}: is a directory; accepted is a file path or - (standard output)")
+        if t.exists() and not t.is_file():
+            if not os.access(t, os.W_OK):
+                raise ValueError(f"{what} {p}: is not writable (permission denied)")
+            return  # a device or FIFO: written through
+        if len(os.fsencode(t.name)) + 16 > _name_max(_existing_ancestor(t.parent)):
+            raise ValueError(f"{what} {p}: the name is too long for the file system "
+                             f"({len(os.fsencode(t.name))} bytes)")
+        _check_components(t.parent, what)
+        if t.exists() and not os.access(t, os.W_OK) and not os.access(t.parent, os.W_OK):
+            raise ValueError(f"{what} {p}: is not writable (permission denied)")
+    except OSError as exc:
+        raise ValueError(f"{what} {p}: {exc.strerror or exc}") from None
+
+
+# ---- a whole output directory ----------------------------------------------------------------
+
+_libc = None
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically swap two paths (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    global _libc
+    try:
+        if _libc is None:
+            _libc = ctypes.CDLL(None, use_errno=True)
+        fn = _libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    r = fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+    if r == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _carry_over(old: Path, new: Path) -> None:
+    """Hard-link (or copy) into ``new`` every file of ``old`` that ``new`` does not have."""
+    for root, dirs, files in os.walk(old):
+        rel = Path(root).relative_to(old)
+        dirs[:] = [d for d in dirs if not d.startswith(_STAGE)]
+        for d in dirs:
+            (new / rel / d).mkdir(exist_ok=True)
+        for f in files:
+            src, dst = Path(root) / f, new / rel / f
+            if dst.exists() or dst.is_symlink() or f.startswith("."):
+                continue
+            try:
+                os.link(src, dst, follow_symlinks=False)
+            except OSError:
+                shutil.copy2(src, dst, follow_symlinks=False)
+
+
+class OutputSet:
+    """An output directory written as one set (see the module doc).
+
+    Use as a context manager: ``with OutputSet(dir) as out: ... out.path / "x.json" ...;
+    out.publish()``. Leaving the block without :meth:`publish` (an error, Ctrl-C, SIGTERM)
+    removes the staging directory and leaves ``dir`` as it was.
+    """
+
+    def __init__(self, directory):
+        self.target = Path(directory)
+        self.path: Path | None = None
+
+    def __enter__(self) -> "OutputSet":
+        t = self.target.absolute()
+        t.parent.mkdir(parents=True, exist_ok=True)
+        self._clean_stale(t)
+        self.path = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{t.name}.{os.getpid()}.", dir=t.parent))
+        os.chmod(self.path, 0o777 & ~_umask())
+        return self
+
+    @staticmethod
+    def _clean_stale(t: Path) -> None:
+        prefix = f"{_STAGE}{t.name}."
+        for p in t.parent.glob(f"{prefix}*"):
+            try:
+                pid = int(p.name[len(prefix):].split(".")[0])
+            except ValueError:
+                continue
+            if not _pid_alive(pid):
+                shutil.rmtree(p, ignore_errors=True)
+
+    def publish(self) -> Path:
+        """Make the staged set the content of the directory, atomically."""
+        t = self.target.absolute()
+        fd = os.open(t.parent, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)  # one publisher of this parent at a time
+            if t.exists() or t.is_symlink():
+                if not t.is_dir():
+                    raise OSError(errno.ENOTDIR, "exists and is not a directory", str(t))
+                real = Path(os.path.realpath(t))
+                _carry_over(real, self.path)
+                os.chmod(self.path, stat.S_IMODE(real.stat().st_mode))
+                if not _exchange(self.path, real):  # pragma: no cover - non-Linux
+                    old = real.with_name(real.name + f".{os.getpid()}.old")
+                    os.rename(real, old)
+                    os.rename(self.path, real)
+                    self.path = old
+                shutil.rmtree(self.path, ignore_errors=True)
+            else:
+                os.rename(self.path, t)
+            self.path = None
+        finally:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+        return self.target
+
+    def __exit__(self, *exc) -> None:
+        if self.path is not None:
+            shutil.rmtree(self.path, ignore_errors=True)
+            self.path = None
