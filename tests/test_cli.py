@@ -22,7 +22,8 @@ from linmotor.scenarios import builtin_names
 from helpers import command, reproduced_all
 
 FIELDS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
-          "e_max_per_period_um", "u_rms", "u_max", "saturated_fraction", "duration_s", "sim_wall_s")
+          "e_max_per_period_um", "u_rms", "u_max", "u_peak", "saturated_fraction", "duration_s", "sim_wall_s",
+          "e_meas_max_um", "e_meas_rms_um", "e_meas_final_um", "e_meas_rms_final_um", "u_unit")
 
 
 def start(*args, cwd=None, stdin=None):
@@ -94,13 +95,13 @@ def test_run_with_set_json_stdout_and_out(tmp_path):
     assert isinstance(rec["e_max_per_period_um"], list)
     assert 0 < rec["e_rms_um"] <= rec["e_max_um"]
     assert "e_max_um" in err  # the table goes to stderr when stdout carries JSON
-    for name in ("demo-error.png", "demo-error.svg", "demo-PID.npz", "metrics.json", "metrics.csv", "report.html"):
+    for name in ("demo_error.png", "demo_error.svg", "demo_PID.npz", "metrics.json", "metrics.csv", "report.html"):
         assert (out_dir / name).is_file(), name
     assert json.loads((out_dir / "metrics.json").read_text())[0]["controller"] == "PID"
     assert not [p for p in out_dir.iterdir() if p.name.endswith(".part")]
     from linmotor.sim import Result
 
-    r = Result.load(out_dir / "demo-PID.npz")
+    r = Result.load(out_dir / "demo_PID.npz")
     assert r.duration == pytest.approx(0.2)
 
     rc, out, err = in_process(["run", "demo", "--duration", "0.1", "--quiet", "--json", tmp_path / "m.json"])
@@ -183,9 +184,10 @@ def in_process(args):
     return rc, o.getvalue(), e.getvalue()
 
 
-def test_no_command_prints_help_and_exits_2():
+def test_no_command_is_one_line_naming_the_commands_exit_2():
     rc, out, err = run()
-    assert rc == 2 and "usage" in err.lower()
+    assert rc == 2 and out == ""
+    assert err.count("\n") == 1 and "a command is missing" in err and "run" in err and "--help" in err
 
 
 # ---- reproduce ------------------------------------------------------------------------------
@@ -285,4 +287,4 @@ def test_reproduce_pipeline_with_stand_in_papers(tmp_path, stand_ins, capsys):
     check_reproduction(out, so)
     recs = json.loads((tmp_path / "r.json").read_text())
     assert [r["paper"] for r in recs] == ["dcarc", "dcarc", "padob", "padob"]
-    assert (out / "dcarc" / "demo-payload2.svg").is_file()
+    assert (out / "dcarc" / "demo_payload2.svg").is_file()

@@ -1,7 +1,8 @@
 """report.html opens in a real browser (headless Chromium) and every figure loads.
 
-Chromium is required: without it the test fails with a message saying how to install it
-(`.ci/run` installs it). Set LINMOTOR_SKIP_BROWSER=1 to skip explicitly.
+Chromium is installed by the set-up of `make test` (scripts/ensure_browser.sh) when the user
+is root. As root a missing Chromium is a failure (the set-up should have installed it);
+without root the test is skipped with the command to run, shown in pytest's summary.
 """
 
 from __future__ import annotations
@@ -27,15 +28,15 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 
 def chromium() -> str:
-    if os.environ.get("LINMOTOR_SKIP_BROWSER") == "1":
-        pytest.skip("LINMOTOR_SKIP_BROWSER=1: browser test skipped on request")
     for name in ("chromium", "chromium-browser", "google-chrome"):
         exe = shutil.which(name) or (f"/usr/bin/{name}" if os.path.exists(f"/usr/bin/{name}") else None)
         if exe:
             return exe
-    pytest.fail("headless Chromium is needed to check report.html: install it with "
-                "`apt-get update && apt-get install -y chromium` (.ci/run does), "
-                "or set LINMOTOR_SKIP_BROWSER=1 to skip this test explicitly")
+    if os.geteuid() != 0:
+        pytest.skip("headless Chromium is not installed and installing it needs root: "
+                    "run 'sudo apt-get install -y chromium'")
+    pytest.fail("headless Chromium is missing although the set-up of `make test` installs it as root: "
+                "run `make browser` (scripts/ensure_browser.sh) and read its output")
 
 
 def browse(exe: str, page: Path, tmp_path: Path, *extra) -> subprocess.CompletedProcess:

@@ -43,8 +43,10 @@ def test_every_builtin_loads_and_round_trips_through_to_toml(tmp_path, name):
     tomllib.loads(text)  # valid TOML
     p = write(tmp_path, text)
     cfg, _ = load_config(str(p))
-    assert cfg == s.config  # show -> file -> load gives the same scenario
-    load(str(p))  # and it builds
+    # show -> file -> load gives the same scenario: the same configuration but for the
+    # controllers, whose every parameter show writes out, and the same controllers
+    assert cfg.model_dump(exclude={"controllers"}) == s.config.model_dump(exclude={"controllers"})
+    assert load(str(p)).controllers == s.controllers
 
 
 def test_paper_scenarios_ship_under_their_issue_names():
