@@ -49,14 +49,19 @@ def test_case2_within_30_percent_of_case1(runs):
     assert abs(e2 - e1) <= 0.3 * e1, (e1, e2)
 
 
-def test_phase_switch_at_two_periods_of_travel(runs):
-    r = runs[1, "PADOB"][0]
-    ph = r.signals["phase"]
-    xs = r.signals["x_s"]
+def test_phase_switch_after_two_periods_of_travel_or_of_time(runs):
+    # PADOB-paper: switch = "travel", the paper's x_s >= 2 x_sp (x_sp = 0.4 m per period)
+    r = scenarios.load("padob-case1").run("PADOB-paper", duration=4.5)
+    ph, xs = r.signals["phase"], r.signals["x_s"]
     k = int(np.argmax(ph > 0.5))
     assert k > 0 and np.all(ph[k:] == 1.0) and np.all(ph[:k] == 0.0)
     assert xs[k] >= 0.8 > xs[k - 1]
-    assert abs(r.t[k] - 4.0) < 0.02  # x_sp = 0.4 m per period: switch after two periods
+    assert abs(r.t[k] - 4.0) < 0.02
+    # PADOB: switch = "samples", at exactly two periods of samples (2 N = 20000)
+    r = runs[1, "PADOB"][0]
+    ph = r.signals["phase"]
+    k = int(np.argmax(ph > 0.5))
+    assert k == 20000 and np.all(ph[k:] == 1.0) and np.all(ph[:k] == 0.0)
     # before the switch PADOB is the DOB law: identical to the DOB preset
     sc = scenarios.load("padob-case1")
     d = sc.run("DOB", duration=3.0)

@@ -207,7 +207,9 @@ def dob_block(y, u_prev, p, po, s, so):
 # --------------------------------------------------------------------------------------
 # DOB and PI-DOB controllers
 # --------------------------------------------------------------------------------------
-_TS, _MN, _BN, _K0, _LAM, _KI, _PO = range(7)
+_TS, _MN, _BN, _K0, _LAM, _KI, _PO, _HS = range(8)
+#: the accepted values of ``velocity`` (DOB, PI-DOB, PADOB)
+VELOCITY_MODES = ("half_sample", "raw")
 _HDR = 8
 
 
@@ -219,7 +221,7 @@ def dob_step(k, t, y, v, ref, u_prev, p, s, sig):
     lam = p[_LAM]
     tau_hat = dob_block(y, u_prev, p, _HDR, s, 1)
     e = y - ref[0]
-    de = v - (ref[1] - 0.5 * Ts * ref[2])
+    de = v - (ref[1] - p[_HS] * Ts * ref[2])  # p[_HS] = 1/2: xd' at t_k - Ts/2, where v is
     S = de + lam * e
     s[0] += Ts * S
     u = Mn * ref[2] + p[_BN] * ref[1] - p[_K0] * S - Mn * lam * de - p[_KI] * s[0] + tau_hat
@@ -241,7 +243,16 @@ class DOBLaw(Controller):
         Gains of eq (14), > 0 (closed-loop poles near -lam and -K0/Mn).
     q_kind, q_order, q_bandwidth, q_num, q_den :
         The Q-filter (see :class:`QFilter`).
+    velocity : {'half_sample', 'raw'}
+        The velocity error of S: ``'half_sample'`` compares the backward-difference velocity
+        (the mean over [t_k - Ts, t_k], i.e. the velocity at t_k - Ts/2) with
+        ``xd'(t_k) - Ts/2 xd''(t_k)``; ``'raw'`` with ``xd'(t_k)`` (docs/padob.md compares them).
     """
+
+    @property
+    def half_sample(self) -> float:
+        """1/2 with ``velocity = 'half_sample'``, else 0 (the factor of Ts xd'' in e')."""
+        return 0.5 if self.velocity == "half_sample" else 0.0
 
     Mn: float = 12.0
     Bn: float = 72.68
@@ -252,8 +263,10 @@ class DOBLaw(Controller):
     q_bandwidth: float = 100.0
     q_num: tuple | None = None
     q_den: tuple | None = None
+    velocity: str = "half_sample"
 
     def __post_init__(self):
+        V.choice("velocity", self.velocity, VELOCITY_MODES)
         V.positive("Mn", self.Mn)
         V.nonnegative("Bn", self.Bn)
         V.positive("K0", self.K0)
@@ -299,6 +312,7 @@ class DOBController(DOBLaw):
         pb, sb = self.dob_arrays(ctx)
         p = np.zeros(_HDR)
         p[_TS], p[_MN], p[_BN], p[_K0], p[_LAM], p[_KI] = ctx.Ts, self.Mn, self.Bn, self.K0, self.lam, self.KI
+        p[_HS] = self.half_sample
         p = np.concatenate((p, pb))
         s = np.concatenate(([0.0], sb))
         return CompiledController(dob_step, p, s, ("tau_hat", "S", "int_S"))

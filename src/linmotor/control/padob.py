@@ -55,8 +55,10 @@ def _signal():
 
 __all__ = ["PADOB", "learning_filter"]
 
-(_TS, _MN, _BN, _K0, _LAM, _K1, _K2, _N, _L, _M, _XSP, _FG, _QO, _DO, _SW) = range(15)
-_HDR = 16
+(_TS, _MN, _BN, _K0, _LAM, _K1, _K2, _N, _L, _M, _XSP, _FG, _QO, _DO, _SW, _HS, _SWM) = range(17)
+_HDR = 18
+#: the accepted values of ``switch``
+SWITCH_MODES = ("travel", "samples")
 # state layout
 _XS, _YP, _PH, _KSW = range(4)
 _SHDR = 4
@@ -94,11 +96,15 @@ def padob_step(k, t, y, v, ref, u_prev, p, s, sig):
     s[_XS] += abs(y - s[_YP])
     s[_YP] = y
     e = y - ref[0]
-    de = v - (ref[1] - 0.5 * Ts * ref[2])
+    de = v - (ref[1] - p[_HS] * Ts * ref[2])
     S = de + lam * e
     a_m = 0.0
     b_b = 0.0
-    if s[_PH] < 0.5 and s[_XS] >= p[_SW] * p[_XSP] and k >= N + m:
+    if p[_SWM] > 0.5:
+        due = k >= p[_SW] * N                 # switch = 'samples': after switch_periods periods
+    else:
+        due = s[_XS] >= p[_SW] * p[_XSP]      # switch = 'travel': x_s >= switch_periods x_sp
+    if s[_PH] < 0.5 and due and k >= N + m:
         # switch: eqs (12)-(13) on the DOB output of the last period -> a_M0, b_B0
         s[_PH] = 1.0
         s[_KSW] = k
@@ -170,6 +176,14 @@ class PADOB(DOBLaw):
         Odd number of FIR taps (>= 1) of that low-pass.
     forgetting : float
         Factor in (0, 1] on the stored estimates (1 = none).
+    switch : {'travel', 'samples'}
+        When the learning law takes over: ``'travel'`` at the first sample with
+        ``x_s >= switch_periods x_sp`` (the paper's ``x_s >= 2 x_sp`` with the default 2,
+        Property 1), ``'samples'`` at sample ``switch_periods N`` (after that many periods of
+        time). Either way not before one full period plus the learning filter's half-width
+        is in the memory.
+    switch_periods : float
+        The number of periods of that condition, >= 1 (default 2, the paper's).
 
     Signals: ``tau_hat``, ``a_M``, ``b_B`` [N], ``S`` [m/s], ``phase`` (0: DOB, 1: PADOB),
     ``x_s`` [m].
@@ -181,6 +195,8 @@ class PADOB(DOBLaw):
     learning_cutoff: float | None = 150.0
     learning_taps: int = 81
     forgetting: float = 1.0
+    switch: str = "travel"
+    switch_periods: float = 2.0
     name: str = "PADOB"
 
     def __post_init__(self):
@@ -195,6 +211,8 @@ class PADOB(DOBLaw):
         if self.learning_taps % 2 != 1:
             raise ValueError(f"learning_taps = {self.learning_taps!r} is invalid: accepted is an odd integer >= 1")
         V.in_range("forgetting", self.forgetting, 0.0, 1.0, lo_open=True)
+        V.choice("switch", self.switch, SWITCH_MODES)
+        V.in_range("switch_periods", self.switch_periods, 1.0, 1e6)
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         Ts = ctx.Ts
@@ -225,7 +243,9 @@ class PADOB(DOBLaw):
         L = N + m + 1
         hdr = np.zeros(_HDR)
         hdr[[_TS, _MN, _BN, _K0, _LAM, _K1, _K2]] = Ts, self.Mn, self.Bn, self.K0, self.lam, self.K1, self.K2
-        hdr[_N], hdr[_L], hdr[_M], hdr[_XSP], hdr[_FG], hdr[_SW] = N, L, m, xsp, self.forgetting, 2.0
+        hdr[_N], hdr[_L], hdr[_M], hdr[_XSP], hdr[_FG], hdr[_SW] = N, L, m, xsp, self.forgetting, self.switch_periods
+        hdr[_HS] = self.half_sample
+        hdr[_SWM] = 1.0 if self.switch == "samples" else 0.0
         hdr[_QO] = _HDR
         hdr[_DO] = _HDR + q.size
         p = np.concatenate((hdr, q, pb))
@@ -236,6 +256,8 @@ class PADOB(DOBLaw):
         return CompiledController(padob_step, p, s, ("tau_hat", "a_M", "b_B", "S", "phase", "x_s"))
 
 
-preset("PADOB", PADOB, "PADOB paper (12)-(18) with a zero-phase low-pass on the memory (robust, default)")
+# the switch after two periods of time rather than of measured travel: docs/padob.md measures both
+preset("PADOB", PADOB, "PADOB paper (12)-(18) with a zero-phase low-pass on the memory (robust, default)",
+       switch="samples")
 preset("PADOB-paper", PADOB, "PADOB paper (12)-(18) exactly as published (pure periodic update)",
-       learning_cutoff=None, learning_taps=1, forgetting=1.0)
+       learning_cutoff=None, learning_taps=1, forgetting=1.0, switch="travel")
