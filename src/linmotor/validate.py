@@ -17,7 +17,9 @@ def _fail(name: str, value, accepted: str):
 
 
 def finite(name: str, value) -> float:
-    """A finite real number."""
+    """A finite real number (a boolean or a string is not a number)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        _fail(name, value, "a finite real number")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -71,7 +73,9 @@ def finite_array(name: str, value, *, ndim: int = 1, length: int | None = None) 
     """A float array of finite entries (copied, read-only)."""
     try:
         a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+        if np.asarray(value).dtype.kind in "bUSO" and np.asarray(value).size:
+            raise TypeError
+    except (TypeError, ValueError, OverflowError):
         _fail(name, value, f"a {ndim}-D array of finite numbers")
     if a.ndim != ndim:
         _fail(name, value, f"a {ndim}-D array of finite numbers")
@@ -81,6 +85,13 @@ def finite_array(name: str, value, *, ndim: int = 1, length: int | None = None) 
         _fail(name, value, f"a {ndim}-D array of finite numbers")
     a.setflags(write=False)
     return a
+
+
+def boolean(name: str, value) -> bool:
+    """True or False (a number or a string such as "no" is not a boolean)."""
+    if not isinstance(value, (bool, np.bool_)):
+        _fail(name, value, "true or false")
+    return bool(value)
 
 
 def choice(name: str, value, options: Iterable[str]) -> str:

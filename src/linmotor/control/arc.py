@@ -232,6 +232,7 @@ class _AdaptiveRobust(Controller):
 
     def __post_init__(self):
         V.positive("k1", self.k1)
+        V.boolean("robust", self.robust)
         V.nonnegative("ks1", self.ks1)
         q = V.integer("harmonics", self.harmonics, minimum=0)
         V.positive("pitch", self.pitch)

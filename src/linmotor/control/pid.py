@@ -57,6 +57,7 @@ class PIDFF(Controller):
         for n in ("kp", "kd", "ki", "mass_ff", "viscous_ff", "coulomb_ff", "sf_gain"):
             V.nonnegative(n, getattr(self, n))
         V.finite("disturbance_ff", self.disturbance_ff)
+        V.boolean("friction_on_desired", self.friction_on_desired)
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         p = np.zeros(10)

@@ -93,7 +93,17 @@ def _read(spec: str) -> tuple[dict, str]:
         import sys
 
         text, source = sys.stdin.read(), "<stdin>"
-    elif p.suffix == ".toml" or p.exists() or "/" in spec or "\\" in spec:
+    elif p.suffix == ".toml" or p.exists() or p.is_symlink() or "/" in spec or "\\" in spec:
+        if p.is_symlink() and not p.exists():
+            try:
+                p.resolve(strict=True)
+                why = "a symbolic link to nothing"
+            except RuntimeError:
+                why = "a symbolic link loop"
+            except OSError as exc:
+                why = ("a symbolic link loop" if exc.errno == 40 else
+                       f"a symbolic link to nothing ({exc.strerror})")
+            raise ScenarioError(f"{spec}: cannot be read: {why}")
         if not p.exists():
             raise ScenarioError(f"{spec}: no such file")
         if p.is_dir():

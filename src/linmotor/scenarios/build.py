@@ -60,24 +60,30 @@ def build_plant(cfg: S.PlantCfg, source: str) -> Plant:
     terms = []
     for i, f in enumerate(cfg.forces):
         with at(source, f"plant.forces[{i}] ({f.type})"):
-            if isinstance(f, S.CoggingHarmonicsCfg):
-                terms.append(CoggingHarmonics(
-                    pitch=f.pitch, amplitudes=tuple(a * scale for a in f.amplitudes),
-                    phases=None if f.phases is None else tuple(f.phases),
-                    harmonics=None if f.harmonics is None else tuple(f.harmonics)))
-            elif isinstance(f, S.CoggingTableCfg):
-                terms.append(CoggingTable(positions=tuple(f.positions), forces=tuple(x * scale for x in f.forces),
-                                          period=f.period, method=f.method))
-            elif isinstance(f, S.FrictionCfg):
-                terms.append(Friction(fc=f.fc * scale, fs=f.fs * scale, vs=f.vs, b=f.b * scale, model=f.model,
-                                      dv=f.dv, tau_stick=f.tau_stick, v_eps=f.v_eps))
-            else:
-                terms.append(LuGre(sigma0=f.sigma0 * scale, sigma1=f.sigma1 * scale, sigma2=f.sigma2 * scale,
-                                   fc=f.fc * scale, fs=f.fs * scale, vs=f.vs))
+            make = _force_maker(f)
+            make(1.0)  # checked with the values as written (before unit scaling), so errors quote the file
+            terms.append(make(scale))
     with at(source, "plant.external"):
         ext = _external(cfg.external, scale)
     with at(source, "plant"):
         return Plant(motor=motor, forces=tuple(terms), external=ext, x0=cfg.x0, v0=cfg.v0)
+
+
+def _force_maker(f):
+    """``k -> force term`` with every force (not length) value of ``f`` multiplied by ``k``."""
+    if isinstance(f, S.CoggingHarmonicsCfg):
+        return lambda k: CoggingHarmonics(
+            pitch=f.pitch, amplitudes=tuple(a * k for a in f.amplitudes),
+            phases=None if f.phases is None else tuple(f.phases),
+            harmonics=None if f.harmonics is None else tuple(f.harmonics))
+    if isinstance(f, S.CoggingTableCfg):
+        return lambda k: CoggingTable(positions=tuple(f.positions), forces=tuple(x * k for x in f.forces),
+                                      period=f.period, method=f.method)
+    if isinstance(f, S.FrictionCfg):
+        return lambda k: Friction(fc=f.fc * k, fs=f.fs * k, vs=f.vs, b=f.b * k, model=f.model, dv=f.dv,
+                                  tau_stick=f.tau_stick, v_eps=f.v_eps)
+    return lambda k: LuGre(sigma0=f.sigma0 * k, sigma1=f.sigma1 * k, sigma2=f.sigma2 * k, fc=f.fc * k,
+                           fs=f.fs * k, vs=f.vs)
 
 
 def build_reference(cfg, source: str):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 # defaults come from the objects the configuration builds, so they cannot drift apart
 from ..actuator import Actuator
@@ -20,7 +20,25 @@ from ..sim.options import SimOptions
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    # strict: a string is not a number, a boolean is not a number; NaN and inf are no values
+    # (but where a field says so: actuator.u_max = inf means no saturation)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+
+#: positions and lengths [m]: a stage travels metres; beyond 1 km a value is a typo (and a
+#: double would still resolve 1e-13 m there, so the bound is not a numerical one)
+LENGTH = 1e3
+#: speeds [m/s] and accelerations [m/s^2] beyond these are not a linear-motor stage's
+SPEED, ACCEL = 1e3, 1e6
+#: the largest cogging harmonic number: a magnet pitch has a few harmonics of any size
+MAX_HARMONIC = 1000
+#: the most repeats of a point-to-point move (the move table is built for every repeat)
+MAX_REPEATS = 100_000
+#: the window names the references make themselves
+BUILTIN_WINDOWS = ("constant_speed",)
+
+Length = Annotated[float, Field(ge=-LENGTH, le=LENGTH)]
+PosLength = Annotated[float, Field(gt=0.0, le=LENGTH)]
 
 
 class MotorCfg(_Strict):
@@ -36,10 +54,10 @@ class MotorCfg(_Strict):
 
 class CoggingHarmonicsCfg(_Strict):
     type: Literal["cogging_harmonics"]
-    pitch: float
+    pitch: PosLength
     amplitudes: list[float]
     phases: list[float] | None = None
-    harmonics: list[int] | None = None
+    harmonics: list[Annotated[int, Field(ge=1, le=MAX_HARMONIC)]] | None = None
 
 
 class CoggingTableCfg(_Strict):
@@ -82,10 +100,10 @@ class ExternalCfg(_Strict):
 
     bias: float = 0.0
     amplitude: float = 0.0
-    frequency: float = 0.0
+    frequency: Annotated[float, Field(ge=0.0)] = 0.0
     phase: float = 0.0
     step: float = 0.0
-    step_time: float = 0.0
+    step_time: Annotated[float, Field(ge=0.0)] = 0.0
 
 
 class PlantCfg(_Strict):
@@ -97,8 +115,8 @@ class PlantCfg(_Strict):
     motor: MotorCfg
     forces: list[ForceCfg] = []
     external: ExternalCfg = ExternalCfg()
-    x0: float = 0.0
-    v0: float = 0.0
+    x0: Length = 0.0
+    v0: Annotated[float, Field(ge=-SPEED, le=SPEED)] = 0.0
 
 
 class EncoderCfg(_Strict):
@@ -110,14 +128,14 @@ class EncoderCfg(_Strict):
 
 
 class ActuatorCfg(_Strict):
-    u_max: float = Actuator.u_max
+    u_max: Annotated[float, Field(allow_inf_nan=True)] = Actuator.u_max  # inf: no saturation
 
 
 class SimCfg(_Strict):
     Ts: float = SimOptions.Ts
     substeps: int = SimOptions.substeps
     delay: int = SimOptions.delay
-    travel: float = SimOptions.travel
+    travel: Annotated[float, Field(gt=0.0, le=1e6)] = SimOptions.travel
 
 
 class InitFilterCfg(_Strict):
@@ -128,10 +146,10 @@ class SinusoidCfg(_Strict):
     """y = offset + amplitude sin(omega t + phase)."""
 
     type: Literal["sinusoid"]
-    amplitude: float
+    amplitude: Length
     omega: float
     phase: float = Sinusoid.phase
-    offset: float = Sinusoid.offset
+    offset: Length = Sinusoid.offset
     init_filter: InitFilterCfg | None = None
 
 
@@ -139,21 +157,21 @@ class CosineCfg(_Strict):
     """y = offset - amplitude cos(omega t) (the PADOB paper's reference)."""
 
     type: Literal["cosine"]
-    amplitude: float
+    amplitude: Length
     omega: float
-    offset: float = Sinusoid.offset
+    offset: Length = Sinusoid.offset
     init_filter: InitFilterCfg | None = None
 
 
 class PointToPointCfg(_Strict):
     type: Literal["point_to_point"]
-    distance: float
-    v_max: float
-    a_max: float
-    j_max: float | None = PointToPoint.j_max
-    start: float = PointToPoint.start
+    distance: Length
+    v_max: Annotated[float, Field(le=SPEED)]
+    a_max: Annotated[float, Field(le=ACCEL)]
+    j_max: Annotated[float, Field(le=1e9)] | None = PointToPoint.j_max
+    start: Length = PointToPoint.start
     dwell: float = PointToPoint.dwell
-    repeats: int = PointToPoint.repeats
+    repeats: Annotated[int, Field(le=MAX_REPEATS)] = PointToPoint.repeats
     start_delay: float = PointToPoint.start_delay
     init_filter: InitFilterCfg | None = None
 
@@ -164,21 +182,28 @@ ReferenceCfg = Annotated[Union[SinusoidCfg, CosineCfg, PointToPointCfg], Field(d
 class ControllerCfg(_Strict):
     """One controller: a preset name (see ``linmotor list``) and parameter overrides."""
 
-    name: str
+    name: Annotated[str, Field(min_length=1, max_length=100, pattern=r"\S")]
     preset: str | None = None     # defaults to name
     params: dict[str, Any] = {}
 
 
 class WindowCfg(_Strict):
-    name: str
+    name: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$", max_length=64)]
     t0: float
     t1: float
 
+    @field_validator("name")
+    @classmethod
+    def _not_builtin(cls, v: str) -> str:
+        if v in BUILTIN_WINDOWS:
+            raise ValueError(f"{v!r} is the name of a window the reference makes itself; accepted is another name")
+        return v
+
 
 class ScenarioCfg(_Strict):
-    name: str
+    name: Annotated[str, Field(min_length=1, max_length=200, pattern=r"\S")]
     description: str = ""
-    paper: str | None = None
+    paper: Literal["dcarc", "padob"] | None = None
     duration: float
     sim: SimCfg = SimCfg()
     plant: PlantCfg
@@ -187,3 +212,12 @@ class ScenarioCfg(_Strict):
     reference: ReferenceCfg
     controllers: list[ControllerCfg] = Field(min_length=1)
     windows: list[WindowCfg] = []
+
+    @field_validator("windows")
+    @classmethod
+    def _unique_windows(cls, v: list) -> list:
+        names = [w.name for w in v]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"window name {dup[0]!r} appears twice; accepted are distinct names")
+        return v
