@@ -97,10 +97,16 @@ def write_csv(records: list, dest: Path) -> None:
                         for k, v in r.items()})
 
 
-def table_text(records: list) -> str:
-    """The summary table as fixed-width text."""
-    import pandas as pd
+def _cell(v) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
 
+
+def table_text(records: list) -> str:
+    """The summary table as fixed-width text (numbers right-aligned, 4 significant digits)."""
     from .report.records import TABLE_COLUMNS
 
     if not records:
@@ -108,11 +114,17 @@ def table_text(records: list) -> str:
     cols = list(TABLE_COLUMNS)
     for r in records:  # windowed maxima (e.g. constant_speed_e_max_um) after the standard columns
         cols += [k for k in r if k.endswith("_e_max_um") and k not in cols]
-    df = pd.DataFrame([{k: r.get(k) for k in cols} for r in records])
     if any(r.get("status", "ok") != "ok" for r in records):
-        df["status"] = [r.get("status", "ok") for r in records]
-    with pd.option_context("display.width", 200, "display.max_columns", 50, "display.max_colwidth", 60):
-        return df.to_string(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-")
+        cols.append("status")
+    rows = [[_cell(r.get(c, "ok" if c == "status" else None)) for c in cols] for r in records]
+    widths = [max(len(c), *(len(row[j]) for row in rows)) for j, c in enumerate(cols)]
+    text = [f"{x:<{w}}" if isinstance(records[0].get(c), str) or c == "status" else f"{x:>{w}}"
+            for c, x, w in zip(cols, cols, widths)]
+    lines = ["  ".join(text).rstrip()]
+    for row in rows:
+        lines.append("  ".join(f"{x:<{w}}" if isinstance(records[0].get(c), str) or c == "status" else f"{x:>{w}}"
+                               for c, x, w in zip(cols, row, widths)).rstrip())
+    return "\n".join(lines)
 
 
 def _check_out_dir(out: str | None) -> Path | None:
@@ -245,7 +257,7 @@ def _run_scenario(s, controllers, duration, quiet, label):
 
 
 def cmd_run(args) -> int:
-    from .scenarios import ScenarioError
+    from .errors import ScenarioError
 
     s = _load(args.scenario, args.set, args.quiet)
     names = args.controller or [c.name for c in s.controllers]
@@ -368,7 +380,7 @@ def cmd_reproduce(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="linmotor", description="Linear-motor stages under digital controllers: "
                 "scenarios, runs and the reproduction of the DCARC and PADOB papers.")
-    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.add_argument("--version", action=_Version, nargs=0, help="print the version and exit")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     def common(sp):
@@ -410,6 +422,14 @@ def build_parser() -> argparse.ArgumentParser:
     common(sp)
     sp.set_defaults(func=cmd_reproduce)
     return p
+
+
+class _Version(argparse.Action):
+    """--version, looked up only when asked (importlib.metadata is slow to import)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"linmotor {_version()}")
+        parser.exit()
 
 
 def _version() -> str:
@@ -455,7 +475,7 @@ def main(argv: list | None = None) -> int:
             pass
     parser = build_parser()
     try:
-        from .scenarios.build import ScenarioError
+        from .errors import ScenarioError
 
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):

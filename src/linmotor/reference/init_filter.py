@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.linalg
 
 from linmotor import validate
 from linmotor.reference.base import Reference, Window, as_times
@@ -31,6 +30,8 @@ def expm_times(a: np.ndarray, tau: np.ndarray) -> np.ndarray:
     as a triple pole are fine).
     """
     m = a.shape[0]
+    import scipy.linalg  # imported here: it is slow to import and only a run needs it
+
     a, (scale, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
     norm = np.abs(a).sum(axis=0).max()
     scaled = np.maximum(norm * tau, 0.5)

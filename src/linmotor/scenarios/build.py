@@ -13,11 +13,8 @@ from ..reference import InitializationFilter, PointToPoint, Sinusoid
 from ..sensors import Encoder
 from ..sim import SimOptions
 from ..stage import Stage
+from ..errors import ScenarioError
 from . import schema as S
-
-
-class ScenarioError(ValueError):
-    """A scenario file or override is wrong; the message names file, key path and value."""
 
 
 @contextmanager
