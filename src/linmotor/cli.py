@@ -74,12 +74,17 @@ def _clean(v):
 def write_json(records: list, dest: str | Path) -> None:
     """A list of records as JSON into ``dest`` (``-``: stdout), written atomically."""
     text = json.dumps(_clean(records), indent=2) + "\n"
-    if str(dest) == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
-        return
-    with atomic_write(Path(dest)) as f:
-        f.write(text)
+    try:
+        if str(dest) == "-":
+            sys.stdout.write(text)
+            sys.stdout.flush()
+            return
+        with atomic_write(Path(dest)) as f:
+            f.write(text)
+    except OSError as exc:
+        if exc.filename is None and not isinstance(exc, BrokenPipeError):
+            exc.filename = "standard output" if str(dest) == "-" else str(dest)
+        raise
 
 
 def write_csv(records: list, dest: Path) -> None:
@@ -301,8 +306,13 @@ def cmd_run(args) -> int:
 
 
 def _print(text: str, stream) -> None:
-    stream.write(text + "\n")
-    stream.flush()
+    try:
+        stream.write(text + "\n")
+        stream.flush()
+    except OSError as exc:
+        if exc.filename is None and not isinstance(exc, BrokenPipeError):
+            exc.filename = "standard output" if stream is sys.stdout else "standard error"
+        raise
 
 
 def _paper_module(name: str):

@@ -120,8 +120,17 @@ def _check_components(p: Path, what: str) -> None:
     anc = _existing_ancestor(p)
     if not anc.is_dir():
         raise ValueError(f"{what} {p}: {anc} is not a directory, so nothing can be created below it")
-    if not os.access(anc, os.W_OK | os.X_OK):
-        raise ValueError(f"{what} {p}: {anc} is not writable (permission denied)")
+    _probe(anc, what, p)
+
+
+def _probe(directory: Path, what: str, p: Path) -> None:
+    """Create and remove a file in ``directory``: the one check that holds for root and read-only mounts."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".linmotor-probe-", dir=directory)
+    except OSError as exc:
+        raise ValueError(f"{what} {p}: {directory} is not writable ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(tmp)
 
 
 def check_writable_dir(p: Path, what: str = "--out") -> None:
@@ -131,10 +140,7 @@ def check_writable_dir(p: Path, what: str = "--out") -> None:
             raise ValueError(f"{what} {p}: exists and is not a directory; accepted is a directory path")
         _check_components(p if p.exists() else p.parent, what)
         if p.exists():
-            parent = p.absolute().parent
-            if not os.access(parent, os.W_OK | os.X_OK):
-                raise ValueError(f"{what} {p}: its parent {parent} is not writable, so the new set cannot be "
-                                 "published beside it (permission denied)")
+            _probe(p.absolute().parent, what, p)  # the new set is staged beside the directory
         elif len(os.fsencode(p.name)) + len(_STAGE) + 16 > _name_max(_existing_ancestor(p.parent)):
             raise ValueError(f"{what} {p}: the name is too long for the file system")
     except OSError as exc:
@@ -150,13 +156,11 @@ def check_writable_file(p: Path, what: str = "--json") -> None:
         if t.exists() and not t.is_file():
             if not os.access(t, os.W_OK):
                 raise ValueError(f"{what} {p}: is not writable (permission denied)")
-            return  # a device or FIFO: written through
+            return  # a device or FIFO: written through, nothing is created beside it
         if len(os.fsencode(t.name)) + 16 > _name_max(_existing_ancestor(t.parent)):
             raise ValueError(f"{what} {p}: the name is too long for the file system "
                              f"({len(os.fsencode(t.name))} bytes)")
         _check_components(t.parent, what)
-        if t.exists() and not os.access(t, os.W_OK) and not os.access(t.parent, os.W_OK):
-            raise ValueError(f"{what} {p}: is not writable (permission denied)")
     except OSError as exc:
         raise ValueError(f"{what} {p}: {exc.strerror or exc}") from None
 
