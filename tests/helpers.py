@@ -17,6 +17,7 @@ from linmotor.control.base import CompiledController, Controller
 from linmotor.plant import CoggingHarmonics, Motor
 from linmotor.reference import Sinusoid
 
+ROOT = Path(__file__).resolve().parents[1]
 KF = 69.0
 ZERO_REF = Sinusoid(0.0, 1.0)
 DCARC_REF = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
