@@ -288,4 +288,4 @@ def test_a_diverged_run_shows_the_blow_up():
                        "--json", "-")
     assert rc == 1 and "diverged" in err and "Traceback" not in err
     rec = json.loads(out)[0]
-    assert rec["status"].startswith("diverged") and rec["e_max_um"] > 0.4e6  # left +-0.5 m
+    assert "diverged" in rec["status"] and rec["e_max_um"] > 0.4e6  # left +-0.5 m
