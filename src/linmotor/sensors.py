@@ -63,6 +63,9 @@ class Encoder:
         object.__setattr__(
             self, "velocity_filter_order", V.integer("velocity_filter_order", self.velocity_filter_order, minimum=1)
         )
+        if self.velocity_filter_order > 8:  # Butterworth (b, a) coefficients lose their digits above
+            raise ValueError(f"velocity_filter_order = {self.velocity_filter_order!r} is invalid: accepted is "
+                             "an integer from 1 to 8")
 
     def noise(self, n: int) -> np.ndarray:
         """The noise sequence [m] for ``n`` samples (a length-1 zero array when noiseless)."""

@@ -235,6 +235,8 @@ class _AdaptiveRobust(Controller):
         V.boolean("robust", self.robust)
         V.nonnegative("ks1", self.ks1)
         q = V.integer("harmonics", self.harmonics, minimum=0)
+        if q > 100:  # the cogging basis (38): a magnet pitch has a few harmonics of any size
+            raise ValueError(f"harmonics = {q!r} is invalid: accepted is an integer from 0 to 100")
         V.positive("pitch", self.pitch)
         V.positive("sf_gain", self.sf_gain)
         V.choice("friction_shape", self.friction_shape, FRICTION_SHAPES)

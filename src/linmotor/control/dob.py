@@ -106,10 +106,11 @@ class QFilter:
             object.__setattr__(self, "den", tuple(float(x) for x in den))
         else:
             V.integer("q_order", self.order, minimum=0)
-            if self.order < 2:
+            if not 2 <= self.order <= MAX_Q_ORDER:
                 raise ValueError(
-                    f"q_order = {self.order!r} is invalid: accepted is an integer >= 2 "
-                    "(Q must have a relative degree >= 2 so that Q Pn^-1 from position is proper)")
+                    f"q_order = {self.order!r} is invalid: accepted is an integer from 2 to {MAX_Q_ORDER} "
+                    "(Q needs a relative degree >= 2 so that Q Pn^-1 from position is proper; above "
+                    f"{MAX_Q_ORDER} the transfer-function coefficients are too ill-conditioned to discretize)")
             V.positive("q_bandwidth", self.bandwidth)
 
     @property
@@ -208,6 +209,9 @@ def dob_block(y, u_prev, p, po, s, so):
 # DOB and PI-DOB controllers
 # --------------------------------------------------------------------------------------
 _TS, _MN, _BN, _K0, _LAM, _KI, _PO, _HS = range(8)
+#: the highest Q-filter order: polynomial (transfer-function) coefficients of higher orders
+#: lose most of their digits when discretized
+MAX_Q_ORDER = 8
 #: the accepted values of ``velocity`` (DOB, PI-DOB, PADOB)
 VELOCITY_MODES = ("half_sample", "raw")
 _HDR = 8

@@ -57,6 +57,8 @@ __all__ = ["PADOB", "learning_filter"]
 
 (_TS, _MN, _BN, _K0, _LAM, _K1, _K2, _N, _L, _M, _XSP, _FG, _QO, _DO, _SW, _HS, _SWM) = range(17)
 _HDR = 18
+#: the longest period in samples (the memory holds about three periods: 2.4 GB at this bound)
+MAX_PERIOD_SAMPLES = 100_000_000
 #: the accepted values of ``switch``
 SWITCH_MODES = ("travel", "samples")
 # state layout
@@ -229,12 +231,18 @@ class PADOB(DOBLaw):
             raise ValueError(
                 f"{what} = {P!r} s is invalid at Ts = {Ts!r} s: accepted is an integer number (>= 2) of "
                 f"sample periods (period/Ts = {Nf!r}); change sim.Ts, the reference or the parameter period")
-        q = learning_filter(self.learning_cutoff, self.learning_taps, Ts)
-        m = (q.size - 1) // 2
+        if N > MAX_PERIOD_SAMPLES:
+            what = "period" if self.period is not None else "the reference's period"
+            raise ValueError(
+                f"{what} = {P!r} s is invalid at Ts = {Ts!r} s: accepted is at most {MAX_PERIOD_SAMPLES:.0e} "
+                f"samples per period (the learning memory holds three periods of samples; got {N})")
+        m = (self.learning_taps - 1) // 2 if self.learning_cutoff is not None else 0
         if m >= N:
             raise ValueError(
                 f"learning_taps = {self.learning_taps!r} is invalid: accepted is fewer than 2 N = {2 * N} "
                 "taps (one period of samples)")
+        q = learning_filter(self.learning_cutoff, self.learning_taps, Ts)
+        m = (q.size - 1) // 2
         tt = np.arange(N + 1) * Ts
         xsp = float(np.trapezoid(np.abs(ctx.reference.evaluate(tt)[:, 1]), tt))
         if not xsp > 0.0:
