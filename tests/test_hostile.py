@@ -133,7 +133,7 @@ def test_the_hostile_cases_are_many():
     (["controllers[PID].params.kp=1e300"], None),                  # accepted: a huge gain diverges
     (["sim.substeps=1000000000000"], "RK4 steps would take"),
     (["duration=1000000.0"], "GB of memory"),
-    (["reference.omega=1e300"], None),
+    (["reference.omega=1e300"], "reference.omega"),
     (["encoder.velocity_filter_order=1000000000000"], "velocity_filter_order"),
 ])
 def test_values_that_would_exhaust_the_machine_are_refused_with_the_figure(sets, needle):
@@ -227,7 +227,9 @@ def test_standard_output_on_a_full_device_is_one_line(tmp_path):
     with open("/dev/full", "w") as full:
         p = subprocess.run([sys.executable, "-m", "linmotor", "run", "demo", "--duration", "0.05", "-q", "--json", "-"],
                            stdout=full, stderr=subprocess.PIPE, text=True, cwd=ROOT, timeout=120)
-    assert p.returncode == 1 and p.stderr.count("\n") == 1 and "standard output" in p.stderr
+    last = p.stderr.strip().splitlines()[-1]  # the table went to stderr before, as with any --json -
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    assert last.startswith("linmotor: error: ") and "standard output" in last
 
 
 def test_a_non_ascii_name_on_an_ascii_terminal(tmp_path):
@@ -285,14 +287,15 @@ def previous_set(tmp_path_factory):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_an_interrupted_run_leaves_the_old_set_or_the_new_one(previous_set, sig):
-    d, (old_metrics, old_names) = previous_set
+    d, _ = previous_set
+    old_metrics, old_names = complete_set(d)
     rng = random.Random(sig)
     for attempt in range(3):
         p = start(d, "duration=0.6", f"plant.external.bias={attempt + 1}.0")
         time.sleep(rng.uniform(0.3, 2.5))
         p.send_signal(sig)
         _, err = p.communicate(timeout=300)
-        if sig != signal.SIGKILL and p.returncode != 0:
+        if sig != signal.SIGKILL and p.returncode > 0:  # < 0: the signal came before the handlers were set
             assert err.count("\n") == 1 and "Traceback" not in err, err
         metrics, names = complete_set(d)
         assert metrics == old_metrics or json.loads(metrics)[0]["duration_s"] == pytest.approx(0.6)

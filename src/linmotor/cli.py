@@ -478,9 +478,10 @@ def main(argv: list | None = None) -> int:
     import signal
 
     _streams()
-    for sig in (signal.SIGTERM, signal.SIGHUP):
+    for sig, handler in ((signal.SIGTERM, _on_signal), (signal.SIGHUP, _on_signal),
+                         (signal.SIGINT, signal.default_int_handler)):
         try:
-            signal.signal(sig, _on_signal)
+            signal.signal(sig, handler)
         except (ValueError, OSError):  # not the main thread
             pass
     parser = build_parser()

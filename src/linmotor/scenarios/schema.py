@@ -39,6 +39,8 @@ BUILTIN_WINDOWS = ("constant_speed",)
 
 Length = Annotated[float, Field(ge=-LENGTH, le=LENGTH)]
 PosLength = Annotated[float, Field(gt=0.0, le=LENGTH)]
+#: a reference's angular frequency [rad/s]: 1e6 rad/s is 160 kHz, far above any sample rate here
+Omega = Annotated[float, Field(le=1e6)]
 
 
 class MotorCfg(_Strict):
@@ -147,7 +149,7 @@ class SinusoidCfg(_Strict):
 
     type: Literal["sinusoid"]
     amplitude: Length
-    omega: float
+    omega: Omega
     phase: float = Sinusoid.phase
     offset: Length = Sinusoid.offset
     init_filter: InitFilterCfg | None = None
@@ -158,7 +160,7 @@ class CosineCfg(_Strict):
 
     type: Literal["cosine"]
     amplitude: Length
-    omega: float
+    omega: Omega
     offset: Length = Sinusoid.offset
     init_filter: InitFilterCfg | None = None
 
