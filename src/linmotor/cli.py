@@ -123,13 +123,12 @@ def table_text(records: list) -> str:
         cols.append("status")
     rows = [[_cell(r.get(c, "ok" if c == "status" else None)) for c in cols] for r in records]
     widths = [max(len(c), *(len(row[j]) for row in rows)) for j, c in enumerate(cols)]
-    text = [f"{x:<{w}}" if isinstance(records[0].get(c), str) or c == "status" else f"{x:>{w}}"
-            for c, x, w in zip(cols, cols, widths)]
-    lines = ["  ".join(text).rstrip()]
-    for row in rows:
-        lines.append("  ".join(f"{x:<{w}}" if isinstance(records[0].get(c), str) or c == "status" else f"{x:>{w}}"
-                               for c, x, w in zip(cols, row, widths)).rstrip())
-    return "\n".join(lines)
+    left = [c == "status" or isinstance(records[0].get(c), str) for c in cols]  # text left, numbers right
+
+    def line(cells):
+        return "  ".join(f"{x:<{w}}" if lt else f"{x:>{w}}" for x, w, lt in zip(cells, widths, left)).rstrip()
+
+    return "\n".join([line(cols), *(line(row) for row in rows)])
 
 
 def _check_out_dir(out: str | None) -> Path | None:

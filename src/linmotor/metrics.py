@@ -46,7 +46,8 @@ def rms(x) -> float:
     """RMS of the finite samples (a diverged run's last row has no input)."""
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
+    with np.errstate(over="ignore"):  # a diverged run's input may overflow its square: inf is the answer
+        return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
 
 
 def peak(x) -> float:
