@@ -1,5 +1,6 @@
 """What the world does: the motor, its cogging and friction forces, external forces."""
 
+from .dynamics import CurrentLoop, FlexibleMode
 from .forces import CoggingHarmonics, CoggingTable, ExternalForce, ForceTerm, Friction, LuGre
 from .motor import Motor
 from .plant import CompiledPlant, Plant
@@ -8,7 +9,9 @@ __all__ = [
     "CoggingHarmonics",
     "CoggingTable",
     "CompiledPlant",
+    "CurrentLoop",
     "ExternalForce",
+    "FlexibleMode",
     "ForceTerm",
     "Friction",
     "LuGre",

@@ -2,7 +2,10 @@
 
 The plant is encoded as a float vector ``pf`` and an integer term table ``ti`` (rows of
 ``(type code, offset into pf, state index)``) by :meth:`linmotor.plant.Plant.compile`.
-State vector: ``s = [x, v, z_1, ...]`` (position [m], velocity [m/s], LuGre bristle states [m]).
+State vector: ``s = [x, v, z_1, ...]`` (position [m], velocity [m/s], LuGre bristle states [m]),
+then, with a flexible mode, ``[x_2, v_2]`` of the load side and, with a current loop, the applied
+force ``F`` [N] (:mod:`linmotor.plant.dynamics`). ``x, v`` are the motor side's; the header's
+mass is the mass the input force accelerates (the motor side's ``m_1`` with a flexible mode).
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .dynamics import AMPLIFIER, FLEXIBLE
 from .forces import HARMONIC, LUGRE, SMOOTH_FRICTION, TABLE
 
 # header of pf
@@ -130,6 +134,8 @@ def net_force(x, v, f, s, ti, pf, anc):
         elif code == LUGRE:
             z = s[ti[j, 2]]
             f -= pf[o] * z + pf[o + 1] * bristle_rate(v, z, pf, o) + pf[o + 2] * v
+        elif code == FLEXIBLE or code == AMPLIFIER:
+            continue  # dynamics rows (see rhs), not force terms
         else:  # KARNOPP, always last: it balances the net force of all other terms
             if abs(v) > pf[o + 4]:
                 fr = _stribeck(v, pf, o)
@@ -149,7 +155,26 @@ def net_force(x, v, f, s, ti, pf, anc):
 def rhs(s, u, fext, ti, pf, ds, anc):
     """Write ds/dt of the plant state ``s`` under input ``u`` [V] and external force ``fext`` [N]."""
     v = s[1]
-    f = pf[KF] * u + fext - pf[VISCOUS] * v
+    il = -1
+    ia = -1
+    for j in range(ti.shape[0]):
+        if ti[j, 0] == FLEXIBLE:
+            il = j
+        elif ti[j, 0] == AMPLIFIER:
+            ia = j
+    if ia < 0:
+        f = pf[KF] * u + fext - pf[VISCOUS] * v
+    else:  # current loop: F' = w_c (kf u - F), the applied force F is a state
+        i = ti[ia, 2]
+        f = s[i] + fext - pf[VISCOUS] * v
+        ds[i] = pf[ti[ia, 1]] * (pf[KF] * u - s[i])
+    if il >= 0:  # two-mass mode: spring k and damper c from the load side [x_2, v_2] (pf: m_2, k, c)
+        o = ti[il, 1]
+        i = ti[il, 2]
+        fs = pf[o + 1] * (s[i] - s[0]) + pf[o + 2] * (s[i + 1] - v)
+        f += fs
+        ds[i] = s[i + 1]
+        ds[i + 1] = -fs / pf[o]
     f = net_force(s[0], v, f, s, ti, pf, anc)
     for j in range(ti.shape[0]):
         if ti[j, 0] == LUGRE:
@@ -221,6 +246,15 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
         rhs(tmp, u, fc, ti, pf, k4, anc)
         for j in range(n):
             s[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@njit(**_JIT)
+def sensed_index(ti, pf):
+    """Index in the state vector of the position the encoder reads (0: the motor side)."""
+    for j in range(ti.shape[0]):
+        if ti[j, 0] == FLEXIBLE and pf[ti[j, 1] + 3] > 0.5:
+            return ti[j, 2]
+    return 0
 
 
 def rhs_py(ti, pf):

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validate as V
+from .dynamics import AMPLIFIER, FLEXIBLE, CurrentLoop, FlexibleMode
 from .forces import KARNOPP, CoggingHarmonics, CoggingTable, ExternalForce, ForceTerm
 from .kernel import HEADER
 from .motor import Motor
@@ -18,7 +19,8 @@ class CompiledPlant:
 
     ti: np.ndarray  # (n_terms, 3) int64: code, offset into pf, state index
     pf: np.ndarray  # float64 parameters
-    n_states: int   # 2 + bristle states
+    n_states: int   # 2 + bristle states (+ 2 load-side states, + 1 applied force)
+    position_state: int = 0  # index of the position the encoder reads
 
 
 @dataclass(frozen=True)
@@ -35,7 +37,11 @@ class Plant:
     external : ExternalForce
         Applied force (bias and function of time), added.
     x0, v0 : float
-        Initial position [m] and velocity [m/s].
+        Initial position [m] and velocity [m/s] (both sides of a flexible mode).
+    flexible : FlexibleMode or None
+        A two-mass structural mode (:mod:`linmotor.plant.dynamics`); None: the rigid mover.
+    amplifier : CurrentLoop or None
+        The current loop as a first-order lag from ``kf u`` to the applied force; None: ideal.
     """
 
     motor: Motor
@@ -43,6 +49,8 @@ class Plant:
     external: ExternalForce = field(default_factory=ExternalForce)
     x0: float = 0.0
     v0: float = 0.0
+    flexible: FlexibleMode | None = None
+    amplifier: CurrentLoop | None = None
 
     def __post_init__(self):
         if not isinstance(self.motor, Motor):
@@ -59,35 +67,67 @@ class Plant:
             raise ValueError(f"external = {self.external!r} is invalid: accepted is an ExternalForce")
         V.finite("x0", self.x0)
         V.finite("v0", self.v0)
+        if self.flexible is not None and not isinstance(self.flexible, FlexibleMode):
+            raise ValueError(f"flexible = {self.flexible!r} is invalid: accepted is a FlexibleMode or None")
+        if self.amplifier is not None and not isinstance(self.amplifier, CurrentLoop):
+            raise ValueError(f"amplifier = {self.amplifier!r} is invalid: accepted is a CurrentLoop or None")
 
     @property
     def n_states(self) -> int:
-        return 2 + sum(t.n_states for t in self.forces)
+        return (2 + sum(t.n_states for t in self.forces) + (2 if self.flexible is not None else 0)
+                + (1 if self.amplifier is not None else 0))
 
     def initial_state(self) -> np.ndarray:
-        """A fresh state vector [x, v, bristle states...] for a run."""
+        """A fresh state vector [x, v, bristle states..., (x_2, v_2), (F)] for a run."""
         parts = [np.array([self.x0, self.v0], dtype=float)] + [t.initial_state() for t in self.forces]
+        if self.flexible is not None:
+            parts.append(np.array([self.x0, self.v0], dtype=float))
+        if self.amplifier is not None:
+            parts.append(np.zeros(1))
         return np.concatenate(parts)
+
+    def check_sampling(self, Ts: float, h: float) -> None:
+        """ValueError if a flexible mode or current loop does not fit the sample period / RK4 step."""
+        for d in (self.flexible, self.amplifier):
+            if d is not None:
+                d.check_sampling(Ts, h)
 
     def compile(self) -> CompiledPlant:
         """Encode for the compiled kernel (Karnopp terms last: they balance the others)."""
         m = self.motor
-        pf = [np.array([m.total_mass, m.kf, m.viscous], dtype=float)]
+        flex = self.flexible
+        m_drive = m.total_mass if flex is None else flex.masses(m.total_mass)[0]
+        pf = [np.array([m_drive, m.kf, m.viscous], dtype=float)]
         rows = []
         offset = HEADER
-        state = 2
+        state = 2 + sum(t.n_states for t in self.forces)
+        sensed = 0
+        # dynamics rows first: the force terms' Karnopp row must stay last
+        if flex is not None:
+            k, c = flex.spring_damper(m.total_mass)
+            rows.append((FLEXIBLE, offset, state))
+            pf.append(np.array([flex.masses(m.total_mass)[1], k, c, 1.0 if flex.sensor == "load" else 0.0]))
+            offset += 4
+            sensed = state if flex.sensor == "load" else 0
+            state += 2
+        if self.amplifier is not None:
+            rows.append((AMPLIFIER, offset, state))
+            pf.append(np.array([self.amplifier.omega]))
+            offset += 1
+            state += 1
         encoded = []
         for t in self.forces:
             code, p = t.encode()
             encoded.append((code, np.asarray(p, float), t.n_states))
         encoded.sort(key=lambda e: e[0] == KARNOPP)
+        bristle = 2
         for code, p, ns in encoded:
-            rows.append((code, offset, state if ns else -1))
+            rows.append((code, offset, bristle if ns else -1))
             pf.append(p)
             offset += p.shape[0]
-            state += ns
+            bristle += ns
         ti = np.array(rows, dtype=np.int64).reshape(-1, 3)
-        return CompiledPlant(ti=ti, pf=np.concatenate(pf), n_states=state)
+        return CompiledPlant(ti=ti, pf=np.concatenate(pf), n_states=state, position_state=sensed)
 
     def cogging_force(self, x) -> np.ndarray:
         """Total cogging force [N] of the plant's cogging terms at positions ``x``."""

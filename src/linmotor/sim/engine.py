@@ -24,7 +24,7 @@ from scipy.integrate import solve_ivp
 
 from .. import validate as V
 from ..control.base import ControlContext, Controller
-from ..plant.kernel import rhs_py, rk4_interval
+from ..plant.kernel import rhs_py, rk4_interval, sensed_index
 from ..reference.base import Reference
 from ..sensors import iir_step, quantize
 from ..stage import Stage
@@ -117,6 +117,7 @@ def simulate(stage: Stage, controller: Controller, reference: Reference, duratio
         raise ValueError(f"duration = {duration!r} is invalid: accepted is at least one sample period ({opt.Ts} s)")
 
     plant = stage.plant
+    plant.check_sampling(opt.Ts, opt.Ts / opt.substeps)
     cp = plant.compile()
     xs = plant.initial_state()
     ref_obj = reference.start_from(plant.x0, plant.v0, 0.0)
@@ -154,6 +155,8 @@ def simulate(stage: Stage, controller: Controller, reference: Reference, duratio
         "controller": controller.name, "Ts": opt.Ts, "substeps": opt.substeps, "delay": opt.delay,
         "u_max": u_max, "resolution": q, "duration": m * opt.Ts, "backend": backend, "sim_wall_s": wall,
     }
+    if cp.position_state:
+        meta["position_state"] = cp.position_state  # the encoder reads the load side
     wins: dict = {}
     for w in ref_obj.windows(duration):
         wins.setdefault(w.name, []).append((w.t0, w.t1))
@@ -187,10 +190,11 @@ def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u
     zi = np.zeros(max(len(vb), len(va)) - 1)
     sig = np.zeros(out_sig.shape[1])
     Ts = h * nsub
+    isens = sensed_index(ti, pf)
     y_prev = u_applied = u_pending = 0.0
     for k in range(n):
         out_state[k] = xs
-        y = quantize(xs[0] + (noise[k] if noise.shape[0] > 1 else 0.0), q)
+        y = quantize(xs[isens] + (noise[k] if noise.shape[0] > 1 else 0.0), q)
         vd = 0.0 if k == 0 else (y - y_prev) / Ts
         if zi.shape[0]:
             vd = iir_step(vd, vb, va, zi)

@@ -1,7 +1,8 @@
 """The compiled sampled-data loop (see docs/timing.md for the exact timing).
 
 At every sample instant t_k = k*Ts:
-  1. the encoder samples the plant: y_k = quantize(x(t_k) + n_k), v_k = filtered backward difference;
+  1. the encoder samples the plant: y_k = quantize(x(t_k) + n_k), v_k = filtered backward difference
+     (x: the motor side, or the load side of a flexible mode with ``sensor = "load"``);
   2. the controller computes u_k from (y_k, v_k, ref_k, u_applied_{k-1});
   3. the actuator saturates it; with ``delay = 0`` the saturated u_k is held (ZOH) over
      [t_k, t_{k+1}), with ``delay = 1`` it is held over [t_{k+1}, t_{k+2}) (one-sample
@@ -14,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, types
 
-from ..plant.kernel import rk4_interval
+from ..plant.kernel import rk4_interval, sensed_index
 from ..sensors import iir_step, quantize
 
 OK, NONFINITE_STATE, TRAVEL, NONFINITE_INPUT = 0, 1, 2, 3
@@ -48,13 +49,14 @@ def run_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref,
     noisy = noise.shape[0] > 1
     filtered = nz > 0
     Ts = h * nsub
+    isens = sensed_index(ti, pf)  # 0 (motor side) unless a flexible mode's encoder is on the load
     y_prev = 0.0
     u_applied = 0.0
     u_pending = 0.0
     for k in range(n):
         for j in range(ns):
             out_state[k, j] = xs[j]
-        xm = xs[0] + noise[k] if noisy else xs[0]
+        xm = xs[isens] + noise[k] if noisy else xs[isens]
         y = quantize(xm, q)
         vd = 0.0 if k == 0 else (y - y_prev) / Ts
         if filtered:

@@ -48,18 +48,18 @@ class Result:
     # ---- derived signals -------------------------------------------------------------
     @property
     def x(self) -> np.ndarray:
-        """True position [m]."""
-        return self.state[:, 0]
+        """True position [m] (of the side the encoder reads, see ``meta['position_state']``)."""
+        return self.state[:, int(self.meta.get("position_state", 0))]
 
     @property
     def v(self) -> np.ndarray:
-        """True velocity [m/s]."""
-        return self.state[:, 1]
+        """True velocity [m/s] (of the same side as :attr:`x`)."""
+        return self.state[:, int(self.meta.get("position_state", 0)) + 1]
 
     @property
     def e(self) -> np.ndarray:
         """Tracking error x - y_d [m] (true position)."""
-        return self.state[:, 0] - self.ref[:, 0]
+        return self.x - self.ref[:, 0]
 
     @property
     def e_meas(self) -> np.ndarray:
