@@ -8,7 +8,8 @@ import numpy as np
 
 from ..actuator import Actuator
 from ..control import registry
-from ..plant import CoggingHarmonics, CoggingTable, ExternalForce, Friction, LuGre, Motor, Plant
+from ..plant import (CoggingHarmonics, CoggingTable, CurrentLoop, ExternalForce, FlexibleMode, Friction, LuGre, Motor,
+                     Plant)
 from ..reference import InitializationFilter, PointToPoint, Sinusoid
 from ..sensors import Encoder
 from ..sim import SimOptions
@@ -80,8 +81,18 @@ def build_plant(cfg: S.PlantCfg, source: str) -> Plant:
                                    fc=f.fc * scale, fs=f.fs * scale, vs=f.vs))
     with at(source, "plant.external"):
         ext = _external(cfg.external, scale)
+    flex = amp = None
+    if cfg.flexible is not None:
+        fc = cfg.flexible
+        with at(source, "plant.flexible"):
+            flex = FlexibleMode(frequency=fc.frequency, damping=fc.damping, load_fraction=fc.load_fraction,
+                                sensor=fc.sensor)
+    if cfg.amplifier is not None:
+        with at(source, "plant.amplifier"):
+            amp = CurrentLoop(bandwidth=cfg.amplifier.bandwidth)
     with at(source, "plant"):
-        return Plant(motor=motor, forces=tuple(terms), external=ext, x0=cfg.x0, v0=cfg.v0)
+        return Plant(motor=motor, forces=tuple(terms), external=ext, x0=cfg.x0, v0=cfg.v0, flexible=flex,
+                     amplifier=amp)
 
 
 def build_reference(cfg, source: str):
@@ -115,7 +126,14 @@ def build_stage(cfg: S.ScenarioCfg, source: str) -> Stage:
 def build_options(cfg: S.ScenarioCfg, source: str) -> SimOptions:
     s = cfg.sim
     with at(source, "sim"):
-        return SimOptions(Ts=s.Ts, substeps=s.substeps, delay=s.delay, travel=s.travel)
+        opt = SimOptions(Ts=s.Ts, substeps=s.substeps, delay=s.delay, travel=s.travel)
+    for key in ("flexible", "amplifier"):  # the plant's fastest dynamics against Ts and the RK4 step
+        d = getattr(cfg.plant, key)
+        if d is not None:
+            obj = FlexibleMode(**d.model_dump()) if key == "flexible" else CurrentLoop(**d.model_dump())
+            with at(source, f"plant.{key}"):
+                obj.check_sampling(opt.Ts, opt.Ts / opt.substeps)
+    return opt
 
 
 def build_controllers(cfg: S.ScenarioCfg, source: str) -> tuple:

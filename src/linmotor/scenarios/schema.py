@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 # defaults come from the objects the configuration builds, so they cannot drift apart
 from ..actuator import Actuator
-from ..plant import CoggingTable, Friction, LuGre, Motor
+from ..plant import CoggingTable, FlexibleMode, Friction, LuGre, Motor
 from ..reference import InitializationFilter, PointToPoint, Sinusoid
 from ..sensors import Encoder
 from ..sim.engine import SimOptions
@@ -88,6 +88,21 @@ class ExternalCfg(_Strict):
     step_time: float = 0.0
 
 
+class FlexibleCfg(_Strict):
+    """Two-mass mode: resonance [Hz], damping ratio, load-side fraction of the mass, encoder side."""
+
+    frequency: float
+    damping: float = FlexibleMode.damping
+    load_fraction: float = FlexibleMode.load_fraction
+    sensor: Literal["motor", "load"] = FlexibleMode.sensor
+
+
+class AmplifierCfg(_Strict):
+    """Current loop: first-order lag of this bandwidth [Hz] from commanded to applied force."""
+
+    bandwidth: float
+
+
 class PlantCfg(_Strict):
     """``units = "N"``: forces in N, mass in kg, viscous in N/(m/s). ``units = "V"``: the
     DCARC paper's normalized units (forces in V, mass in V/(m/s^2), viscous in V/(m/s)),
@@ -99,6 +114,8 @@ class PlantCfg(_Strict):
     external: ExternalCfg = ExternalCfg()
     x0: float = 0.0
     v0: float = 0.0
+    flexible: FlexibleCfg | None = None
+    amplifier: AmplifierCfg | None = None
 
 
 class EncoderCfg(_Strict):
