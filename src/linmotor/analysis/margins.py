@@ -1,0 +1,88 @@
+"""Stability margins of a discrete-time loop gain, found on the unit circle.
+
+Gain crossovers (|L| = 1) and phase crossovers (L real and negative) are bracketed on a dense
+logarithmic grid up to the Nyquist frequency and refined with ``scipy.optimize.brentq``; the
+modulus margin ``min |1 + L|`` (= 1 / max |S|) is the grid minimum refined by a bounded scalar
+minimization. With several crossovers (a structural mode) the worst margin is reported and
+every crossover is listed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: grid points per decade of the search
+PER_DECADE = 400
+
+
+def _grid(fn: float, f_lo: float) -> np.ndarray:
+    n = int(PER_DECADE * math.log10(fn / f_lo)) + 2
+    return np.unique(np.concatenate((np.logspace(math.log10(f_lo), math.log10(fn), n)[:-1], [fn * (1 - 1e-12)])))
+
+
+def margins(model, f_lo: float = 1e-2) -> dict:
+    """Margins of ``model.L`` (a :class:`linmotor.analysis.LoopModel`) as a JSON-ready dict.
+
+    Keys: ``closed_loop_stable``, ``crossover_hz``, ``phase_margin_deg``, ``gain_margin_db``,
+    ``gain_margin_hz`` (the phase crossover where it is found), ``sensitivity_peak_db``,
+    ``sensitivity_peak_hz``, ``modulus_margin``, ``modulus_margin_hz`` (the same frequency),
+    ``gain_crossovers_hz``, ``phase_crossovers_hz`` (all of them), ``max_closed_loop_pole``
+    (largest |z| of the closed loop), ``nyquist_hz``. A margin with no crossover is None
+    (JSON null).
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    fn = model.nyquist_hz
+    f = _grid(fn, f_lo)
+
+    def L(x):
+        return model.response(model.L, np.atleast_1d(x))
+
+    Lf = L(f)
+    mag = np.log(np.abs(Lf))
+    gcs = []
+    for i in np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:])):
+        gcs.append(brentq(lambda x: float(np.log(np.abs(L(x)[0]))), f[i], f[i + 1], xtol=1e-12 * f[i]))
+    pcs = []
+    im = Lf.imag
+    for i in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):
+        if Lf.real[i] < 0 or Lf.real[i + 1] < 0:
+            x = brentq(lambda x: float(L(x)[0].imag), f[i], f[i + 1], xtol=1e-12 * f[i])
+            if L(x)[0].real < 0:
+                pcs.append(x)
+    Lfn = L(fn)[0]   # at Nyquist L is real: a phase crossover if negative
+    if abs(Lfn.imag) < 1e-9 * abs(Lfn) and Lfn.real < 0 and (not pcs or abs(pcs[-1] / fn - 1) > 1e-6):
+        pcs.append(fn)
+    pm = [float(np.degrees(np.angle(-L(x)[0]))) for x in gcs]
+    gm = [float(-20 * np.log10(np.abs(L(x)[0]))) for x in pcs]
+    out = {"closed_loop_stable": None, "crossover_hz": None, "phase_margin_deg": None,
+           "gain_margin_db": None, "gain_margin_hz": None}
+    if pm:
+        i = int(np.argmin(pm))
+        out["crossover_hz"], out["phase_margin_deg"] = float(gcs[i]), pm[i]
+    if gm:
+        pos = [j for j, g in enumerate(gm) if g > 0]
+        j = min(pos, key=lambda j: gm[j]) if pos else int(np.argmin(np.abs(gm)))
+        out["gain_margin_db"], out["gain_margin_hz"] = gm[j], float(pcs[j])
+    d = np.abs(1 + Lf)
+    i = int(np.argmin(d))
+    lo, hi = f[max(i - 1, 0)], f[min(i + 1, f.size - 1)]
+    r = minimize_scalar(lambda x: float(np.abs(1 + L(x)[0])), bounds=(lo, hi), method="bounded",
+                        options={"xatol": 1e-10 * hi})
+    fm, mm = (float(r.x), float(r.fun)) if r.fun < d[i] else (float(f[i]), float(d[i]))
+    poles = np.abs(np.asarray(model.closed.poles()))
+    pmax = float(poles.max()) if poles.size else 0.0
+    out.update({
+        "closed_loop_stable": bool(pmax < 1.0),
+        "sensitivity_peak_db": float(-20 * np.log10(mm)),
+        "sensitivity_peak_hz": fm,
+        "modulus_margin": mm,
+        "modulus_margin_hz": fm,
+        "gain_crossovers_hz": [float(x) for x in gcs],
+        "phase_crossovers_hz": [float(x) for x in pcs],
+        "max_closed_loop_pole": pmax,
+        "nyquist_hz": fn,
+    })
+    return out
