@@ -4,7 +4,11 @@ Gain crossovers (|L| = 1) and phase crossovers (L real and negative) are bracket
 logarithmic grid up to the Nyquist frequency and refined with ``scipy.optimize.brentq``; the
 modulus margin ``min |1 + L|`` (= 1 / max |S|) is the grid minimum refined by a bounded scalar
 minimization. With several crossovers (a structural mode) the worst margin is reported and
-every crossover is listed.
+every crossover is listed: the phase margin is ``angle(-L)`` in (-180, 180] degrees at the gain
+crossover where its magnitude is smallest (a negative value there: adding that much phase
+*lead* reaches -1); the gain margin is the smallest positive ``-20 log10 |L|`` over the phase
+crossovers (the gain increase that destabilizes), or, with none positive, the one of
+smallest magnitude (a gain reduction margin).
 """
 
 from __future__ import annotations
@@ -59,8 +63,8 @@ def margins(model, f_lo: float = 1e-2) -> dict:
     gm = [float(-20 * np.log10(np.abs(L(x)[0]))) for x in pcs]
     out = {"closed_loop_stable": None, "crossover_hz": None, "phase_margin_deg": None,
            "gain_margin_db": None, "gain_margin_hz": None}
-    if pm:
-        i = int(np.argmin(pm))
+    if pm:  # the crossover nearest to -1 in phase, either way (a resonance peak crossing 0 dB can sit at +-150 deg)
+        i = int(np.argmin(np.abs(pm)))
         out["crossover_hz"], out["phase_margin_deg"] = float(gcs[i]), pm[i]
     if gm:
         pos = [j for j, g in enumerate(gm) if g > 0]
