@@ -5,9 +5,25 @@ as :func:`linmotor.sim.simulate` runs it (see :mod:`linmotor.analysis.model`);
 :func:`margins` gives crossover, phase, gain and modulus margins and the sensitivity peak;
 :func:`linmotor.analysis.measure.measure_frf` estimates the loop's frequency response from the
 full nonlinear simulation. See docs/analysis.md.
+
+The names are loaded on first use, so that ``linmotor --help`` does not import numba.
 """
 
-from .margins import margins
-from .model import DEFAULT_VELOCITY, LoopModel, NoLinearPart, loop_model
+#: default operating velocity [m/s] of the linearization and the measurement: a constant
+#: speed far above the friction shape's 1/sf_gain = 1 mm/s (DCARC paper's S_f) and the
+#: Karnopp band, so that the Coulomb level is a constant force there
+DEFAULT_VELOCITY = 0.05
 
 __all__ = ["DEFAULT_VELOCITY", "LoopModel", "NoLinearPart", "loop_model", "margins"]
+
+
+def __getattr__(name):
+    if name == "margins":
+        from .stability import margins
+
+        return margins
+    if name in ("LoopModel", "NoLinearPart", "loop_model"):
+        from . import model
+
+        return getattr(model, name)
+    raise AttributeError(f"module 'linmotor.analysis' has no attribute {name!r}")

@@ -43,10 +43,7 @@ from ..stage import Stage
 
 REF = ("r0", "r1", "r2")   # reference row y_d, y_d', y_d'' (no linear part reads the jerk)
 
-#: default operating velocity [m/s] of the linearization: a constant speed far above the
-#: friction shape's 1/sf_gain = 1 mm/s (DCARC paper's S_f) and the Stribeck velocities of
-#: the built-in stages' friction, so that the Coulomb level is a constant force there
-DEFAULT_VELOCITY = 0.05
+from . import DEFAULT_VELOCITY  # noqa: E402  (a constant of the package)
 
 
 class NoLinearPart(ValueError):

@@ -34,7 +34,7 @@ def margins(model, f_lo: float = 1e-2) -> dict:
     ``sensitivity_peak_hz``, ``modulus_margin``, ``modulus_margin_hz`` (the same frequency),
     ``gain_crossovers_hz``, ``phase_crossovers_hz`` (all of them), ``max_closed_loop_pole``
     (largest |z| of the closed loop), ``nyquist_hz``. A margin with no crossover is None
-    (JSON null).
+    (JSON null), and so are the sensitivity peak and modulus margin of an unstable loop.
     """
     from scipy.optimize import brentq, minimize_scalar
 
@@ -78,12 +78,13 @@ def margins(model, f_lo: float = 1e-2) -> dict:
     fm, mm = (float(r.x), float(r.fun)) if r.fun < d[i] else (float(f[i]), float(d[i]))
     poles = np.abs(np.asarray(model.closed.poles()))
     pmax = float(poles.max()) if poles.size else 0.0
-    out.update({
-        "closed_loop_stable": bool(pmax < 1.0),
-        "sensitivity_peak_db": float(-20 * np.log10(mm)),
-        "sensitivity_peak_hz": fm,
-        "modulus_margin": mm,
-        "modulus_margin_hz": fm,
+    stable = bool(pmax < 1.0)
+    out.update({   # |S| is a steady-state gain only for a stable loop
+        "closed_loop_stable": stable,
+        "sensitivity_peak_db": float(-20 * np.log10(mm)) if stable else None,
+        "sensitivity_peak_hz": fm if stable else None,
+        "modulus_margin": mm if stable else None,
+        "modulus_margin_hz": fm if stable else None,
         "gain_crossovers_hz": [float(x) for x in gcs],
         "phase_crossovers_hz": [float(x) for x in pcs],
         "max_closed_loop_pole": pmax,

@@ -1,0 +1,96 @@
+"""Bode and Nyquist figures of a loop model, with its margins and an optional measured FRF."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..report.figures import plt  # Agg backend, set once in report.figures
+
+
+def frequencies(model, f_lo: float = 0.1, n: int = 1500) -> np.ndarray:
+    return np.logspace(np.log10(f_lo), np.log10(model.nyquist_hz * 0.995), n)
+
+
+def bode_figure(model, m: dict, measured: dict | None = None, title: str = "", marks=()):
+    """|L|, |S|, |T| and the phase of L against frequency; crossover, phase crossover and the
+    sensitivity peak marked; a measured L and S drawn as points; ``marks``: (frequency, label)
+    vertical lines (e.g. cogging harmonics at the measurement speed)."""
+    f = frequencies(model)
+    L = model.response(model.L, f)
+    S = model.response(model.S, f)
+    T = model.response(model.T, f)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6.2), sharex=True)
+    a1.semilogx(f, 20 * np.log10(np.abs(L)), "C0", lw=1.2, label="L (model)")
+    a1.semilogx(f, 20 * np.log10(np.abs(S)), "C1", lw=1.2, label="S (model)")
+    a1.semilogx(f, 20 * np.log10(np.abs(T)), "C2", lw=0.8, ls="--", label="T (model)")
+    ph = np.degrees(np.unwrap(np.angle(L)))
+    ph -= 360.0 * np.round((ph[0] + 180.0) / 360.0) if ph[0] > 0 else 0.0
+    a2.semilogx(f, ph, "C0", lw=1.2, label="∠L (model)")
+    if measured is not None:
+        fm = measured["f"]
+        a1.semilogx(fm, 20 * np.log10(np.abs(measured["L"])), "o", color="C0", ms=3, mfc="none",
+                    label="L (measured, simulation)")
+        a1.semilogx(fm, 20 * np.log10(np.abs(measured["S"])), "s", color="C1", ms=3, mfc="none",
+                    label="S (measured, simulation)")
+        pm_ = np.degrees(np.angle(measured["L"]))
+        model_ph = np.interp(fm, f, ph)
+        pm_ = pm_ + 360.0 * np.round((model_ph - pm_) / 360.0)   # the model's branch of the phase
+        a2.semilogx(fm, pm_, "o", color="C0", ms=3, mfc="none", label="∠L (measured)")
+    a1.axhline(0, color="k", lw=0.6)
+    a2.axhline(-180, color="k", lw=0.6)
+    if m.get("crossover_hz"):
+        fc = m["crossover_hz"]
+        a1.axvline(fc, color="C0", lw=0.6, ls=":")
+        a2.axvline(fc, color="C0", lw=0.6, ls=":")
+        a2.annotate(f"PM {m['phase_margin_deg']:.1f}° at {fc:.1f} Hz", (fc, -180), xytext=(5, 12),
+                    textcoords="offset points", fontsize=8, color="C0")
+    if m.get("gain_margin_hz"):
+        fg = m["gain_margin_hz"]
+        a1.axvline(fg, color="C3", lw=0.6, ls=":")
+        a1.annotate(f"GM {m['gain_margin_db']:.1f} dB at {fg:.0f} Hz", (fg, 0), xytext=(-150, 12),
+                    textcoords="offset points", fontsize=8, color="C3")
+    if m.get("sensitivity_peak_hz"):
+        a1.plot([m["sensitivity_peak_hz"]], [m["sensitivity_peak_db"]], "v", color="C1", ms=6,
+                label=f"max |S| {m['sensitivity_peak_db']:.2f} dB at {m['sensitivity_peak_hz']:.0f} Hz")
+    lim = 20 * np.log10(np.abs(L))
+    a1.set_ylim(max(-60.0, float(np.min(lim)) - 5), min(120.0, float(np.max(lim)) + 5))
+    for fk, lab in marks:
+        for a in (a1, a2):
+            a.axvline(fk, color="0.6", lw=0.6, ls="-.")
+        a1.annotate(lab, (fk, a1.get_ylim()[0]), xytext=(2, 4), textcoords="offset points", fontsize=6,
+                    color="0.4", rotation=90)
+    a1.set_ylabel("magnitude [dB]")
+    a2.set_ylabel("phase of L [deg]")
+    a2.set_xlabel("frequency [Hz]")
+    stable = "stable" if m.get("closed_loop_stable") else "UNSTABLE"
+    a1.set_title(f"{title} — closed loop {stable}; Nyquist {model.nyquist_hz:g} Hz", fontsize=10)
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def nyquist_figure(model, m: dict, title: str = ""):
+    """L(e^{jwTs}) from 0.1 Hz to Nyquist (and its mirror), the unit circle and the modulus margin circle."""
+    f = frequencies(model, 0.1, 4000)
+    L = model.response(model.L, f)
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    ax.plot(L.real, L.imag, "C0", lw=1.2, label="L, 0 → Nyquist")
+    ax.plot(L.real, -L.imag, "C0", lw=0.6, ls="--", label="mirror")
+    t = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(t), np.sin(t), "k", lw=0.5)
+    mm = m.get("modulus_margin")
+    if mm:
+        ax.plot(-1 + mm * np.cos(t), mm * np.sin(t), "C1", lw=0.8, label=f"modulus margin {mm:.3f}")
+    ax.plot([-1], [0], "r+", ms=10)
+    ax.set_xlim(-3, 1.5)
+    ax.set_ylim(-2.5, 2.5)
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel("Re L")
+    ax.set_ylabel("Im L")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(f"{title}: Nyquist (near -1)", fontsize=10)
+    fig.tight_layout()
+    return fig
