@@ -99,14 +99,14 @@ def cmd_analyze(args) -> int:
         raise UsageError("--controller: a controller is named twice")
     out = _check_out_dir(args.out)
     _check_json_dest(args.json)
-    records, items = [], []
+    records, items, notes = [], [], []
     for c in ([s.controller(n) for n in named] or list(s.controllers)):
         try:
             rec, model, meas = analyze_controller(s, c, args.velocity, False)
         except NoLinearPart as exc:
             if named:
                 raise UsageError(f"--controller {c.name}: {exc}") from None
-            _info(f"linmotor analyze: {c.name}: skipped: {' '.join(str(exc).split())}", args.quiet)
+            notes.append(f"linmotor analyze: {c.name}: skipped: {' '.join(str(exc).split())}")
             continue
         except ValueError as exc:   # e.g. a Q-filter or velocity filter that does not fit Ts
             raise UsageError(f"{s.name}: controller {c.name}: {exc}") from None
@@ -121,6 +121,8 @@ def cmd_analyze(args) -> int:
         raise UsageError(f"scenario {s.name!r}: none of its controllers ("
                          + ", ".join(c.name for c in s.controllers)
                          + ") has a linear part; accepted are PID-FF, DOB/PI-DOB, ARC and DCARC")
+    for note in notes:
+        _info(note, args.quiet)
     table = _table(records)
     print(table, file=sys.stderr if args.json == "-" else sys.stdout)
     if args.json:
