@@ -24,7 +24,8 @@ def bode_figure(model, m: dict, measured: dict | None = None, title: str = "", m
     a1.semilogx(f, 20 * np.log10(np.abs(S)), "C1", lw=1.2, label="S (model)")
     a1.semilogx(f, 20 * np.log10(np.abs(T)), "C2", lw=0.8, ls="--", label="T (model)")
     ph = np.degrees(np.unwrap(np.angle(L)))
-    ph -= 360.0 * np.round((ph[0] + 180.0) / 360.0) if ph[0] > 0 else 0.0
+    if m.get("crossover_hz"):   # the branch with the crossover's phase in (-360, 0]
+        ph -= 360.0 * np.ceil(np.interp(m["crossover_hz"], f, ph) / 360.0)
     a2.semilogx(f, ph, "C0", lw=1.2, label="∠L (model)")
     if measured is not None:
         fm = measured["f"]

@@ -242,4 +242,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
         text=("Last-period max error of DOB and PADOB against the bandwidth of a binomial Q of order 3; "
               "DOB loop S and T for both nominal models. NaN: the run diverged."),
         tables=[Table("Q-filter study: last-period max |e| [µm]", qt)], figures=qfigs))
+    from .loop_analysis import padob_section
+
+    report.sections.append(padob_section(out_dir, CASES, qt, progress))
     return report
