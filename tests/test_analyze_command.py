@@ -69,8 +69,8 @@ def test_analyze_command_json_and_figures(tmp_path):
 
 
 def test_analyze_measure_writes_the_frf(tmp_path):
-    rc, so, se = _run("analyze", "padob-case1", "-c", "DOB", "--measure", "--out", tmp_path, "--json",
-                      tmp_path / "a.json")
+    rc, so, se = cli_main("analyze", "padob-case1", "-c", "DOB", "--measure", "--out", tmp_path, "--json",
+                          tmp_path / "a.json")
     assert rc == 0, se
     rec = json.loads((tmp_path / "a.json").read_text())[0]
     assert rec["measured_L_max_abs_db"] < 1.0 and rec["measured_L_max_abs_deg"] < 5.0
@@ -80,7 +80,7 @@ def test_analyze_measure_writes_the_frf(tmp_path):
 
 
 def test_analyze_skips_controllers_without_a_linear_part():
-    rc, so, se = _run("analyze", "padob-case1")
+    rc, so, se = cli_main("analyze", "padob-case1")
     assert rc == 0
     assert "PADOB: skipped" in se and "PI-DOB" in so and "PADOB-paper " not in so
 
@@ -121,3 +121,16 @@ def cli_main(*args):
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
         rc = cli.main([str(a) for a in args])
     return rc, out.getvalue(), err.getvalue()
+
+
+def test_reproduction_report_has_the_loop_analysis(tmp_path_factory):
+    from helpers import reproduced_all
+
+    rc, so, se, out, _ = reproduced_all(tmp_path_factory)
+    assert rc == 0, se
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "Loop analysis: Case 1 PID and DCARC1" in html and "Loop analysis: PI-DOB and DOB" in html
+    assert "DOB loop margins beside its last-period max" in html
+    for f in ("dcarc/dcarc_loop_set1.png", "dcarc/dcarc_loop_set2.svg", "padob/padob_loop_case1.png",
+              "padob/padob_loop_q_study.png"):
+        assert (out / f).stat().st_size > 10_000, f
