@@ -120,3 +120,12 @@ def test_mode_above_nyquist_is_rejected_by_the_engine():
     plant = Plant(Motor(mass=1.0), flexible=FlexibleMode(frequency=3000.0))
     with pytest.raises(ValueError, match=r"frequency = 3000.0 Hz is invalid: accepted is a resonance > 0 and below the Nyquist frequency 2500 Hz"):
         simulate(Stage(plant), Sequence(np.zeros(3)), ZERO_REF, 6e-4)
+
+
+def test_result_names_the_extra_states():
+    plant = Plant(Motor(mass=1.0), flexible=FlexibleMode(100.0, sensor="load"), amplifier=CurrentLoop(1000.0))
+    res = simulate(Stage(plant, Encoder(resolution=0.0)), Sequence(np.ones(5)), ZERO_REF, 1e-3)
+    df = res.to_pandas()
+    for c in ("x_load", "v_load", "F_applied"):
+        assert c in df.columns
+    np.testing.assert_array_equal(df["x"].to_numpy(), df["x_load"].to_numpy())   # the encoder's side

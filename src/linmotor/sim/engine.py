@@ -157,6 +157,11 @@ def simulate(stage: Stage, controller: Controller, reference: Reference, duratio
     }
     if cp.position_state:
         meta["position_state"] = cp.position_state  # the encoder reads the load side
+    if plant.flexible is not None or plant.amplifier is not None:
+        nb = cp.n_states - 2 - (2 if plant.flexible is not None else 0) - (1 if plant.amplifier is not None else 0)
+        meta["state_names"] = (["x_motor", "v_motor"] + [f"z{j + 1}" for j in range(nb)]
+                               + (["x_load", "v_load"] if plant.flexible is not None else [])
+                               + (["F_applied"] if plant.amplifier is not None else []))
     wins: dict = {}
     for w in ref_obj.windows(duration):
         wins.setdefault(w.name, []).append((w.t0, w.t1))

@@ -90,8 +90,9 @@ class Result:
             "x": self.x, "v": self.v, "y": self.y, "v_meas": self.v_meas,
             "e": self.e, "u_cmd": self.u_cmd, "u": self.u,
         }
+        names = self.meta.get("state_names")   # with a flexible mode or a current loop
         for j in range(2, self.state.shape[1]):
-            cols[f"z{j - 1}"] = self.state[:, j]
+            cols[names[j] if names else f"z{j - 1}"] = self.state[:, j]
         for k, val in self.signals.items():
             cols[f"ctrl.{k}"] = val
         return pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
