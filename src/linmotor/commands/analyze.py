@@ -115,6 +115,8 @@ def cmd_analyze(args) -> int:
                 rec, model, meas = analyze_controller(s, c, args.velocity, True)
             except SimulationDiverged as exc:
                 raise RunFailed(f"--measure {c.name}: {exc}") from None
+            except ValueError as exc:   # e.g. every line next to a cogging harmonic at this speed
+                raise UsageError(f"--measure {c.name}: {exc}") from None
         records.append(rec)
         items.append((c, model, rec, meas))
     if not records:
