@@ -28,6 +28,7 @@ CASES = [
     ("PID", dict(coulomb_ff=0.0), "dcarc"),
     ("DCARC1", _LIN, "dcarc"),
     ("ARC", dict(_LIN, velocity="error_difference"), "dcarc"),
+    ("DCARC1-fast", dict(_LIN, velocity="error_difference", adaptation="integration_by_parts"), "dcarc"),
     ("DOB", dict(Mn=12.0, Bn=72.68), "padob"),
     ("PI-DOB", dict(Mn=10.0, Bn=60.0, q_kind="butterworth", q_order=2, q_bandwidth=150.0), "padob"),
 ]

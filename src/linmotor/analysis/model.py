@@ -267,9 +267,15 @@ def _arc_blocks(c, Ts, velocity):
         blocks.append(ztf([1.0 / Ts, -1.0 / Ts], [1.0, 0.0], "e", "de", Ts))
     blocks += [
         gain(["de", "e"], [1, c.k1], "p", Ts),                                   # eq (12)
-        # eq (35): theta_5 integrates p (trapezoidal); gamma_5 = 0 freezes it
-        ztf([0.5 * Ts * g5, 0.5 * Ts * g5], [1.0, -1.0], "p", "th5", Ts) if g5 else gain(["p"], [0.0], "th5", Ts),
     ]
+    if not g5:            # gamma_5 = 0 freezes theta_5 too
+        blocks.append(gain(["p"], [0.0], "th5", Ts))
+    elif c.adaptation == "integration_by_parts":
+        # eq (37) with phi_5 = 1: theta_5 = gamma_5 (k1 trapezoidal int e + e), int e' dt = e exactly
+        h = 0.5 * Ts * c.k1
+        blocks.append(ztf([g5 * (h + 1.0), g5 * (h - 1.0)], [1.0, -1.0], "e", "th5", Ts))
+    else:                 # eq (35) with tau = phi p: theta_5 integrates p by the trapezoidal rule
+        blocks.append(ztf([0.5 * Ts * g5, 0.5 * Ts * g5], [1.0, -1.0], "p", "th5", Ts))
     if c.regressor == "desired":   # DCARC, eq (24): -phi_d^T theta with theta_1..3 frozen
         blocks.append(gain(["r2", "r1", "th5", "p"], [th[0], th[1] + th[2] * sfs, -1.0, -ks], "u", Ts))
     else:                          # ARC, eq (13)-(14): phi from the measured velocity x2 = y_d' + e'
