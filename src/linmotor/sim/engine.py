@@ -140,6 +140,7 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
         raise ValueError(f"reference = {reference!r} is invalid: accepted is a linmotor Reference")
     n = check_timing(stage, duration, opt)
     plant = stage.plant
+    plant.check_sampling(opt.Ts, opt.Ts / opt.substeps)
     cp = plant.compile()
     stage.encoder.check(opt.Ts)
     ref_obj = reference.start_from(plant.x0, plant.v0, 0.0)
@@ -211,8 +212,16 @@ def run(prep: Prepared) -> Result:
     duration = prep.duration
     meta = {
         "controller": controller.name, "Ts": opt.Ts, "substeps": opt.substeps, "delay": opt.delay,
-        "u_max": u_max, "resolution": q, "kf": float(plant.motor.kf), "duration": n * opt.Ts, "backend": backend, "sim_wall_s": wall,
+        "u_max": u_max, "resolution": q, "kf": float(plant.motor.kf), "duration": n * opt.Ts, "backend": backend,
+        "sim_wall_s": wall,
     }
+    if cp.position_state:
+        meta["position_state"] = cp.position_state  # the encoder reads the load side
+    if plant.flexible is not None or plant.amplifier is not None:
+        nb = cp.n_states - 2 - (2 if plant.flexible is not None else 0) - (1 if plant.amplifier is not None else 0)
+        meta["state_names"] = (["x_motor", "v_motor"] + [f"z{j + 1}" for j in range(nb)]
+                               + (["x_load", "v_load"] if plant.flexible is not None else [])
+                               + (["F_applied"] if plant.amplifier is not None else []))
     wins: dict = {}
     for w in ref_obj.windows(duration):
         wins.setdefault(w.name, []).append((w.t0, w.t1))
@@ -229,7 +238,8 @@ def run(prep: Prepared) -> Result:
     tl = np.append(t[:kend + 1], (kend + 1) * opt.Ts)
     refl = np.vstack((ref[:kend + 1], ref_obj.evaluate(tl[-1:])))
     nan = np.array([np.nan])
-    yl = float(stage.encoder.quantized(xs[0])) if np.isfinite(xs[0]) else np.nan
+    xm = xs[cp.position_state or 0]
+    yl = float(stage.encoder.quantized(xm)) if np.isfinite(xm) else np.nan
     meta["duration"] = m * opt.Ts - opt.Ts
     res = Result(
         t=tl, ref=refl, state=out_state[:m].copy(), y=np.append(out_y[:kend + 1], yl),
@@ -256,7 +266,7 @@ def run(prep: Prepared) -> Result:
 def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u_max, delay, lo, hi,
                  out_state, out_y, out_v, out_u, out_ua, out_sig, *, backend, opt, rhs, ext=None):
     """The loop of :func:`linmotor.sim.loop.run_loop` in Python (same order of operations)."""
-    from ..plant.kernel import rk4_interval
+    from ..plant.kernel import rk4_interval, sensed_index
     from ..sensors import iir_step, quantize
 
     n = ref.shape[0]
@@ -265,10 +275,11 @@ def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u
     zi = np.zeros(max(len(vb), len(va)) - 1)
     sig = np.zeros(out_sig.shape[1])
     Ts = h * nsub
+    isens = sensed_index(ti, pf)
     y_prev = u_applied = u_pending = 0.0
     for k in range(n):
         out_state[k] = xs
-        y = quantize(xs[0] + (noise[k] if noise.shape[0] > 1 else 0.0), q)
+        y = quantize(xs[isens] + (noise[k] if noise.shape[0] > 1 else 0.0), q)
         vd = 0.0 if k == 0 else (y - y_prev) / Ts
         if zi.shape[0]:
             vd = iir_step(vd, vb, va, zi)
