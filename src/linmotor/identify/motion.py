@@ -1,0 +1,235 @@
+"""Rigid-body identification from a logged run (DCARC paper, Section V.A, eq (4)/(6)).
+
+The model, in the units of the logged input (volts for the paper's normalized parameters)::
+
+    M x'' + B x' + A_f S_f(x') + sum_h (a_h sin(2 pi h x/P) + b_h cos(2 pi h x/P)) - d = u
+
+with S_f(v) = sgn(v) (Coulomb friction of level A_f, the plant's ``friction.fc``), the
+cogging basis S_r of eq (3)/(38) and d the constant lumped disturbance (the plant's
+``external.bias``, theta_5 = d_n of eq (6)). It is linear in theta = [M, B, A_f, a, b, d].
+
+Filtering (why and how)
+-----------------------
+A quantized position differenced twice is mostly noise (q/Ts^2 = 12.5 m/s^2 per count for a
+0.5 um encoder at 5 kHz). The equation is linear in its signals, so applying one linear
+filter L to every term keeps it exact: M L[x''] + B L[x'] + A_f L[S_f] + ... = L[u]. L is a
+Butterworth low-pass run forwards and backwards (scipy.signal.sosfiltfilt: zero phase, so
+no term is delayed against another); L[x'] and L[x''] are derivatives of L[x] (an LTI filter
+commutes with d/dt), the nonlinear regressors S_f(x') and S_r(x) are formed from the
+(filtered) velocity and the measured position and then filtered by the same L, and so is u.
+
+The input of a digital controller is held over [t_k, t_{k+1}) (zero-order hold), so it acts
+on average at t_k + Ts/2; with ``input_timing='hold'`` (default) it is moved to t_k as
+(u_{k-1} + u_k)/2 before filtering. Rows near standstill (|x'| < min_speed, where the Coulomb
+model is ambiguous: sticking, pre-sliding) are dropped together with the filter's memory
+around them, and so are the filter's start and end transients.
+
+Intervals: the filtered equation error is correlated over about one period of the cut-off,
+which the standard OLS covariance assumes away; the rows are therefore decimated to a
+spacing of 1/(2 f_c) (the filtered signals hold nothing above f_c, so the fit loses little)
+before the standard covariance and t-quantile are used.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cogging import basis
+from .ols import ols, separability_warnings
+
+LABELS = {"mass": "the mass M", "viscous": "the viscous coefficient B", "coulomb": "the Coulomb level A_f",
+          "bias": "the bias d"}
+
+
+@dataclass(frozen=True)
+class MotionEstimate:
+    """Estimates of the rigid-body model with 95 % intervals, in ``units`` (N: SI; V: per volt)."""
+
+    units: str
+    kf: float
+    mass: float
+    viscous: float
+    coulomb: float
+    bias: float
+    cogging: dict | None       # pitch, harmonics, amplitudes, phases (None: not fitted)
+    ci95: dict
+    residual_rms: float
+    condition_number: float
+    n_rows: int
+    n_used: int
+    cutoff: float
+    Ts: float
+    warnings: tuple = ()
+    correlation: dict = field(default_factory=dict)
+    input_peak: float = 0.0          # max |u| of the log, in the estimate's units
+    position_range: tuple = (0.0, 0.0)
+    speed_peak: float = 0.0
+
+    def to_json(self) -> dict:
+        return {"units": self.units, "kf": self.kf, "mass": self.mass, "viscous": self.viscous,
+                "coulomb": self.coulomb, "bias": self.bias, "cogging": self.cogging,
+                "ci95": {k: list(v) for k, v in self.ci95.items()}, "residual_rms": self.residual_rms,
+                "condition_number": self.condition_number, "n_rows": self.n_rows, "n_used": self.n_used,
+                "cutoff_hz": self.cutoff, "Ts": self.Ts, "warnings": list(self.warnings)}
+
+    def weights(self) -> list:
+        """[a_1, b_1, ...] of the cogging basis (A_r of eq (3)), in the estimate's units."""
+        if not self.cogging:
+            return []
+        out = []
+        for a, p in zip(self.cogging["amplitudes"], self.cogging["phases"]):
+            out += [a * math.cos(p), a * math.sin(p)]
+        return out
+
+
+def check_log(t, x, u):
+    """Finite arrays of one length, strictly increasing, near-uniform time; ValueError otherwise."""
+    t, x, u = (np.asarray(a, float).ravel() for a in (t, x, u))
+    if not (t.size == x.size == u.size):
+        raise ValueError(f"time, position and input differ in length ({t.size}, {x.size}, {u.size})")
+    for name, a in (("time", t), ("position", x), ("input", u)):
+        bad = ~np.isfinite(a)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(f"row {i + 1}: {name} = {a[i]!r} is not finite: accepted are finite numbers "
+                             "(remove or fill the row)")
+    if t.size < 3:
+        raise ValueError(f"the log has {t.size} rows: accepted is a log of many samples")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.argmax(dt <= 0))
+        raise ValueError(f"time is not strictly increasing at row {i + 2} (t = {t[i + 1]!r} after {t[i]!r}): "
+                         "accepted is one row per sample, in time order")
+    Ts = float(np.median(dt))
+    if np.max(np.abs(dt - Ts)) > 0.01 * Ts:
+        i = int(np.argmax(np.abs(dt - Ts)))
+        raise ValueError(f"time step at row {i + 2} is {dt[i]!r} s against a median of {Ts!r} s: "
+                         "accepted is a uniformly sampled log (resample it first)")
+    if np.ptp(u) == 0:
+        raise ValueError(f"the input is constant ({u[0]!r}): accepted is a log of a run that excites the stage")
+    return t, x, u, Ts
+
+
+def regression(t, x, u, *, pitch=None, harmonics: int = 3, cutoff: float | None = None, order: int = 4,
+               min_speed: float | None = None, input_timing: str = "hold"):
+    """The filtered regression (X, y, names, mask, info) of the model; see the module text."""
+    from scipy.ndimage import binary_dilation
+    from scipy.signal import butter, sosfiltfilt
+
+    t, x, u, Ts = check_log(t, x, u)
+    fs = 1.0 / Ts
+    fc = float(cutoff) if cutoff is not None else min(50.0, fs / 20.0)
+    if not (0 < fc < fs / 2):
+        raise ValueError(f"cutoff = {cutoff!r} Hz: accepted is 0 < cutoff < {fs / 2:g} Hz (half the sample rate)")
+    if input_timing not in ("hold", "sample"):
+        raise ValueError(f"input_timing = {input_timing!r}: accepted is hold or sample")
+    sos = butter(order, fc, fs=fs, output="sos")
+    pad = min(x.size - 1, int(3 * fs / fc))
+
+    def L(s):
+        return sosfiltfilt(sos, s, padtype="odd", padlen=pad)
+
+    xf = L(x)
+    v = np.gradient(xf, Ts)
+    a = np.gradient(v, Ts)
+    um = u.copy()
+    if input_timing == "hold":
+        um[1:] = 0.5 * (u[1:] + u[:-1])
+    vpk = float(np.max(np.abs(v)))
+    vmin = 0.02 * vpk if min_speed is None else float(min_speed)
+    sf = np.sign(v)
+    cols = [a, v, L(sf)]
+    names = ["mass", "viscous", "coulomb"]
+    if pitch is not None:
+        B = basis(x, float(pitch), range(1, harmonics + 1))
+        for j in range(B.shape[1]):
+            cols.append(L(B[:, j]))
+        names += [nm for h in range(1, harmonics + 1) for nm in (f"a{h}", f"b{h}")]
+    cols.append(-L(np.ones(x.size)))
+    names.append("bias")
+    X = np.column_stack(cols)
+    y = L(um)
+    memory = max(1, int(round(2.0 * fs / fc)))
+    keep = np.ones(x.size, bool)
+    slow = np.abs(v) < vmin
+    if slow.any():
+        keep &= ~binary_dilation(slow, iterations=memory)
+    edge = min(x.size // 4, memory * 2)
+    keep[:edge] = False
+    keep[x.size - edge:] = False
+    step = max(1, int(fs / (2 * fc)))
+    idx = np.flatnonzero(keep)[::step]
+    info = {"Ts": Ts, "cutoff": fc, "min_speed": vmin, "speed_peak": vpk, "n_rows": x.size,
+            "position_range": (float(x.min()), float(x.max())), "input_peak": float(np.max(np.abs(u)))}
+    return X[idx], y[idx], names, info
+
+
+def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, units: str = "N",
+                    kf: float = 1.0, cutoff: float | None = None, order: int = 4, min_speed: float | None = None,
+                    input_timing: str = "hold") -> MotionEstimate:
+    """Least squares of the rigid-body model from a log: time t [s], measured position x [m],
+    applied input u (volts, or newtons when ``kf = 1`` and ``units = 'N'``).
+
+    ``units='N'`` gives SI estimates (the input times ``kf`` [N/V]); ``units='V'`` the DCARC
+    paper's normalized ones (per volt of input). ``pitch`` [m] and ``harmonics`` add the
+    cogging basis 1..harmonics; without a pitch the cogging is not fitted.
+    """
+    if units not in ("N", "V"):
+        raise ValueError(f"units = {units!r}: accepted is N or V")
+    if not (math.isfinite(kf) and kf > 0):
+        raise ValueError(f"kf = {kf!r}: accepted is a number > 0 [N/V]")
+    if pitch is not None and not (math.isfinite(pitch) and pitch > 0):
+        raise ValueError(f"pitch = {pitch!r}: accepted is a number > 0 [m]")
+    if int(harmonics) != harmonics or harmonics < 1:
+        raise ValueError(f"harmonics = {harmonics!r}: accepted is an integer >= 1")
+    X, y, names, info = regression(t, x, u, pitch=pitch, harmonics=int(harmonics), cutoff=cutoff, order=order,
+                                   min_speed=min_speed, input_timing=input_timing)
+    if X.shape[0] <= X.shape[1]:
+        raise ValueError(f"only {X.shape[0]} usable rows for {X.shape[1]} parameters after dropping standstill "
+                         f"and filter transients (the log has {info['n_rows']} rows): accepted is a longer log "
+                         "with motion")
+    fit = ols(X, y, names)
+    scale = kf if units == "N" else 1.0
+    th = fit.theta * scale
+    ci = {n: (float(lo * scale), float(hi * scale)) for n, (lo, hi) in zip(names, fit.ci95)}
+    warnings = separability_warnings(fit, LABELS)
+    est = dict(zip(names, th))
+    cog = None
+    if pitch is not None:
+        amps, phs = [], []
+        C = fit.cov * scale * scale
+        from .ols import t_quantile
+
+        tq = t_quantile(fit.dof)
+        for h in range(1, int(harmonics) + 1):
+            i = names.index(f"a{h}")
+            a, b = th[i], th[i + 1]
+            A, phi = math.hypot(a, b), math.atan2(b, a)
+            Ci = C[i:i + 2, i:i + 2]
+            ga = np.array([a, b]) / A if A > 0 else np.array([1.0, 0.0])
+            gp = np.array([-b, a]) / A**2 if A > 0 else np.zeros(2)
+            hA = tq * math.sqrt(max(float(ga @ Ci @ ga), 0.0)) if np.all(np.isfinite(Ci)) else math.inf
+            hP = tq * math.sqrt(max(float(gp @ Ci @ gp), 0.0)) if np.all(np.isfinite(Ci)) else math.inf
+            amps.append(float(A))
+            phs.append(float(phi))
+            ci[f"A{h}"] = (A - hA, A + hA)
+            ci[f"phi{h}"] = (phi - hP, phi + hP)
+        cog = {"pitch": float(pitch), "harmonics": list(range(1, int(harmonics) + 1)), "amplitudes": amps,
+               "phases": phs}
+    for n in ("mass", "viscous", "coulomb"):
+        lo, hi = ci[n]
+        if not (hi - lo < 2 * abs(est[n])):
+            warnings.append(f"{LABELS[n]} is not determined by this log: its 95 % interval [{lo:.4g}, {hi:.4g}] "
+                            "includes zero")
+    corr = fit.correlation()
+    return MotionEstimate(
+        units=units, kf=float(kf), mass=float(est["mass"]), viscous=float(est["viscous"]),
+        coulomb=float(est["coulomb"]), bias=float(est["bias"]), cogging=cog, ci95=ci,
+        residual_rms=fit.residual_rms * scale, condition_number=fit.condition_number, n_rows=info["n_rows"],
+        n_used=int(X.shape[0]), cutoff=info["cutoff"], Ts=info["Ts"], warnings=tuple(dict.fromkeys(warnings)),
+        correlation={f"{names[i]}/{names[j]}": float(corr[i, j]) for i in range(len(names))
+                     for j in range(i + 1, len(names))},
+        input_peak=info["input_peak"] * scale, position_range=info["position_range"], speed_peak=info["speed_peak"])

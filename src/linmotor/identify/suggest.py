@@ -1,0 +1,173 @@
+"""From identification to control: theta_hat(0), theta_min, theta_max for the DCARC presets,
+and a scenario file whose plant is the identified one.
+
+theta = [M, B, A_f, A_r (sin/cos weights of eq (3), q harmonics), d_n] in the units of the
+input (volts: the DCARC paper's normalized units). theta_hat(0) is the estimate (the paper's
+Section V.A uses its least-squares values 0.1, 0.2, 0.1 and zeros). The bounds of eq (7)
+keep the paper's proportions to its own theta_hat(0) (Section V.A: M 0.08..0.20 around 0.1,
+B 0.15..0.35 around 0.2, A_f 0.08..0.15 around 0.1: -20 %/+100 %, -25 %/+75 %, -20 %/+50 %;
+the mass range leaves room for a payload as heavy as the mover), widened where needed to
+hold the estimate +- 3 half-widths of its 95 % interval. The cogging weights share one
+symmetric box of 2.5 times the largest identified amplitude (the paper's +-0.1 around
+amplitudes up to 0.04), and d_n gets +-max(|d_hat| + 3 half-widths, 5 % of u_max) (the
+paper's +-0.5 for its 10 V input: bounds "based on the control saturation level").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: the paper's proportions theta_min/theta_hat(0) and theta_max/theta_hat(0) for M, B, A_f
+RATIOS = {"mass": (0.8, 2.0), "viscous": (0.75, 1.75), "coulomb": (0.8, 1.5)}
+COGGING_BOX = 2.5
+DN_FRACTION = 0.05
+PAPER_GAMMA_PHYS = (1.0, 10.0, 10.0)
+PAPER_GAMMA_COG = 100.0
+PAPER_GAMMA_DN = 1000.0
+KS_PER_MASS = 500.0   # the paper's ks = 500 x 0.1, i.e. 500 times the mass estimate
+K1 = 300.0
+
+
+def _bounds(est, hw, ratios):
+    lo = min(est * ratios[0], est - 3 * hw) if est > 0 else est - max(3 * hw, 1e-9)
+    hi = max(est * ratios[1], est + 3 * hw) if est > 0 else est + max(3 * hw, 1e-9)
+    if est > 0:
+        lo = max(lo, 1e-3 * est) if ratios is RATIOS["mass"] else lo
+    return lo, hi
+
+
+def dcarc_theta(est, u_max: float | None = None, controller: str = "DCARC1") -> dict:
+    """theta0, theta_min, theta_max, harmonics, pitch, gamma and ks1 for a DCARC preset, from a
+    :class:`linmotor.identify.motion.MotionEstimate` (converted to input units)."""
+    to_in = 1.0 / est.kf if est.units == "N" else 1.0
+    names, th0, lo, hi = [], [], [], []
+    for key, nm in (("mass", "M"), ("viscous", "B"), ("coulomb", "Af")):
+        e = getattr(est, key) * to_in
+        c = est.ci95[key]
+        hw = 0.5 * (c[1] - c[0]) * to_in
+        hw = hw if math.isfinite(hw) else abs(e)
+        a, b = _bounds(e, hw, RATIOS[key])
+        if key == "mass" and a <= 0:
+            a = 0.5 * e if e > 0 else 1e-9
+        names.append(nm)
+        th0.append(e)
+        lo.append(a)
+        hi.append(b)
+    w = [x * to_in for x in est.weights()]
+    q = len(w) // 2
+    if q:
+        amax = max(est.cogging["amplitudes"]) * to_in
+        hws = []
+        for h in range(1, q + 1):
+            for k in (f"a{h}", f"b{h}"):
+                c = est.ci95[k]
+                hws.append(0.5 * (c[1] - c[0]) * to_in)
+        box = max(COGGING_BOX * amax, max(abs(x) for x in w) + 3 * max(hws))
+        for h in range(1, q + 1):
+            names += [f"Ar{h}s", f"Ar{h}c"]
+        th0 += w
+        lo += [-box] * (2 * q)
+        hi += [box] * (2 * q)
+    d = est.bias * to_in
+    c = est.ci95["bias"]
+    hw = 0.5 * (c[1] - c[0]) * to_in
+    umax = u_max if u_max is not None else est.input_peak * to_in
+    dn = max(abs(d) + 3 * hw, DN_FRACTION * umax)
+    names.append("dn")
+    th0.append(d)
+    lo.append(-dn)
+    hi.append(dn)
+    gc = 0.0 if controller == "DCARC2" else PAPER_GAMMA_COG
+    gamma = list(PAPER_GAMMA_PHYS) + [gc] * (2 * q) + [PAPER_GAMMA_DN]
+    m = th0[0]
+    return {"names": names, "theta0": th0, "theta_min": lo, "theta_max": hi, "harmonics": q,
+            "pitch": est.cogging["pitch"] if q else 0.05, "gamma": gamma, "ks1": KS_PER_MASS * m, "k1": K1}
+
+
+def dcarc_params(est, u_max=None, controller: str = "DCARC1") -> dict:
+    """The scenario-file ``params`` of a DCARC preset from an estimate."""
+    s = dcarc_theta(est, u_max, controller)
+    p = {k: s[k] for k in ("theta0", "theta_min", "theta_max", "harmonics", "gamma", "ks1", "k1")}
+    if s["harmonics"]:
+        p["pitch"] = s["pitch"]
+    return p
+
+
+def pid_params(est) -> dict:
+    """The paper's PID of eq (39) for the identified stage: feedforward with theta_hat(0), gains
+    of eqs (40)-(41) from k1 = 300, ks = 500 M_hat, gamma_5 = 1000."""
+    from ..control.arc import pid_gains_from_dcarc
+
+    to_in = 1.0 / est.kf if est.units == "N" else 1.0
+    m = est.mass * to_in
+    g = pid_gains_from_dcarc(K1, KS_PER_MASS * m, PAPER_GAMMA_DN)
+    return {**g, "mass_ff": max(m, 0.0), "viscous_ff": max(est.viscous * to_in, 0.0),
+            "coulomb_ff": max(est.coulomb * to_in, 0.0), "disturbance_ff": est.bias * to_in}
+
+
+def scenario_dict(est, name: str, *, resolution: float | None = None, u_max: float | None = None,
+                  controller: str | None = None) -> tuple[dict, list]:
+    """A complete scenario whose plant is the identified one; (data, warnings).
+
+    Reference: a sinusoid over 90 % of the logged position range at half the logged peak speed
+    through the paper's initialization filter (23); two periods. Controllers: the paper's PID
+    with the identified feedforward and, when named, a DCARC preset from :func:`dcarc_params`.
+    """
+    warns = []
+    units = est.units
+
+    def nonneg(label, v):
+        if v < 0:
+            warns.append(f"{label} estimate {v:.4g} is negative; the scenario uses 0")
+            return 0.0
+        return float(v)
+
+    forces = []
+    if est.cogging:
+        forces.append({"type": "cogging_harmonics", "pitch": est.cogging["pitch"],
+                       "amplitudes": list(est.cogging["amplitudes"]), "phases": list(est.cogging["phases"]),
+                       "harmonics": list(est.cogging["harmonics"])})
+    forces.append({"type": "friction", "fc": nonneg("coulomb", est.coulomb)})
+    lo, hi = est.position_range
+    amp = max(0.45 * (hi - lo), 1e-4)
+    off = 0.5 * (lo + hi)
+    omega = max(0.5 * est.speed_peak / amp, 0.1)
+    period = 2 * math.pi / omega
+    ctrls = [{"name": "PID", "params": pid_params(est)}]
+    if controller:
+        ctrls.append({"name": controller, "params": dcarc_params(est, u_max, controller)})
+    mass = est.mass
+    if mass <= 0:
+        raise ValueError(f"the mass estimate {mass:.4g} is not positive: no scenario can be written")
+    data = {
+        "name": name,
+        "description": f"Identified from a logged run by linmotor identify motion ({units} units)",
+        "duration": float(round(2 * period, 6)),
+        "sim": {"Ts": float(est.Ts), "substeps": 10},
+        "plant": {"units": units, "motor": {"mass": float(mass), "viscous": nonneg("viscous", est.viscous),
+                                            "kf": float(est.kf)},
+                  "forces": forces, "external": {"bias": float(est.bias)}, "x0": float(off - amp)},
+        "encoder": {"resolution": float(resolution) if resolution is not None else 0.5e-6},
+        "actuator": {"u_max": float(u_max) if u_max is not None else float(max(10.0, 2 * est.input_peak /
+                                                                                  (est.kf if units == "N" else 1.0)))},
+        "reference": {"type": "sinusoid", "amplitude": float(amp), "omega": float(omega),
+                      "phase": -math.pi / 2, "offset": float(off),
+                      "init_filter": {"beta": [150.0, 7500.0, 125000.0]}},
+        "controllers": ctrls,
+    }
+    return data, warns
+
+
+def quantum(x) -> float | None:
+    """The position quantum of a log: the smallest nonzero step, if the steps are its multiples."""
+    d = np.abs(np.diff(np.asarray(x, float)))
+    d = d[d > 0]
+    if d.size == 0:
+        return None
+    q = float(d.min())
+    ratio = d / q
+    if np.all(np.abs(ratio - np.round(ratio)) < 1e-3):
+        return float(f"{q:.3g}")
+    return None
