@@ -145,7 +145,7 @@ def scenario_dict(est, name: str, *, resolution: float | None = None, u_max: flo
         "name": name,
         "description": f"Identified from a logged run by linmotor identify motion ({units} units)",
         "duration": float(round(2 * period, 6)),
-        "sim": {"Ts": float(est.Ts), "substeps": 10},
+        "sim": {"Ts": float(f"{est.Ts:.12g}"), "substeps": 10},
         "plant": {"units": units, "motor": {"mass": float(mass), "viscous": nonneg("viscous", est.viscous),
                                             "kf": float(est.kf)},
                   "forces": forces, "external": {"bias": float(est.bias)}, "x0": float(off - amp)},

@@ -1,0 +1,487 @@
+"""``linmotor identify motion|cogging`` and ``linmotor experiment blocked-force|excitation``.
+
+The commands read files, call :mod:`linmotor.identify` and print; nothing is written unless
+every input was read and checked (bad input: exit 2, one line, no file). See docs/identify.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+DCARC_PRESETS = ("DCARC1", "DCARC2", "DCARC1-fast")
+
+
+def _usage(msg):
+    from ..cli import UsageError
+
+    return UsageError(msg)
+
+
+def _positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number > 0") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number > 0")
+    return v
+
+
+def _nonneg(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0")
+    return v
+
+
+def _number(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a finite number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a finite number")
+    return v
+
+
+def _pitch(text):
+    return "auto" if text == "auto" else _positive(text)
+
+
+def _harmonics(text):
+    if text == "auto":
+        return "auto"
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1 or auto") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1 or auto")
+    return n
+
+
+def _seed(text):
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 0")
+    return n
+
+
+def _speeds(text):
+    try:
+        v = [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        v = []
+    if not v or not all(math.isfinite(s) and s > 0 for s in v):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a comma-separated list of speeds > 0 [m/s]")
+    return v
+
+
+# ---- reading -----------------------------------------------------------------------------
+
+def _read_table(path: str, columns: dict, what: str):
+    """Named numeric columns of a CSV file: {role: array}. UsageError for every bad case."""
+    import numpy as np
+    import pandas as pd
+
+    p = Path(path)
+    if not p.exists():
+        raise _usage(f"{path}: no such file")
+    if p.is_dir():
+        raise _usage(f"{path}: is a directory, accepted is a CSV file of {what}")
+    try:
+        df = pd.read_csv(p, skipinitialspace=True, comment="#")
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
+        raise _usage(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
+    df.columns = [str(c).strip() for c in df.columns]
+    heads = list(df.columns)
+
+    def numeric(s):
+        try:
+            float(s)
+            return True
+        except ValueError:
+            return False
+
+    if heads and all(numeric(h) for h in heads):
+        raise _usage(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "
+                     f"names the columns ({', '.join(columns.values())})")
+    out = {}
+    for role, col in columns.items():
+        if col not in df.columns:
+            raise _usage(f"{path}: column {col!r} ({role}) is missing: the file has {', '.join(heads) or 'none'}; "
+                         f"name the {role} column with --{role} NAME")
+        s = pd.to_numeric(df[col], errors="coerce")
+        bad = s.isna().to_numpy()
+        if bad.any():
+            i = int(np.argmax(bad))
+            raw = df[col].iloc[i]
+            raise _usage(f"{path}: row {i + 2}, column {col!r}: {raw!r} is not a number: accepted are finite "
+                         "numbers in every row (remove or fill the row)")
+        a = s.to_numpy(dtype=float)
+        if not np.all(np.isfinite(a)):
+            i = int(np.argmax(~np.isfinite(a)))
+            raise _usage(f"{path}: row {i + 2}, column {col!r}: {a[i]!r} is not finite: accepted are finite numbers")
+        out[role] = a
+    if len(df) == 0:
+        raise _usage(f"{path}: has no data rows")
+    return out
+
+
+def _read_log(args):
+    """(t, x, u, meta) from a CSV log or a linmotor result .npz."""
+    p = Path(args.data)
+    if p.suffix == ".npz":
+        if not p.is_file():
+            raise _usage(f"{args.data}: no such file")
+        from ..sim.result import Result
+
+        try:
+            r = Result.load(p)
+        except Exception as exc:  # noqa: BLE001 - any unreadable archive is bad input
+            raise _usage(f"{args.data}: not a linmotor result (.npz written by linmotor run --out): "
+                         f"{' '.join(str(exc).split())[:120]}") from None
+        return r.t, r.y, r.u, dict(r.meta)
+    cols = _read_table(args.data, {"time": args.time, "position": args.position, "input": args.input},
+                       "time, position and input")
+    return cols["time"], cols["position"], cols["input"], {}
+
+
+def _check_dest(opt: str, dest: str | None, allow_stdout: bool = True):
+    if dest is None or (allow_stdout and dest == "-"):
+        return
+    p = Path(dest)
+    if p.is_dir():
+        raise _usage(f"{opt} {dest}: is a directory, accepted is a file path" + (" or - (stdout)" if allow_stdout else ""))
+    if p.parent != Path("") and p.parent.exists() and not p.parent.is_dir():
+        raise _usage(f"{opt} {dest}: {p.parent} is not a directory")
+
+
+def _write_text(dest: str, text: str):
+    from ..report.files import atomic_write
+
+    if dest == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    with atomic_write(Path(dest)) as f:
+        f.write(text)
+
+
+def _json_text(obj) -> str:
+    import json
+
+    from ..cli import _clean
+
+    return json.dumps(_clean(obj), indent=2) + "\n"
+
+
+def _scenario_text(data: dict, dest: str) -> str:
+    """TOML of a scenario dict, checked by loading it exactly as `linmotor run` would."""
+    import tempfile
+
+    import tomli_w
+
+    from .. import scenarios
+
+    text = ("# Written by linmotor identify; check with `linmotor validate`, run with `linmotor run`.\n"
+            + tomli_w.dumps(data))
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "scenario.toml"
+        f.write_text(text, encoding="utf-8")
+        try:
+            scenarios.load(str(f))
+        except scenarios.ScenarioError as exc:
+            raise _usage(f"--scenario-out {dest}: the identified plant is not a valid scenario: "
+                         f"{str(exc).split(': ', 1)[-1]}") from None
+    return text
+
+
+def _fmt(v, lo=None, hi=None, unit=""):
+    s = f"{v:12.6g}"
+    if lo is not None:
+        s += f"   [{lo:.6g}, {hi:.6g}]"
+    return s + (f"  {unit}" if unit else "")
+
+
+def _warn(msg: str):
+    print(f"linmotor: warning: {' '.join(msg.split())}", file=sys.stderr)
+
+
+# ---- identify motion -----------------------------------------------------------------------
+
+def cmd_identify_motion(args) -> int:
+    from ..identify import identify_motion
+    from ..identify.suggest import dcarc_theta, quantum, scenario_dict
+
+    _check_dest("--json", args.json)
+    _check_dest("--scenario-out", args.scenario_out, allow_stdout=False)
+    if args.controller and args.controller not in DCARC_PRESETS:
+        raise _usage(f"--controller {args.controller!r} is invalid: accepted is one of {', '.join(DCARC_PRESETS)}")
+    if args.harmonics is not None and args.pitch is None:
+        raise _usage("--harmonics needs --pitch P (the cogging basis is harmonics of the magnet pitch)")
+    t, x, u, meta = _read_log(args)
+    try:
+        est = identify_motion(t, x, u, pitch=args.pitch, harmonics=args.harmonics or 3, units=args.units,
+                              kf=args.kf, cutoff=args.cutoff, min_speed=args.min_speed,
+                              input_timing=args.input_timing)
+    except ValueError as exc:
+        raise _usage(f"{args.data}: {exc}") from None
+    u_max = args.u_max if args.u_max is not None else meta.get("u_max")
+    rec = est.to_json()
+    theta = None
+    if args.controller:
+        theta = dcarc_theta(est, u_max, args.controller)
+        rec["dcarc"] = {"controller": args.controller, **{k: theta[k] for k in
+                        ("names", "theta0", "theta_min", "theta_max", "harmonics", "pitch", "gamma", "ks1", "k1")}}
+    scen_text = None
+    if args.scenario_out:
+        res = meta.get("resolution") or quantum(x)
+        try:
+            data, warns = scenario_dict(est, Path(args.scenario_out).stem, resolution=res, u_max=u_max,
+                                        controller=args.controller)
+        except ValueError as exc:
+            raise _usage(f"--scenario-out {args.scenario_out}: {exc}") from None
+        for w in warns:
+            est = est.__class__(**{**est.__dict__, "warnings": est.warnings + (w,)})
+        scen_text = _scenario_text(data, args.scenario_out)
+    # everything is checked: print and write
+    out = sys.stderr if args.json == "-" else sys.stdout
+    uf = "N" if est.units == "N" else "V"
+    units = {"mass": "kg" if uf == "N" else "V/(m/s^2)", "viscous": f"{uf}/(m/s)", "coulomb": uf, "bias": uf}
+    print(f"{args.data}: {est.n_rows} rows, {est.n_used} used (Ts {est.Ts:g} s, zero-phase low-pass "
+          f"{est.cutoff:g} Hz); units {est.units}" + (f", kf {est.kf:g} N/V" if est.units == "N" else ""), file=out)
+    print(f"  {'parameter':<10}{'estimate':>12}   95 % interval", file=out)
+    for k in ("mass", "viscous", "coulomb", "bias"):
+        lo, hi = est.ci95[k]
+        print(f"  {k:<10}{_fmt(getattr(est, k), lo, hi, units[k])}", file=out)
+    if est.cogging:
+        print(f"  cogging: pitch {est.cogging['pitch']:g} m (given)", file=out)
+        for h, a, p in zip(est.cogging["harmonics"], est.cogging["amplitudes"], est.cogging["phases"]):
+            la, ha = est.ci95[f"A{h}"]
+            lp, hp = est.ci95[f"phi{h}"]
+            print(f"    h={h}: A {a:.6g} [{la:.6g}, {ha:.6g}] {uf}, phi {p:+.4f} [{lp:+.4f}, {hp:+.4f}] rad", file=out)
+    print(f"  residual RMS {est.residual_rms:.4g} {uf}; condition number {est.condition_number:.4g} "
+          "(column-normalized regression)", file=out)
+    if theta is not None:
+        print(f"  {args.controller} (input units, theta = [{', '.join(theta['names'])}]):", file=out)
+        for key in ("theta0", "theta_min", "theta_max"):
+            print(f"    {key:<9} = [{', '.join(f'{v:.5g}' for v in theta[key])}]", file=out)
+        print(f"    harmonics = {theta['harmonics']}, pitch = {theta['pitch']:g}, ks1 = {theta['ks1']:.4g}",
+              file=out)
+    for w in est.warnings:
+        _warn(w)
+    rec["warnings"] = list(est.warnings)
+    if args.json:
+        _write_text(args.json, _json_text(rec))
+    if scen_text is not None:
+        _write_text(args.scenario_out, scen_text)
+        print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
+    return 0
+
+
+# ---- identify cogging ----------------------------------------------------------------------
+
+def cmd_identify_cogging(args) -> int:
+    from .. import scenarios
+    from ..identify import identify_cogging
+
+    _check_dest("--json", args.json)
+    _check_dest("--scenario-out", args.scenario_out, allow_stdout=False)
+    base = None
+    if args.scenario_out:
+        base, _ = scenarios.load_config(args.base)  # ScenarioError names the file and key
+    cols = _read_table(args.map, {"position": args.position, "force": args.force}, "positions and forces")
+    try:
+        est = identify_cogging(cols["position"], cols["force"], pitch=args.pitch, harmonics=args.harmonics)
+    except ValueError as exc:
+        raise _usage(f"{args.map}: {exc}") from None
+    scen_text = None
+    if base is not None:
+        data = base.model_dump(mode="python", exclude_none=True)
+        scale = data["plant"]["motor"]["kf"] if data["plant"]["units"] == "V" else 1.0
+        forces = [f for f in data["plant"].get("forces", []) if not f["type"].startswith("cogging")]
+        forces.insert(0, {"type": "cogging_harmonics", "pitch": est.pitch,
+                          "amplitudes": [a / scale for a in est.amplitudes], "phases": list(est.phases),
+                          "harmonics": list(est.harmonics)})
+        data["plant"]["forces"] = forces
+        data["name"] = Path(args.scenario_out).stem
+        data["description"] = f"{args.base} with the cogging identified from {Path(args.map).name}"
+        for c in data.get("controllers", []):
+            if not c.get("params"):
+                c.pop("params", None)
+        if not data.get("windows"):
+            data.pop("windows", None)
+        scen_text = _scenario_text(data, args.scenario_out)
+    out = sys.stderr if args.json == "-" else sys.stdout
+    print(f"{args.map}: {est.n_rows} rows over {cols['position'].min():g} .. {cols['position'].max():g} m", file=out)
+    pci = est.ci95.get("pitch")
+    print(f"  pitch {est.pitch:.6g} m" + (f" [{pci[0]:.6g}, {pci[1]:.6g}]" if pci else "") + f" ({est.pitch_rule})",
+          file=out)
+    print(f"  harmonics 1..{len(est.harmonics)} ({est.harmonics_rule})", file=out)
+    for h, a, p in zip(est.harmonics, est.amplitudes, est.phases):
+        la, ha = est.ci95[f"A{h}"]
+        lp, hp = est.ci95[f"phi{h}"]
+        print(f"    h={h}: A {a:.6g} [{la:.6g}, {ha:.6g}] N, phi {p:+.4f} [{lp:+.4f}, {hp:+.4f}] rad", file=out)
+    print(f"  offset {est.offset:.4g} N; residual RMS {est.residual_rms:.4g} N; condition number "
+          f"{est.condition_number:.4g}", file=out)
+    for w in est.warnings:
+        _warn(w)
+    if args.json:
+        _write_text(args.json, _json_text(est.to_json()))
+    if scen_text is not None:
+        _write_text(args.scenario_out, scen_text)
+        print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
+    return 0
+
+
+# ---- experiments -----------------------------------------------------------------------------
+
+def _load_scenario(args):
+    from .. import scenarios
+    from ..cli import _overrides
+
+    return scenarios.load(args.scenario, _overrides(args.set))
+
+
+def cmd_blocked_force(args) -> int:
+    from ..identify.experiments import blocked_force_map, map_positions
+
+    _check_dest("--out", args.out)
+    s = _load_scenario(args)
+    try:
+        x = map_positions(args.start, args.stop, args.step)
+    except ValueError as exc:
+        raise _usage(f"--start/--stop/--step: {exc}") from None
+    f = blocked_force_map(s.stage.plant, x, args.noise, args.seed)
+    lines = [f"# blocked-force map of {s.name}: force [N] holding the mover at zero input; "
+             f"sensor noise {args.noise:g} N, seed {args.seed}", "position,force"]
+    lines += [f"{a:.9g},{b:.9g}" for a, b in zip(x, f)]
+    _write_text(args.out, "\n".join(lines) + "\n")
+    if args.out != "-":
+        print(f"wrote {args.out}: {x.size} positions {x[0]:g} .. {x[-1]:g} m", file=sys.stderr)
+    return 0
+
+
+def cmd_excitation(args) -> int:
+    import dataclasses
+
+    import numpy as np
+
+    from ..identify.experiments import excitation_run
+    from ..sim import SimulationDiverged
+
+    _check_dest("--out", args.out)
+    _check_dest("--npz", args.npz, allow_stdout=False)
+    s = _load_scenario(args)
+    stage = s.stage
+    if args.seed is not None:
+        stage = dataclasses.replace(stage, encoder=dataclasses.replace(stage.encoder, seed=args.seed))
+    try:
+        r = excitation_run(stage, s.options, speeds=args.speeds, stroke=args.stroke, accel=args.accel,
+                           bandwidth=args.bandwidth)
+    except SimulationDiverged as exc:
+        from ..cli import RunFailed
+
+        raise RunFailed(f"excitation of {s.name}: {exc}") from None
+    except ValueError as exc:
+        raise _usage(f"experiment excitation: {exc}") from None
+    sat = float(np.mean(np.abs(r.u_cmd) >= stage.actuator.u_max))
+    lines = [f"# excitation run of {s.name}: measured position x [m], applied input u [V] (held over "
+             f"[t, t+Ts)); speeds {','.join(f'{v:g}' for v in args.speeds)} m/s, stroke {args.stroke:g} m", "t,x,u"]
+    lines += [f"{a:.9g},{b:.12g},{c:.9g}" for a, b, c in zip(r.t, r.y, r.u)]
+    _write_text(args.out, "\n".join(lines) + "\n")
+    if args.npz:
+        r.save(args.npz)
+    if sat > 0.001:
+        _warn(f"the input saturated in {100 * sat:.1f} % of the samples: lower --accel or --speeds")
+    if args.out != "-":
+        print(f"wrote {args.out}: {r.t.size} samples, {r.t[-1]:.3g} s, max |u| {np.max(np.abs(r.u)):.3g} V",
+              file=sys.stderr)
+    return 0
+
+
+# ---- parsers ---------------------------------------------------------------------------------
+
+def register(sub) -> None:
+    """Add ``identify`` and ``experiment`` to the ``linmotor`` subparsers."""
+    p = sub.add_parser("identify", help="identify a stage from a logged run or a blocked-force map (docs/identify.md)")
+    isub = p.add_subparsers(dest="what", metavar="WHAT", required=True, parser_class=type(p))
+
+    m = isub.add_parser("motion", help="M, B, A_f, bias (and cogging) by least squares from a logged run")
+    m.add_argument("data", metavar="DATA.csv|RESULT.npz")
+    m.add_argument("--time", default="t", metavar="COL", help="time column [s] (default t)")
+    m.add_argument("--position", default="x", metavar="COL", help="measured position column [m] (default x)")
+    m.add_argument("--input", default="u", metavar="COL", help="applied input column (default u)")
+    m.add_argument("--pitch", type=_positive, metavar="P", help="magnet pitch [m]: fit the cogging harmonics too")
+    m.add_argument("--harmonics", type=_harmonics, metavar="N", help="cogging harmonics 1..N (default 3)")
+    m.add_argument("--units", choices=("N", "V"), default="N",
+                   help="N: SI estimates (input times --kf); V: per volt, the DCARC paper's normalized units")
+    m.add_argument("--kf", type=_positive, default=1.0, metavar="K",
+                   help="force constant [N/V] (default 1: the input column is a force)")
+    m.add_argument("--cutoff", type=_positive, metavar="HZ",
+                   help="zero-phase low-pass cut-off [Hz] (default min(50, fs/20))")
+    m.add_argument("--min-speed", type=_nonneg, metavar="V",
+                   help="drop rows slower than this [m/s] (default 2 %% of the peak speed)")
+    m.add_argument("--input-timing", choices=("hold", "sample"), default="hold",
+                   help="hold: the input is held over [t, t+Ts) (a DAC; default); sample: it acts at t")
+    m.add_argument("--controller", metavar="PRESET", help="print theta_hat(0), theta_min, theta_max for "
+                   + "/".join(DCARC_PRESETS))
+    m.add_argument("--u-max", type=_positive, metavar="U",
+                   help="input limit (input units) for the d_n bounds and the scenario (default: the result's "
+                   "actuator limit, else the log's peak input)")
+    m.add_argument("--json", metavar="FILE", help="write the estimates as JSON (- for stdout)")
+    m.add_argument("--scenario-out", metavar="FILE.toml", help="write a scenario whose plant is the identified one")
+    m.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
+    m.set_defaults(func=cmd_identify_motion)
+
+    c = isub.add_parser("cogging", help="pitch, amplitudes and phases from a blocked-force map")
+    c.add_argument("map", metavar="MAP.csv")
+    c.add_argument("--position", default="position", metavar="COL", help="position column [m] (default position)")
+    c.add_argument("--force", default="force", metavar="COL", help="force column [N] (default force)")
+    c.add_argument("--pitch", type=_pitch, default="auto", metavar="P|auto", help="magnet pitch [m] or auto (default)")
+    c.add_argument("--harmonics", type=_harmonics, default="auto", metavar="N|auto",
+                   help="harmonics 1..N or auto (BIC; default)")
+    c.add_argument("--json", metavar="FILE", help="write the estimates as JSON (- for stdout)")
+    c.add_argument("--scenario-out", metavar="FILE.toml", help="write --base with its cogging replaced by the identified")
+    c.add_argument("--base", default="demo", metavar="FILE|NAME", help="scenario for --scenario-out (default demo)")
+    c.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
+    c.set_defaults(func=cmd_identify_cogging)
+
+    p = sub.add_parser("experiment", help="simulated identification experiments on a scenario's stage (CSV)")
+    esub = p.add_subparsers(dest="what", metavar="WHAT", required=True, parser_class=type(p))
+    b = esub.add_parser("blocked-force", help="the DCARC paper's Fig. 2 test: force to hold the mover at zero input")
+    b.add_argument("scenario", metavar="FILE|NAME")
+    b.add_argument("--start", type=_number, default=0.05, metavar="X", help="first position [m] (default 0.05)")
+    b.add_argument("--stop", type=_number, default=0.38, metavar="X", help="last position [m] (default 0.38)")
+    b.add_argument("--step", type=_positive, default=0.001, metavar="DX", help="spacing [m] (default 0.001)")
+    b.add_argument("--noise", type=_nonneg, default=0.05, metavar="N", help="force-sensor noise std [N] (default 0.05)")
+    b.add_argument("--seed", type=_seed, default=0, metavar="S", help="noise seed (default 0)")
+    b.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scenario value")
+    b.add_argument("--out", default="-", metavar="FILE", help="CSV file (default - : stdout)")
+    b.add_argument("-q", "--quiet", action="store_true")
+    b.set_defaults(func=cmd_blocked_force)
+
+    e = esub.add_parser("excitation", help="closed-loop run at several speeds in both directions (t, x, u CSV)")
+    e.add_argument("scenario", metavar="FILE|NAME")
+    e.add_argument("--speeds", type=_speeds, default=[0.05, 0.1, 0.2, 0.4], metavar="V1,V2,..",
+                   help="cruise speeds [m/s] (default 0.05,0.1,0.2,0.4)")
+    e.add_argument("--stroke", type=_positive, default=0.2, metavar="S", help="move length [m] (default 0.2)")
+    e.add_argument("--accel", type=_positive, default=2.0, metavar="A", help="acceleration [m/s^2] (default 2)")
+    e.add_argument("--bandwidth", type=_positive, default=20.0, metavar="HZ",
+                   help="PID loop: triple closed-loop pole at -2 pi HZ (default 20)")
+    e.add_argument("--seed", type=_seed, metavar="S", help="encoder-noise seed (default: the scenario's)")
+    e.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scenario value")
+    e.add_argument("--out", default="-", metavar="FILE", help="CSV file (default - : stdout)")
+    e.add_argument("--npz", metavar="FILE", help="also write the full result (.npz)")
+    e.add_argument("-q", "--quiet", action="store_true")
+    e.set_defaults(func=cmd_excitation)
