@@ -112,7 +112,14 @@ def _read_table(path: str, columns: dict, what: str):
         except ValueError:
             return False
 
-    if heads and all(numeric(h) for h in heads):
+    first = ""
+    with open(p, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.strip() and not line.lstrip().startswith("#"):
+                first = line
+                break
+    fields = [c.strip() for c in first.split(",")]
+    if fields and all(numeric(c) for c in fields):
         raise _usage(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "
                      f"names the columns ({', '.join(columns.values())})")
     out = {}

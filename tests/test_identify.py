@@ -1,0 +1,275 @@
+"""Identification (linmotor.identify and the identify/experiment commands): recovery of
+known stages from simulated experiments, interval coverage, separability warnings, bad input."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+from linmotor import cli
+from linmotor.actuator import Actuator
+from linmotor.identify import dcarc_theta, identify_cogging, identify_motion
+from linmotor.identify.experiments import blocked_force_map, excitation_run
+from linmotor.plant import CoggingHarmonics, ExternalForce, Friction, Motor, Plant
+from linmotor.sensors import Encoder
+from linmotor.sim import SimOptions
+from linmotor.stage import Stage
+
+from helpers import command
+
+
+def wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+# ---- stages other than the papers' -------------------------------------------------------------
+
+# (motor, cogging, coulomb, bias, encoder, options, excitation)
+STAGE_A = dict(motor=Motor(mass=3.0, viscous=8.0, kf=20.0),
+               cogging=CoggingHarmonics(0.024, (1.2, 0.4, 0.15), (0.0, 0.8, 2.1)), fc=6.0, bias=2.0,
+               encoder=Encoder(resolution=0.1e-6, noise_std=0.05e-6, seed=3),
+               options=SimOptions(Ts=1e-4, substeps=4, delay=1),
+               exc=dict(speeds=(0.05, 0.1, 0.2, 0.4), stroke=0.1, accel=2.0))
+STAGE_B = dict(motor=Motor(mass=12.0, payload=2.5, viscous=30.0, kf=50.0),
+               cogging=CoggingHarmonics(0.06, (3.0, 1.5), (1.1, -0.4)), fc=15.0, bias=-4.0,
+               encoder=Encoder(resolution=1e-6, noise_std=0.2e-6, seed=5),
+               options=SimOptions(Ts=2e-4, substeps=4, delay=0),
+               exc=dict(speeds=(0.05, 0.15, 0.3), stroke=0.25, accel=1.5))
+
+
+def stage_of(d):
+    plant = Plant(d["motor"], (d["cogging"], Friction(fc=d["fc"])), ExternalForce(bias=d["bias"]))
+    return Stage(plant, d["encoder"], Actuator(u_max=10.0))
+
+
+@pytest.mark.parametrize("d", [STAGE_A, STAGE_B], ids=["3kg-24mm-0.1um", "14.5kg-60mm-1um"])
+def test_motion_recovery_from_closed_loop_log(d):
+    res = excitation_run(stage_of(d), d["options"], **d["exc"])
+    c = d["cogging"]
+    m = d["motor"]
+    est = identify_motion(res.t, res.y, res.u, pitch=c.pitch, harmonics=len(c.amplitudes), units="N", kf=m.kf)
+    assert abs(est.mass / m.total_mass - 1) < 0.02
+    assert abs(est.coulomb / d["fc"] - 1) < 0.05
+    assert abs(est.viscous / m.viscous - 1) < 0.10
+    assert abs(est.bias - d["bias"]) < max(0.1, 0.02 * d["fc"])
+    for a_hat, a in zip(est.cogging["amplitudes"], c.amplitudes):
+        assert abs(a_hat / a - 1) < 0.10
+    assert est.warnings == ()  # several speeds, both directions: everything separable
+    # the same log in the DCARC paper's normalized units is the SI estimate divided by kf
+    est_v = identify_motion(res.t, res.y, res.u, pitch=c.pitch, harmonics=len(c.amplitudes), units="V")
+    assert est_v.mass == pytest.approx(est.mass / m.kf, rel=1e-9)
+    assert est_v.bias == pytest.approx(est.bias / m.kf, rel=1e-9)
+
+
+def test_one_speed_cannot_separate_viscous_from_coulomb_and_says_so():
+    d = STAGE_A
+    res = excitation_run(stage_of(d), d["options"], speeds=(0.2,), stroke=0.3, accel=5.0)
+    est = identify_motion(res.t, res.y, res.u, pitch=0.024, harmonics=3, units="N", kf=20.0)
+    words = " ".join(est.warnings)
+    assert "cannot separate the viscous coefficient B from the Coulomb level A_f" in words
+    assert abs(est.correlation["viscous/coulomb"]) > 0.98
+
+
+# ---- blocked-force maps ------------------------------------------------------------------------
+
+MAPS = {
+    # pitch 32 mm, harmonics 1, 3, 4 (none at 2), jittered positions with a gap
+    "32mm-h134-gap": (CoggingHarmonics(0.032, (2.0, 1.2, 0.5), (0.4, -2.2, 1.3), (1, 3, 4)), 0.03, True),
+    # like the paper's Fig. 2: the 2nd and 3rd harmonics dominate, the 1st is weak
+    "50mm-h23-dominant": (CoggingHarmonics(0.05, (0.3, 2.5, 1.8), (2.9, -1.0, 0.2)), 0.05, False),
+}
+
+
+def map_of(cog, noise, irregular, seed=0, lo=0.05, hi=0.38):
+    rng = np.random.default_rng(100 + seed)
+    x = np.arange(lo, hi + 1e-12, 1e-3)
+    if irregular:
+        x = x + rng.uniform(-2e-4, 2e-4, x.size)
+        x = x[(x < 0.15) | (x > 0.18)]
+    plant = Plant(Motor(mass=1.0), (cog,))
+    return x, blocked_force_map(plant, x, noise, seed)
+
+
+@pytest.mark.parametrize("name", list(MAPS))
+def test_cogging_recovery_from_blocked_force_map(name):
+    cog, noise, irregular = MAPS[name]
+    x, f = map_of(cog, noise, irregular)
+    est = identify_cogging(x, f, pitch="auto", harmonics="auto")
+    assert abs(est.pitch / cog.pitch - 1) < 0.005
+    assert est.harmonics == tuple(range(1, max(cog.harmonics) + 1))  # BIC picks the highest present
+    for h, a, ph in zip(cog.harmonics, cog.amplitudes, cog.phases):
+        i = est.harmonics.index(h)
+        assert abs(est.amplitudes[i] / a - 1) < 0.05
+        assert abs(wrap(est.phases[i] - ph)) < 0.05
+    for h in set(est.harmonics) - set(cog.harmonics):  # an absent harmonic: its weights' intervals hold 0
+        for w in (f"a{h}", f"b{h}"):
+            assert est.ci95[w][0] <= 0.0 <= est.ci95[w][1], (w, est.ci95[w])
+
+
+def test_interval_covers_the_truth_in_about_95_percent_of_50_seeds():
+    cog = CoggingHarmonics(0.04, (1.5, 0.8, 0.4), (0.7, -1.9, 2.6))
+    x = np.arange(0.02, 0.30 + 1e-12, 2e-3)
+    clean = cog.force(x)
+    noise = np.random.default_rng(7).standard_normal((50, x.size)) * 0.08
+    truth = {"pitch": cog.pitch, "A1": 1.5, "A2": 0.8, "A3": 0.4, "phi1": 0.7, "phi2": -1.9, "phi3": 2.6}
+    hits = {k: 0 for k in truth}
+    for row in clean + noise:
+        est = identify_cogging(x, row, pitch="auto", harmonics=3)
+        for k, v in truth.items():
+            lo, hi = est.ci95[k]
+            hits[k] += lo <= v <= hi
+    cover = {k: n / 50 for k, n in hits.items()}
+    assert all(c >= 0.85 for c in cover.values()), cover
+    pooled = sum(hits.values()) / (50 * len(hits))
+    assert 0.88 <= pooled <= 0.99, cover  # honest, neither too narrow nor far too wide
+
+
+def test_map_shorter_than_one_pitch_is_refused():
+    x = np.arange(0.0, 0.03, 1e-3)
+    with pytest.raises(ValueError, match="shorter than one pitch"):
+        identify_cogging(x, np.sin(2 * np.pi * x / 0.05), pitch=0.05, harmonics=1)
+
+
+# ---- DCARC theta_hat(0) suggestions ------------------------------------------------------------
+
+def test_dcarc_theta_from_the_estimates_builds_the_preset():
+    from linmotor.control import registry
+
+    d = STAGE_A
+    res = excitation_run(stage_of(d), d["options"], **d["exc"])
+    est = identify_motion(res.t, res.y, res.u, pitch=0.024, harmonics=3, units="V")
+    th = dcarc_theta(est, u_max=10.0)
+    assert th["names"][:3] == ["M", "B", "Af"] and th["harmonics"] == 3
+    assert th["theta0"][0] == pytest.approx(3.0 / 20.0, rel=0.02)
+    assert all(lo < t0 < hi for lo, t0, hi in zip(th["theta_min"], th["theta0"], th["theta_max"]))
+    assert th["theta_max"][-1] == pytest.approx(0.5)  # 5 % of the 10 V limit, as the paper's +-0.5
+    c = registry.make("DCARC1", **{k: th[k] for k in ("theta0", "theta_min", "theta_max", "harmonics", "pitch",
+                                                      "gamma", "ks1")})
+    assert c.harmonics == 3
+
+
+# ---- the commands ------------------------------------------------------------------------------
+
+def start(*args, cwd=None):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen(command(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=cwd, text=True,
+                            env=env)
+
+
+def finish(p, timeout=240):
+    out, err = p.communicate(timeout=timeout)
+    return p.returncode, out, err
+
+
+def in_process(args):
+    o, e = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
+        rc = cli.main([str(a) for a in args])
+    return rc, o.getvalue(), e.getvalue()
+
+
+def test_experiments_identify_and_the_written_scenario_runs(tmp_path):
+    mp, exc, npz = tmp_path / "map.csv", tmp_path / "exc.csv", tmp_path / "exc.npz"
+    p1 = start("experiment", "blocked-force", "dcarc-case1-set1", "--out", mp, "--seed", "2")
+    p2 = start("experiment", "excitation", "dcarc-case1-set1", "--out", exc, "--npz", npz, "--stroke", "0.1",
+               "--speeds", "0.1,0.2,0.4")
+    for p in (p1, p2):
+        rc, _, err = finish(p)
+        assert rc == 0, err
+    cj, ct = tmp_path / "cog.json", tmp_path / "cog.toml"
+    mj, mt = tmp_path / "mot.json", tmp_path / "mot.toml"
+    q1 = start("identify", "cogging", mp, "--json", cj, "--scenario-out", ct, "--base", "dcarc-case1-set1")
+    q2 = start("identify", "motion", exc, "--pitch", "0.05", "--harmonics", "3", "--units", "V", "--kf", "69",
+               "--controller", "DCARC1", "--u-max", "10", "--json", mj, "--scenario-out", mt)
+    q3 = start("identify", "motion", npz, "--pitch", "0.05", "--units", "N", "--kf", "69", "--json", "-")
+    for p in (q1, q2, q3):
+        rc, out, err = finish(p)
+        assert rc == 0, err
+    npz_rec = json.loads(out)
+    c = json.loads(cj.read_text())
+    assert set(c) >= {"cogging", "ci95", "residual_rms", "condition_number"}
+    assert c["cogging"]["pitch"] == pytest.approx(0.05, rel=0.005)
+    assert c["cogging"]["amplitudes"][1] == pytest.approx(0.04 * 69, rel=0.05)
+    m = json.loads(mj.read_text())
+    assert set(m) >= {"mass", "viscous", "coulomb", "bias", "cogging", "ci95", "residual_rms", "condition_number"}
+    assert m["mass"] == pytest.approx(0.1, rel=0.02) and m["coulomb"] == pytest.approx(0.1, rel=0.05)
+    assert set(m["cogging"]) == {"pitch", "harmonics", "amplitudes", "phases"}
+    assert m["dcarc"]["theta0"][:3] == pytest.approx([m["mass"], m["viscous"], m["coulomb"]])
+    assert npz_rec["mass"] == pytest.approx(0.1 * 69, rel=0.02)  # the same run read from the .npz, SI
+    r1 = start("run", ct, "--controller", "PID", "--duration", "0.3")
+    r2 = start("run", mt, "--duration", "0.3", "--json", "-")
+    for p in (r1, r2):
+        rc, out, err = finish(p)
+        assert rc == 0, err
+    recs = json.loads(out)
+    assert [r["controller"] for r in recs] == ["PID", "DCARC1"]
+    assert all(r["status"] == "ok" for r in recs)
+
+
+def test_bad_input_exit_2_one_line_nothing_written(tmp_path):
+    t = np.arange(200) * 1e-3
+    x = 0.01 * np.sin(5 * t)
+    u = np.cos(7 * t)
+
+    def csv(name, text):
+        (tmp_path / name).write_text(text)
+        return tmp_path / name
+
+    rows = "\n".join(f"{a},{b},{c}" for a, b, c in zip(t, x, u))
+    good_head = "t,x,u\n"
+    files = {
+        "missing column": csv("m.csv", "t,pos,u\n" + rows),
+        "no header": csv("h.csv", rows),
+        "time backwards": csv("b.csv", good_head + rows.replace("0.005,", "0.0001,", 1)),
+        "repeated time": csv("r.csv", good_head + "\n".join(f"{a},{b},{c}" for a, b, c in
+                                                           zip(np.repeat(t[:100], 2), x, u))),
+        "NaN row": csv("n.csv", good_head + rows.replace(f"\n{t[50]},{x[50]},{u[50]}", f"\n{t[50]},nan,{u[50]}")),
+        "empty field": csv("e.csv", good_head + rows.replace(f"\n{t[60]},{x[60]},", f"\n{t[60]},,")),
+        "constant input": csv("c.csv", good_head + "\n".join(f"{a},{b},0.5" for a, b in zip(t, x))),
+        "too few rows": csv("f.csv", good_head + "\n".join(rows.splitlines()[:5])),
+        "short map": csv("s.csv", "position,force\n" + "\n".join(f"{p},{np.sin(p / 0.05 * 6.283)}"
+                                                                 for p in np.arange(0, 0.03, 1e-3))),
+    }
+    js, sc = tmp_path / "out.json", tmp_path / "out.toml"
+    expect = {
+        "missing column": "column 'x' (position) is missing",
+        "no header": "not column names",
+        "time backwards": "not strictly increasing",
+        "repeated time": "not strictly increasing",
+        "NaN row": "is not a number",
+        "empty field": "is not a number",
+        "constant input": "input is constant",
+        "too few rows": "rows",
+        "short map": "shorter than one pitch",
+    }
+    cases = {k: (["identify", "motion", f, "--pitch", "0.05", "--json", js, "--scenario-out", sc]
+                 if k != "short map" else ["identify", "cogging", f, "--pitch", "0.05", "--json", js,
+                                           "--scenario-out", sc]) for k, f in files.items()}
+    cases["bad pitch"] = (["identify", "cogging", files["short map"], "--pitch", "-1", "--json", js], )
+    expect["bad pitch"] = "--pitch"
+    cases["bad controller"] = (["identify", "motion", files["missing column"], "--controller", "LQR"], )
+    expect["bad controller"] = "--controller 'LQR'"
+    cases["missing file"] = (["identify", "motion", tmp_path / "nope.csv", "--json", js], )
+    expect["missing file"] = "no such file"
+    cases = {k: (v if isinstance(v, tuple) else (v,))[0] for k, v in cases.items()}
+    sub = ("missing column", "no header", "short map")  # as a user runs them; the rest in-process
+    procs = {k: start(*cases[k]) for k in sub}
+    results = {k: finish(p) for k, p in procs.items()}
+    for k, args in cases.items():
+        if k not in results:
+            results[k] = in_process(args)
+    for k, (rc, so, se) in results.items():
+        assert rc == 2, (k, rc, se)
+        assert "Traceback" not in se, (k, se)
+        lines = se.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("linmotor: error: "), (k, se)
+        assert expect[k] in lines[0], (k, se)
+        assert so == "", (k, so)
+    assert not js.exists() and not sc.exists()
