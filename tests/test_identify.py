@@ -203,11 +203,10 @@ def test_experiments_identify_and_the_written_scenario_runs(tmp_path):
     assert set(m["cogging"]) == {"pitch", "harmonics", "amplitudes", "phases"}
     assert m["dcarc"]["theta0"][:3] == pytest.approx([m["mass"], m["viscous"], m["coulomb"]])
     assert npz_rec["mass"] == pytest.approx(0.1 * 69, rel=0.02)  # the same run read from the .npz, SI
-    r1 = start("run", ct, "--controller", "PID", "--duration", "0.3")
-    r2 = start("run", mt, "--duration", "0.3", "--json", "-")
-    for p in (r1, r2):
-        rc, out, err = finish(p)
-        assert rc == 0, err
+    rc, _, err = in_process(["run", ct, "--controller", "PID", "--duration", "0.3"])
+    assert rc == 0, err
+    rc, out, err = in_process(["run", mt, "--duration", "0.3", "--json", "-"])
+    assert rc == 0, err
     recs = json.loads(out)
     assert [r["controller"] for r in recs] == ["PID", "DCARC1"]
     assert all(r["status"] == "ok" for r in recs)

@@ -240,4 +240,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
         tables=[Table("Velocity option and adaptation form vs L2[e] (Case 1)", study.reset_index())]))
     _case2(out_dir, duration, progress, report)
     _case3(out_dir, duration, progress, report)
+    from .dcarc_identify import identification_section
+
+    identification_section(out_dir, duration, progress, report)
     return report
