@@ -272,3 +272,9 @@ def test_bad_input_exit_2_one_line_nothing_written(tmp_path):
         assert expect[k] in lines[0], (k, se)
         assert so == "", (k, so)
     assert not js.exists() and not sc.exists()
+
+
+def test_a_map_of_noise_only_is_reported_as_undetermined():
+    x = np.arange(0.0, 0.3, 1e-3)
+    est = identify_cogging(x, np.random.default_rng(0).normal(0.0, 0.05, x.size))
+    assert any("no harmonic stands out" in w for w in est.warnings)

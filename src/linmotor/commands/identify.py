@@ -258,8 +258,10 @@ def cmd_identify_motion(args) -> int:
                                         controller=args.controller)
         except ValueError as exc:
             raise _usage(f"--scenario-out {args.scenario_out}: {exc}") from None
-        for w in warns:
-            est = est.__class__(**{**est.__dict__, "warnings": est.warnings + (w,)})
+        if warns:
+            import dataclasses
+
+            est = dataclasses.replace(est, warnings=est.warnings + tuple(warns))
         scen_text = _scenario_text(data, args.scenario_out)
     # everything is checked: print and write
     out = sys.stderr if args.json == "-" else sys.stdout

@@ -291,6 +291,9 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
     for k, nm in enumerate(names):
         hk = tq * math.sqrt(max(cov[k, k], 0.0))
         ci[nm] = (th[k] - hk, th[k] + hk)
+    if all(ci[f"{w}{h}"][0] <= 0.0 <= ci[f"{w}{h}"][1] for h in range(1, n_h + 1) for w in "ab"):
+        warnings.append("no harmonic stands out of the map's noise (every sin/cos weight's interval holds 0): "
+                        "the pitch and the series are not determined by this map")
     return CoggingEstimate(
         pitch=float(p_hat), harmonics=tuple(range(1, n_h + 1)), amplitudes=tuple(amps), phases=tuple(phs),
         offset=float(th[-1]), ci95={k: (float(a), float(b)) for k, (a, b) in ci.items()},

@@ -31,11 +31,16 @@ K1 = 300.0
 
 
 def _bounds(est, hw, ratios):
-    lo = min(est * ratios[0], est - 3 * hw) if est > 0 else est - max(3 * hw, 1e-9)
-    hi = max(est * ratios[1], est + 3 * hw) if est > 0 else est + max(3 * hw, 1e-9)
+    """The paper's proportions around a positive estimate, widened to est +- 3 hw."""
     if est > 0:
-        lo = max(lo, 1e-3 * est) if ratios is RATIOS["mass"] else lo
-    return lo, hi
+        return min(est * ratios[0], est - 3 * hw), max(est * ratios[1], est + 3 * hw)
+    return est - max(3 * hw, 1e-9), est + max(3 * hw, 1e-9)
+
+
+def _hw(ci, scale, fallback):
+    """Half-width of an interval in input units (``fallback`` when unbounded)."""
+    h = 0.5 * (ci[1] - ci[0]) * scale
+    return h if math.isfinite(h) else fallback
 
 
 def dcarc_theta(est, u_max: float | None = None, controller: str = "DCARC1") -> dict:
@@ -45,12 +50,9 @@ def dcarc_theta(est, u_max: float | None = None, controller: str = "DCARC1") -> 
     names, th0, lo, hi = [], [], [], []
     for key, nm in (("mass", "M"), ("viscous", "B"), ("coulomb", "Af")):
         e = getattr(est, key) * to_in
-        c = est.ci95[key]
-        hw = 0.5 * (c[1] - c[0]) * to_in
-        hw = hw if math.isfinite(hw) else abs(e)
-        a, b = _bounds(e, hw, RATIOS[key])
-        if key == "mass" and a <= 0:
-            a = 0.5 * e if e > 0 else 1e-9
+        a, b = _bounds(e, _hw(est.ci95[key], to_in, abs(e)), RATIOS[key])
+        if key == "mass":  # a mass bound must stay positive
+            a = max(a, 0.1 * e) if e > 0 else a
         names.append(nm)
         th0.append(e)
         lo.append(a)
@@ -59,11 +61,7 @@ def dcarc_theta(est, u_max: float | None = None, controller: str = "DCARC1") -> 
     q = len(w) // 2
     if q:
         amax = max(est.cogging["amplitudes"]) * to_in
-        hws = []
-        for h in range(1, q + 1):
-            for k in (f"a{h}", f"b{h}"):
-                c = est.ci95[k]
-                hws.append(0.5 * (c[1] - c[0]) * to_in)
+        hws = [_hw(est.ci95[k], to_in, amax) for h in range(1, q + 1) for k in (f"a{h}", f"b{h}")]
         box = max(COGGING_BOX * amax, max(abs(x) for x in w) + 3 * max(hws))
         for h in range(1, q + 1):
             names += [f"Ar{h}s", f"Ar{h}c"]
@@ -71,8 +69,7 @@ def dcarc_theta(est, u_max: float | None = None, controller: str = "DCARC1") -> 
         lo += [-box] * (2 * q)
         hi += [box] * (2 * q)
     d = est.bias * to_in
-    c = est.ci95["bias"]
-    hw = 0.5 * (c[1] - c[0]) * to_in
+    hw = _hw(est.ci95["bias"], to_in, abs(d))
     umax = u_max if u_max is not None else est.input_peak * to_in
     dn = max(abs(d) + 3 * hw, DN_FRACTION * umax)
     names.append("dn")
