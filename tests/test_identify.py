@@ -131,6 +131,23 @@ def test_interval_covers_the_truth_in_about_95_percent_of_50_seeds():
     assert 0.88 <= pooled <= 0.99, cover  # honest, neither too narrow nor far too wide
 
 
+def test_motion_intervals_cover_the_truth_over_50_seeds_of_encoder_noise():
+    # short closed-loop logs (1.6 s) of the 3 kg stage with a 1 um encoder and 2 um noise
+    plant = stage_of(STAGE_A).plant
+    truth = {"mass": 3.0, "viscous": 8.0, "coulomb": 6.0, "bias": 2.0}
+    hits = dict.fromkeys(truth, 0)
+    for seed in range(50):
+        st = Stage(plant, Encoder(resolution=1e-6, noise_std=2e-6, seed=seed), Actuator(u_max=10.0))
+        r = excitation_run(st, SimOptions(Ts=2e-4, substeps=2, delay=1), speeds=(0.1, 0.2, 0.4), stroke=0.1,
+                           accel=4.0)
+        est = identify_motion(r.t, r.y, r.u, pitch=0.024, harmonics=3, units="N", kf=20.0)
+        for k, v in truth.items():
+            lo, hi = est.ci95[k]
+            hits[k] += lo <= v <= hi
+            assert hi - lo < 0.02 * abs(v), (k, lo, hi)  # conservative (docs/identify.md) but useful
+    assert all(n / 50 >= 0.85 for n in hits.values()), hits
+
+
 def test_map_shorter_than_one_pitch_is_refused():
     x = np.arange(0.0, 0.03, 1e-3)
     with pytest.raises(ValueError, match="shorter than one pitch"):

@@ -294,7 +294,8 @@ def cmd_identify_motion(args) -> int:
         _write_text(args.json, _json_text(rec))
     if scen_text is not None:
         _write_text(args.scenario_out, scen_text)
-        print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
+        if not args.quiet:
+            print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
     return 0
 
 
@@ -349,7 +350,8 @@ def cmd_identify_cogging(args) -> int:
         _write_text(args.json, _json_text(est.to_json()))
     if scen_text is not None:
         _write_text(args.scenario_out, scen_text)
-        print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
+        if not args.quiet:
+            print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
     return 0
 
 
@@ -376,7 +378,7 @@ def cmd_blocked_force(args) -> int:
              f"sensor noise {args.noise:g} N, seed {args.seed}", "position,force"]
     lines += [f"{a:.9g},{b:.9g}" for a, b in zip(x, f)]
     _write_text(args.out, "\n".join(lines) + "\n")
-    if args.out != "-":
+    if args.out != "-" and not args.quiet:
         print(f"wrote {args.out}: {x.size} positions {x[0]:g} .. {x[-1]:g} m", file=sys.stderr)
     return 0
 
@@ -413,7 +415,7 @@ def cmd_excitation(args) -> int:
         r.save(args.npz)
     if sat > 0.001:
         _warn(f"the input saturated in {100 * sat:.1f} % of the samples: lower --accel or --speeds")
-    if args.out != "-":
+    if args.out != "-" and not args.quiet:
         print(f"wrote {args.out}: {r.t.size} samples, {r.t[-1]:.3g} s, max |u| {np.max(np.abs(r.u)):.3g} V",
               file=sys.stderr)
     return 0
@@ -477,7 +479,7 @@ def register(sub) -> None:
     b.add_argument("--seed", type=_seed, default=0, metavar="S", help="noise seed (default 0)")
     b.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scenario value")
     b.add_argument("--out", default="-", metavar="FILE", help="CSV file (default - : stdout)")
-    b.add_argument("-q", "--quiet", action="store_true")
+    b.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
     b.set_defaults(func=cmd_blocked_force)
 
     e = esub.add_parser("excitation", help="closed-loop run at several speeds in both directions (t, x, u CSV)")
@@ -492,5 +494,5 @@ def register(sub) -> None:
     e.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scenario value")
     e.add_argument("--out", default="-", metavar="FILE", help="CSV file (default - : stdout)")
     e.add_argument("--npz", metavar="FILE", help="also write the full result (.npz)")
-    e.add_argument("-q", "--quiet", action="store_true")
+    e.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr (warnings still)")
     e.set_defaults(func=cmd_excitation)
