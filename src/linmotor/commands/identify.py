@@ -237,9 +237,10 @@ def cmd_identify_motion(args) -> int:
     if args.harmonics is not None and args.pitch is None:
         raise _usage("--harmonics needs --pitch P (the cogging basis is harmonics of the magnet pitch)")
     t, x, u, meta = _read_log(args)
+    kf = 1.0 if args.kf is None else args.kf
     try:
         est = identify_motion(t, x, u, pitch=args.pitch, harmonics=args.harmonics or 3, units=args.units,
-                              kf=args.kf, cutoff=args.cutoff, min_speed=args.min_speed,
+                              kf=kf, cutoff=args.cutoff, min_speed=args.min_speed,
                               input_timing=args.input_timing)
     except ValueError as exc:
         raise _usage(f"{args.data}: {exc}") from None
@@ -287,6 +288,9 @@ def cmd_identify_motion(args) -> int:
             print(f"    {key:<9} = [{', '.join(f'{v:.5g}' for v in theta[key])}]", file=out)
         print(f"    harmonics = {theta['harmonics']}, pitch = {theta['pitch']:g}, ks1 = {theta['ks1']:.4g}",
               file=out)
+    if meta and args.units == "N" and args.kf is None:
+        _warn("a linmotor result's input is in volts and no --kf was given: the estimates are per volt, "
+              "not SI (give --kf K in N/V, or --units V)")
     for w in est.warnings:
         _warn(w)
     rec["warnings"] = list(est.warnings)
@@ -437,7 +441,7 @@ def register(sub) -> None:
     m.add_argument("--harmonics", type=_harmonics, metavar="N", help="cogging harmonics 1..N (default 3)")
     m.add_argument("--units", choices=("N", "V"), default="N",
                    help="N: SI estimates (input times --kf); V: per volt, the DCARC paper's normalized units")
-    m.add_argument("--kf", type=_positive, default=1.0, metavar="K",
+    m.add_argument("--kf", type=_positive, metavar="K",
                    help="force constant [N/V] (default 1: the input column is a force)")
     m.add_argument("--cutoff", type=_positive, metavar="HZ",
                    help="zero-phase low-pass cut-off [Hz] (default min(50, fs/20))")
