@@ -132,12 +132,13 @@ def _read_table(path: str, columns: dict, what: str):
         if bad.any():
             i = int(np.argmax(bad))
             raw = df[col].iloc[i]
+            raw = float(raw) if isinstance(raw, (int, float, np.number)) else str(raw)
             raise _usage(f"{path}: row {i + 2}, column {col!r}: {raw!r} is not a number: accepted are finite "
                          "numbers in every row (remove or fill the row)")
         a = s.to_numpy(dtype=float)
         if not np.all(np.isfinite(a)):
             i = int(np.argmax(~np.isfinite(a)))
-            raise _usage(f"{path}: row {i + 2}, column {col!r}: {a[i]!r} is not finite: accepted are finite numbers")
+            raise _usage(f"{path}: row {i + 2}, column {col!r}: {float(a[i])!r} is not finite: accepted are finite numbers")
         out[role] = a
     if len(df) == 0:
         raise _usage(f"{path}: has no data rows")

@@ -105,12 +105,12 @@ def check_map(x, f) -> tuple[np.ndarray, np.ndarray]:
     bad = ~(np.isfinite(x) & np.isfinite(f))
     if bad.any():
         i = int(np.argmax(bad))
-        raise ValueError(f"row {i + 1} is not finite (position {x[i]!r}, force {f[i]!r}): accepted are finite numbers")
+        raise ValueError(f"row {i + 1} is not finite (position {float(x[i])!r}, force {float(f[i])!r}): accepted are finite numbers")
     order = np.argsort(x, kind="stable")
     x, f = x[order], f[order]
     if np.any(np.diff(x) == 0):
         i = int(np.argmax(np.diff(x) == 0))
-        raise ValueError(f"position {x[i]!r} appears twice: accepted is one row per position")
+        raise ValueError(f"position {float(x[i])!r} appears twice: accepted is one row per position")
     return x, f
 
 

@@ -94,22 +94,22 @@ def check_log(t, x, u):
         bad = ~np.isfinite(a)
         if bad.any():
             i = int(np.argmax(bad))
-            raise ValueError(f"row {i + 1}: {name} = {a[i]!r} is not finite: accepted are finite numbers "
+            raise ValueError(f"row {i + 1}: {name} = {float(a[i])!r} is not finite: accepted are finite numbers "
                              "(remove or fill the row)")
     if t.size < 3:
         raise ValueError(f"the log has {t.size} rows: accepted is a log of many samples")
     dt = np.diff(t)
     if np.any(dt <= 0):
         i = int(np.argmax(dt <= 0))
-        raise ValueError(f"time is not strictly increasing at row {i + 2} (t = {t[i + 1]!r} after {t[i]!r}): "
+        raise ValueError(f"time is not strictly increasing at row {i + 2} (t = {float(t[i + 1])!r} after {float(t[i])!r}): "
                          "accepted is one row per sample, in time order")
     Ts = float(np.median(dt))
     if np.max(np.abs(dt - Ts)) > 0.01 * Ts:
         i = int(np.argmax(np.abs(dt - Ts)))
-        raise ValueError(f"time step at row {i + 2} is {dt[i]!r} s against a median of {Ts!r} s: "
+        raise ValueError(f"time step at row {i + 2} is {float(dt[i])!r} s against a median of {Ts!r} s: "
                          "accepted is a uniformly sampled log (resample it first)")
     if np.ptp(u) == 0:
-        raise ValueError(f"the input is constant ({u[0]!r}): accepted is a log of a run that excites the stage")
+        raise ValueError(f"the input is constant ({float(u[0])!r}): accepted is a log of a run that excites the stage")
     return t, x, u, Ts
 
 
