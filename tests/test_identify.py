@@ -295,3 +295,18 @@ def test_a_map_of_noise_only_is_reported_as_undetermined():
     x = np.arange(0.0, 0.3, 1e-3)
     est = identify_cogging(x, np.random.default_rng(0).normal(0.0, 0.05, x.size))
     assert any("no harmonic stands out" in w for w in est.warnings)
+
+
+def test_reproduce_dcarc_has_the_identification_step(tmp_path_factory):
+    from helpers import reproduced_all
+
+    rc, _, err, out, js = reproduced_all(tmp_path_factory)  # shared with test_cli (one run per session)
+    assert rc == 0, err
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "Identification (Section V.A, Fig. 2, eq (38))" in html
+    for stem in ("dcarc_identify_cogging", "dcarc_identify_dcarc1"):
+        assert (out / "dcarc" / f"{stem}.png").is_file() and (out / "dcarc" / f"{stem}.svg").is_file()
+    recs = {r["scenario"]: r for r in json.loads(js.read_text())}
+    ident, paper = recs["dcarc-case1-set1-identified"], recs["dcarc-case1-set1-paper-theta0"]
+    assert ident["duration_s"] == pytest.approx(paper["duration_s"]) and ident["duration_s"] > 1.9
+    assert ident["e_max_um"] < paper["e_max_um"]  # the identified start removes the initial transient
