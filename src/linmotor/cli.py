@@ -431,6 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(sp)
     sp.set_defaults(func=cmd_reproduce)
     importlib.import_module("linmotor.commands.analyze").register(sub)
+    importlib.import_module("linmotor.commands.identify").register(sub)
     return p
 
 

@@ -243,4 +243,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
     from .loop_analysis import dcarc_section
 
     report.sections.append(dcarc_section(out_dir, progress))
+    from .dcarc_identify import identification_section
+
+    identification_section(out_dir, duration, progress, report)
     return report
