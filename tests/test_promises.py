@@ -289,3 +289,22 @@ def test_a_diverged_run_shows_the_blow_up():
     assert rc == 1 and "diverged" in err and "Traceback" not in err
     rec = json.loads(out)[0]
     assert "diverged" in rec["status"] and rec["e_max_um"] > 0.4e6  # left +-0.5 m
+
+
+# ---- 10. the DOB/PADOB conventions are parameters ---------------------------------------------
+
+def test_dob_velocity_and_padob_switch_are_parameters():
+    from linmotor.control import registry
+
+    s = scenarios.load("padob-case1")
+    half = s.run("DOB", 0.5)
+    raw = scenarios.load("padob-case1", {"controllers[DOB].params.velocity": "raw"}).run("DOB", 0.5)
+    # raw compares v with xd'(t_k) instead of xd'(t_k) - Ts/2 xd'': the error shifts by about
+    # Ts/2 xd''/lam where the reference accelerates (xd'' = 0.1 pi^2 cos(pi t) at the start)
+    d = (raw.e - half.e)[100:1000]
+    expected = 0.5 * 2e-4 * half.ref[100:1000, 2] / 60.0
+    assert abs(float(np.corrcoef(d, expected)[0, 1])) > 0.9
+    for bad in ({"velocity": "half"}, {"switch": "time"}, {"switch_periods": 0.5}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            registry.make("PADOB", **bad)
+    assert registry.make("PADOB").switch == "samples" and registry.make("PADOB-paper").switch == "travel"
