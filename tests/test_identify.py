@@ -131,21 +131,44 @@ def test_interval_covers_the_truth_in_about_95_percent_of_50_seeds():
     assert 0.88 <= pooled <= 0.99, cover  # honest, neither too narrow nor far too wide
 
 
+def coverage_run(seed, harmonics=3):
+    # a short closed-loop log (1.6 s) of the 3 kg stage with a 1 um encoder and 2 um noise
+    st = Stage(stage_of(STAGE_A).plant, Encoder(resolution=1e-6, noise_std=2e-6, seed=seed), Actuator(u_max=10.0))
+    r = excitation_run(st, SimOptions(Ts=2e-4, substeps=2, delay=1), speeds=(0.1, 0.2, 0.4), stroke=0.1, accel=4.0)
+    return identify_motion(r.t, r.y, r.u, pitch=0.024, harmonics=harmonics, units="N", kf=20.0)
+
+
+MOTION_TRUTH = {"mass": 3.0, "viscous": 8.0, "coulomb": 6.0, "bias": 2.0}
+
+
 def test_motion_intervals_cover_the_truth_over_50_seeds_of_encoder_noise():
-    # short closed-loop logs (1.6 s) of the 3 kg stage with a 1 um encoder and 2 um noise
-    plant = stage_of(STAGE_A).plant
-    truth = {"mass": 3.0, "viscous": 8.0, "coulomb": 6.0, "bias": 2.0}
-    hits = dict.fromkeys(truth, 0)
+    hits = dict.fromkeys(MOTION_TRUTH, 0)
+    est, half = {k: [] for k in MOTION_TRUTH}, {k: [] for k in MOTION_TRUTH}
     for seed in range(50):
-        st = Stage(plant, Encoder(resolution=1e-6, noise_std=2e-6, seed=seed), Actuator(u_max=10.0))
-        r = excitation_run(st, SimOptions(Ts=2e-4, substeps=2, delay=1), speeds=(0.1, 0.2, 0.4), stroke=0.1,
-                           accel=4.0)
-        est = identify_motion(r.t, r.y, r.u, pitch=0.024, harmonics=3, units="N", kf=20.0)
-        for k, v in truth.items():
-            lo, hi = est.ci95[k]
+        e = coverage_run(seed)
+        assert e.warnings == (), e.warnings
+        # the white-noise level found in the log: 2 um of noise and a 1 um quantization step
+        assert e.position_noise == pytest.approx(math.sqrt(2e-6**2 + 1e-6**2 / 12), rel=0.04)
+        for k, v in MOTION_TRUTH.items():
+            lo, hi = e.ci95[k]
             hits[k] += lo <= v <= hi
-            assert hi - lo < 0.02 * abs(v), (k, lo, hi)  # conservative (docs/identify.md) but useful
+            est[k].append(getattr(e, k))
+            half[k].append((hi - lo) / 2)
     assert all(n / 50 >= 0.85 for n in hits.values()), hits
+    # honest, not grossly conservative: the half-width against the seed-to-seed spread
+    ratio = {k: np.mean(half[k]) / (1.96 * np.std(est[k], ddof=1)) for k in MOTION_TRUTH}
+    assert all(ratio[k] <= 2.0 for k in ("mass", "viscous", "coulomb")), (ratio, hits)
+
+
+def test_model_error_beyond_the_noise_is_flagged_and_widens_the_intervals():
+    # the stage has three cogging harmonics; fitting one leaves 0.55 N of cogging in the error
+    e3, e1 = coverage_run(0), coverage_run(0, harmonics=1)
+    assert e3.residual_ratio < 1.2 and e1.residual_ratio > 3.0
+    assert any("times what the position noise" in w for w in e1.warnings), e1.warnings
+    for k, v in MOTION_TRUTH.items():
+        lo, hi = e1.ci95[k]
+        assert lo <= v <= hi, (k, lo, hi)
+        assert hi - lo > 3 * (e3.ci95[k][1] - e3.ci95[k][0])
 
 
 def test_map_shorter_than_one_pitch_is_refused():

@@ -24,10 +24,16 @@ on average at t_k + Ts/2; with ``input_timing='hold'`` (default) it is moved to 
 model is ambiguous: sticking, pre-sliding) are dropped together with the filter's memory
 around them, and so are the filter's start and end transients.
 
-Intervals: the filtered equation error is correlated over about one period of the cut-off,
-which the standard OLS covariance assumes away; the rows are therefore decimated to a
-spacing of 1/(2 f_c) (the filtered signals hold nothing above f_c, so the fit loses little)
-before the standard covariance and t-quantile are used.
+Rows: the filtered signals hold nothing above f_c, so the fit uses rows at a spacing of
+1/(2 f_c) (little is lost).
+
+Intervals: the equation error is almost entirely the encoder noise differentiated twice and
+low-passed (M L[n'']): its power sits near the cut-off, none where the slow regressors (B, A_f,
+d) live, and the standard s^2 (X^T X)^-1 overstates their variance many times. The covariance
+is therefore that noise propagated through the (linear) estimator, with the noise level taken
+from the log (:mod:`linmotor.identify.noise`); an equation error clearly beyond what that noise
+explains (ratio > RESIDUAL_EXCESS) is model error, and its share is added with the standard
+formula, with a warning.
 """
 
 from __future__ import annotations
@@ -38,10 +44,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cogging import basis
-from .ols import ols, separability_warnings
+from .noise import propagated_covariance, sensor_noise_variance
+from .ols import ols, separability_warnings, t_quantile
 
 LABELS = {"mass": "the mass M", "viscous": "the viscous coefficient B", "coulomb": "the Coulomb level A_f",
           "bias": "the bias d"}
+
+# Equation-error RMS over the RMS the position noise predicts above which the rest is model error.
+# Over seeds of encoder noise the ratio spreads by about +-0.05 around 1 (334 fitted rows,
+# docs/identify.md), so 1.5 is far beyond what noise alone reaches.
+RESIDUAL_EXCESS = 1.5
 
 
 @dataclass(frozen=True)
@@ -67,13 +79,17 @@ class MotionEstimate:
     input_peak: float = 0.0          # max |u| of the log, in the estimate's units
     position_range: tuple = (0.0, 0.0)
     speed_peak: float = 0.0
+    position_noise: float = 0.0      # sigma of the white position noise found in the log [m]
+    residual_ratio: float = 0.0      # equation-error RMS / the RMS that noise predicts
 
     def to_json(self) -> dict:
         return {"units": self.units, "kf": self.kf, "mass": self.mass, "viscous": self.viscous,
                 "coulomb": self.coulomb, "bias": self.bias, "cogging": self.cogging,
                 "ci95": {k: list(v) for k, v in self.ci95.items()}, "residual_rms": self.residual_rms,
                 "condition_number": self.condition_number, "n_rows": self.n_rows, "n_used": self.n_used,
-                "cutoff_hz": self.cutoff, "Ts": self.Ts, "warnings": list(self.warnings)}
+                "cutoff_hz": self.cutoff, "Ts": self.Ts, "position_noise_m": self.position_noise,
+                "residual_ratio": self.residual_ratio if math.isfinite(self.residual_ratio) else None,
+                "warnings": list(self.warnings)}
 
     def weights(self) -> list:
         """[a_1, b_1, ...] of the cogging basis (A_r of eq (3)), in the estimate's units."""
@@ -163,7 +179,8 @@ def regression(t, x, u, *, pitch=None, harmonics: int = 3, cutoff: float | None 
     step = max(1, int(fs / (2 * fc)))
     idx = np.flatnonzero(keep)[::step]
     info = {"Ts": Ts, "cutoff": fc, "min_speed": vmin, "speed_peak": vpk, "n_rows": x.size,
-            "position_range": (float(x.min()), float(x.max())), "input_peak": float(np.max(np.abs(u)))}
+            "position_range": (float(x.min()), float(x.max())), "input_peak": float(np.max(np.abs(u))),
+            "rows": idx, "moving": keep, "filter": L, "x": x, "pitch": pitch, "harmonics": harmonics}
     return X[idx], y[idx], names, info
 
 
@@ -191,18 +208,24 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         raise ValueError(f"only {X.shape[0]} usable rows for {X.shape[1]} parameters after dropping standstill "
                          f"and filter transients (the log has {info['n_rows']} rows): accepted is a longer log "
                          "with motion")
-    fit = ols(X, y, names)
+    fit, sigma2, ratio, excess = _noise_fit(X, y, names, info)
     scale = kf if units == "N" else 1.0
     th = fit.theta * scale
     ci = {n: (float(lo * scale), float(hi * scale)) for n, (lo, hi) in zip(names, fit.ci95)}
     warnings = separability_warnings(fit, LABELS)
+    if excess and sigma2 == 0.0:
+        warnings.append("the log shows no position noise, so the intervals are the standard least-squares ones, "
+                        "which count the equation error as uncorrelated between rows")
+    elif excess:
+        warnings.append(f"the equation error is {ratio:.3g} times what the position noise "
+                        f"({math.sqrt(sigma2) * 1e9:.3g} nm RMS) explains: the model leaves something out (cogging "
+                        "harmonics not fitted, compliance, friction beyond Coulomb, input timing), and the intervals "
+                        "count that part as uncorrelated between rows")
     est = dict(zip(names, th))
     cog = None
     if pitch is not None:
         amps, phs = [], []
         C = fit.cov * scale * scale
-        from .ols import t_quantile
-
         tq = t_quantile(fit.dof)
         for h in range(1, int(harmonics) + 1):
             i = names.index(f"a{h}")
@@ -232,4 +255,29 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         n_used=int(X.shape[0]), cutoff=info["cutoff"], Ts=info["Ts"], warnings=tuple(dict.fromkeys(warnings)),
         correlation={f"{names[i]}/{names[j]}": float(corr[i, j]) for i in range(len(names))
                      for j in range(i + 1, len(names))},
-        input_peak=info["input_peak"] * scale, position_range=info["position_range"], speed_peak=info["speed_peak"])
+        input_peak=info["input_peak"] * scale, position_range=info["position_range"], speed_peak=info["speed_peak"],
+        position_noise=math.sqrt(sigma2), residual_ratio=float(ratio))
+
+
+def _noise_fit(X, y, names, info):
+    """The least-squares fit with the covariance of :mod:`linmotor.identify.noise`.
+
+    Returns (fit, sigma^2, ratio, excess): the fit with its covariance and intervals replaced,
+    the position-noise variance found in the log, the equation-error RMS over the RMS that noise
+    predicts, and whether the ratio exceeds RESIDUAL_EXCESS. Then the excess share
+    (1 - 1/ratio^2) of the standard covariance is added; a log without noise (ratio infinite)
+    gets the standard covariance.
+    """
+    import dataclasses
+
+    fit = ols(X, y, names)
+    sigma2 = sensor_noise_variance(info["x"], info["moving"])
+    cov, e_noise = propagated_covariance(X, fit.theta, names, info, sigma2)
+    ratio = fit.residual_rms / e_noise if e_noise > 0 else math.inf
+    excess = ratio > RESIDUAL_EXCESS
+    if excess:
+        cov = cov + (1.0 - 1.0 / ratio ** 2) * np.where(np.isfinite(fit.cov), fit.cov, 0.0)
+    cov[~np.isfinite(fit.cov)] = np.inf  # directions the data do not see stay unbounded
+    hw = t_quantile(fit.dof) * np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    ci = np.column_stack((fit.theta - hw, fit.theta + hw))
+    return dataclasses.replace(fit, cov=cov, ci95=ci), sigma2, ratio, excess
