@@ -2,7 +2,8 @@
 
 Prints the recovery table of docs/identify.md: for each stage, the relative error of M, B,
 A_f, the bias error, the worst cogging amplitude and phase errors, from a simulated
-closed-loop excitation run (motion) and from a blocked-force map (cogging), and the
+closed-loop excitation run (motion) and from a blocked-force map (cogging), the position
+noise each motion fit finds and its equation error against that noise's share, and the
 empirical coverage of the 95 % intervals over many noise seeds.
 
     .venv/bin/python benchmarks/identify_recovery.py
@@ -14,11 +15,14 @@ import math
 import time
 
 import numpy as np
+from scipy.signal import welch
 
 from linmotor import scenarios
 from linmotor.actuator import Actuator
 from linmotor.identify import identify_cogging, identify_motion
 from linmotor.identify.experiments import blocked_force_map, excitation_run
+from linmotor.identify.motion import regression
+from linmotor.identify.ols import ols
 from linmotor.plant import CoggingHarmonics, ExternalForce, Friction, Motor, Plant
 from linmotor.sensors import Encoder
 from linmotor.sim import SimOptions
@@ -64,6 +68,15 @@ def motion_row(name, st, opt, exc, q):
     amps = dict(zip(cog.harmonics, cog.amplitudes))
     da = max(abs(e.cogging["amplitudes"][h - 1] / a - 1) for h, a in amps.items() if h <= q)
     dm = e.mass / m.total_mass - 1
+    hm = 0.5 * (e.ci95["mass"][1] - e.ci95["mass"][0])
+    NOISE[name] = (e.position_noise, e.residual_ratio, abs(e.mass - m.total_mass) / hm)
+    if q < len(cog.harmonics):  # the same log with every harmonic fitted
+        e_all = identify_motion(r.t, r.y, r.u, pitch=cog.pitch, harmonics=max(cog.harmonics), units="N", kf=m.kf)
+        fr, P = welch(r.y - r.state[:, 0], fs=1.0 / opt.Ts, nperseg=4096)
+        NOISE[name + f", {max(cog.harmonics)} harmonics fitted"] = (
+            e_all.position_noise, e_all.residual_ratio,
+            abs(e_all.mass - m.total_mass) / (0.5 * (e_all.ci95["mass"][1] - e_all.ci95["mass"][0])))
+        QUANT[name] = P[fr < 50].mean() / P.mean()
     print(f"| {name} | motion ({r.t[-1]:.1f} s log) | {100 * dm:+.2f} % | {100 * (e.viscous / m.viscous - 1):+.2f} % | "
           f"{100 * (e.coulomb / fc - 1):+.2f} % | {e.bias - st.plant.external.bias:+.4f} N | {100 * da:.2f} % | - | - "
           f"| {t_sim:.2f} + {t_id:.2f} s |")
@@ -85,11 +98,17 @@ def cogging_row(name, st, seed=0):
           f"{100 * (e.pitch / cog.pitch - 1):+.3f} % (N = {len(e.harmonics)}) | {t_id:.2f} s |")
 
 
+NOISE, QUANT = {}, {}
 print("| stage | data | M | B | A_f | bias | cogging A (worst) | phase (worst) | pitch auto | time |")
 print("|---|---|---|---|---|---|---|---|---|---|")
 for name, (st, opt, exc, q) in STAGES.items():
     motion_row(name, st, opt, exc, q)
     cogging_row(name, st)
+print("\nmotion: white position noise found in the log, equation error / the error that noise predicts")
+for name, (sig, ratio, em) in NOISE.items():
+    print(f"  {name}: {sig * 1e9:.1f} nm, ratio {ratio:.2f}; |M error| / M half-width {em:.2f}")
+for name, v in QUANT.items():
+    print(f"  {name}: measured minus true position, power spectrum below 50 Hz / its mean {v:.1f}")
 
 # ---- coverage of the 95 % intervals --------------------------------------------------------
 cog = CoggingHarmonics(0.04, (1.5, 0.8, 0.4), (0.7, -1.9, 2.6))
@@ -108,17 +127,48 @@ print(f"\nblocked-force map, {n} seeds: coverage of the 95 % intervals "
 st0 = STAGES["3 kg, 24 mm, 3 harm., 0.1 um, 10 kHz, delay 1"][0]
 keys = ("mass", "viscous", "coulomb", "bias")
 est, hw, hit = {k: [] for k in keys}, {k: [] for k in keys}, dict.fromkeys(keys, 0)
+hw_std, hit_std = {k: [] for k in keys}, dict.fromkeys(keys, 0)
+why, ratios = [], []
 true = {"mass": 3.0, "viscous": 8.0, "coulomb": 6.0, "bias": 2.0}
 n = 50
 for s in range(n):
     st = Stage(st0.plant, Encoder(resolution=1e-6, noise_std=2e-6, seed=s), st0.actuator)
     r = excitation_run(st, SimOptions(Ts=2e-4, substeps=2, delay=1), speeds=(0.1, 0.2, 0.4), stroke=0.1, accel=4.0)
     e = identify_motion(r.t, r.y, r.u, pitch=0.024, harmonics=3, units="N", kf=20.0)
+    ratios.append(e.residual_ratio)
+    if s == 0:  # 1 of the 3 cogging harmonics fitted: model error beyond the noise
+        e1 = identify_motion(r.t, r.y, r.u, pitch=0.024, harmonics=1, units="N", kf=20.0)
+        held = all(e1.ci95[k][0] <= true[k] <= e1.ci95[k][1] for k in keys)
+        mis = f"seed 0 fitted with 1 of 3 harmonics: ratio {e1.residual_ratio:.2f}, intervals hold the truth: {held}"
+    # the standard covariance s^2 (X^T X)^-1 of the same rows, and what the equation error is made of
+    X, y, names, info = regression(r.t, r.y, r.u * 20.0, pitch=0.024, harmonics=3)
+    f = ols(X, y, names)
+    Xt, yt, _, _ = regression(r.t, r.state[:, 0], r.u * 20.0, pitch=0.024, harmonics=3)
+    Lf, Ts, rows = info["filter"], info["Ts"], info["rows"]
+    dn = np.gradient(Lf(r.y - r.state[:, 0]), Ts)
+    eM = 3.0 * np.gradient(dn, Ts)
+    fr, P = welch(eM[info["moving"]], fs=1.0 / Ts, nperseg=2048)
+    res = f.residuals
+    why.append((f.residual_rms, np.sqrt(np.mean(eM[rows] ** 2)), np.sqrt(np.mean((8.0 * dn[rows]) ** 2)),
+                ols(Xt, yt, names).residual_rms, *(np.corrcoef(res[:-k], res[k:])[0, 1] for k in (1, 2, 3)),
+                P[(fr >= 20) & (fr < 80)].sum() / P.sum(), P[fr < 5].sum() / P.sum()))
     for k in keys:
         lo, hi = e.ci95[k]
         est[k].append(getattr(e, k))
         hw[k].append((hi - lo) / 2)
         hit[k] += lo <= true[k] <= hi
-print(f"motion log (3 kg stage, 1 um encoder + 2 um noise), {n} seeds: coverage "
-      + ", ".join(f"{k} {hit[k] / n:.2f}" for k in keys) + "; interval half-width / (1.96 x seed-to-seed std) "
-      + ", ".join(f"{k} {np.mean(hw[k]) / (1.96 * np.std(est[k])):.1f}" for k in keys))
+        j = names.index(k)
+        hw_std[k].append(f.halfwidth[j])
+        hit_std[k] += abs(f.theta[j] - true[k]) <= f.halfwidth[j]
+w = np.mean(why, axis=0)
+print(f"motion log (3 kg stage, 1 um encoder + 2 um noise), {n} seeds, mean: residual RMS {w[0]:.4f} N, "
+      f"M L[n''] {w[1]:.4f} N, B L[n'] {w[2]:.4f} N, fit on the true position {w[3]:.4f} N; residual "
+      f"autocorrelation at the row spacing {w[4]:+.2f} {w[5]:+.2f} {w[6]:+.2f}; power of M L[n''] 20-80 Hz "
+      f"{w[7]:.3f}, below 5 Hz {w[8]:.4f}")
+for label, h_, c_ in (("standard s^2 (X^T X)^-1", hw_std, hit_std), ("noise propagated (identify_motion)", hw, hit)):
+    print(f"  {label}: coverage " + ", ".join(f"{k} {c_[k] / n:.2f}" for k in keys)
+          + "; half-width / (1.96 x seed-to-seed std) "
+          + ", ".join(f"{k} {np.mean(h_[k]) / (1.96 * np.std(est[k], ddof=1)):.2f}" for k in keys))
+bias_sd = ", ".join(f"{k} {(np.mean(est[k]) - true[k]) / np.std(est[k], ddof=1):+.2f}" for k in keys)
+print(f"  mean error / seed-to-seed std: {bias_sd}; ratio (residual / noise's share) {min(ratios):.2f}-{max(ratios):.2f}")
+print(f"  {mis}")

@@ -283,6 +283,8 @@ def cmd_identify_motion(args) -> int:
             print(f"    h={h}: A {a:.6g} [{la:.6g}, {ha:.6g}] {uf}, phi {p:+.4f} [{lp:+.4f}, {hp:+.4f}] rad", file=out)
     print(f"  residual RMS {est.residual_rms:.4g} {uf}; condition number {est.condition_number:.4g} "
           "(column-normalized regression)", file=out)
+    print(f"  position noise {est.position_noise * 1e9:.4g} nm RMS (white, from the log); the residual is "
+          f"{est.residual_ratio:.3g} x its share", file=out)
     if theta is not None:
         print(f"  {args.controller} (input units, theta = [{', '.join(theta['names'])}]):", file=out)
         for key in ("theta0", "theta_min", "theta_max"):
