@@ -151,7 +151,7 @@ for s in range(n):
     res = f.residuals
     why.append((f.residual_rms, np.sqrt(np.mean(eM[rows] ** 2)), np.sqrt(np.mean((8.0 * dn[rows]) ** 2)),
                 ols(Xt, yt, names).residual_rms, *(np.corrcoef(res[:-k], res[k:])[0, 1] for k in (1, 2, 3)),
-                P[(fr >= 20) & (fr < 80)].sum() / P.sum(), P[fr < 5].sum() / P.sum()))
+                P[(fr >= 20) & (fr < 80)].sum() / P.sum(), P[fr < 5].sum() / P.sum(), e.n_used, info["moving"].sum()))
     for k in keys:
         lo, hi = e.ci95[k]
         est[k].append(getattr(e, k))
@@ -164,7 +164,7 @@ w = np.mean(why, axis=0)
 print(f"motion log (3 kg stage, 1 um encoder + 2 um noise), {n} seeds, mean: residual RMS {w[0]:.4f} N, "
       f"M L[n''] {w[1]:.4f} N, B L[n'] {w[2]:.4f} N, fit on the true position {w[3]:.4f} N; residual "
       f"autocorrelation at the row spacing {w[4]:+.2f} {w[5]:+.2f} {w[6]:+.2f}; power of M L[n''] 20-80 Hz "
-      f"{w[7]:.3f}, below 5 Hz {w[8]:.4f}")
+      f"{w[7]:.3f}, below 5 Hz {w[8]:.4f}; {w[9]:.0f} rows fitted of {w[10]:.0f} moving")
 for label, h_, c_ in (("standard s^2 (X^T X)^-1", hw_std, hit_std), ("noise propagated (identify_motion)", hw, hit)):
     print(f"  {label}: coverage " + ", ".join(f"{k} {c_[k] / n:.2f}" for k in keys)
           + "; half-width / (1.96 x seed-to-seed std) "
