@@ -310,3 +310,20 @@ def test_dob_velocity_and_padob_switch_are_parameters():
         with pytest.raises(ValueError, match=next(iter(bad))):
             registry.make("PADOB", **bad)
     assert registry.make("PADOB").switch == "samples" and registry.make("PADOB-paper").switch == "travel"
+
+
+# ---- the flat public API ------------------------------------------------------------------------
+
+def test_import_linmotor_as_lm_gives_the_public_api():
+    code = ("import sys, linmotor as lm\n"
+            "assert 'numba' not in sys.modules and 'linmotor.sim' not in sys.modules\n"
+            "names = lm.__all__\n"
+            "for n in names: getattr(lm, n)\n"
+            "stage = lm.Stage(lm.Plant(lm.Motor(3.0), (lm.Friction(fc=6.0),)), lm.Encoder(1e-7))\n"
+            "r = lm.simulate(stage, lm.PIDFF(kp=36000.0, kd=112.0), lm.Sinusoid(0.05, 6.0), duration=0.1)\n"
+            "assert isinstance(r, lm.Result) and r.metrics()['e_max_um'] > 0\n"
+            "assert lm.load_scenario('demo').name == 'demo' and 'DCARC1' in lm.presets()\n"
+            "print(len(names))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert int(p.stdout) >= 30

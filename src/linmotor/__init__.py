@@ -1,3 +1,57 @@
-"""linmotor: precision motion control of permanent-magnet linear motors."""
+"""linmotor: precision motion control of permanent-magnet linear motors.
+
+``import linmotor as lm`` gives the whole public API by name (loaded on first use, so that the
+import itself stays light)::
+
+    stage = lm.Stage(lm.Plant(lm.Motor(3.0), (lm.Friction(fc=6.0),)), lm.Encoder(1e-7))
+    res = lm.simulate(stage, lm.PIDFF(kp=36000, kd=112), lm.Sinusoid(0.05, 6.0), duration=1.0)
+    sc = lm.load_scenario("dcarc-case1-set1"); r = sc.run("DCARC1")
+"""
+
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
+
+#: public name -> module that defines it
+_EXPORTS = {
+    # the world
+    "Motor": "linmotor.plant", "Plant": "linmotor.plant", "CoggingHarmonics": "linmotor.plant",
+    "CoggingTable": "linmotor.plant", "Friction": "linmotor.plant", "LuGre": "linmotor.plant",
+    "ExternalForce": "linmotor.plant", "SineStep": "linmotor.plant", "FlexibleMode": "linmotor.plant",
+    "CurrentLoop": "linmotor.plant", "Encoder": "linmotor.sensors", "Actuator": "linmotor.actuator",
+    "Stage": "linmotor.stage",
+    # references
+    "Sinusoid": "linmotor.reference", "PointToPoint": "linmotor.reference",
+    "InitializationFilter": "linmotor.reference", "Reference": "linmotor.reference",
+    # controllers
+    "Controller": "linmotor.control.base", "ControlContext": "linmotor.control.base",
+    "CompiledController": "linmotor.control.base", "PIDFF": "linmotor.control.pid",
+    "ARC": "linmotor.control.arc", "DCARC": "linmotor.control.arc", "DOBController": "linmotor.control.dob",
+    "QFilter": "linmotor.control.dob", "PADOB": "linmotor.control.padob",
+    "make_controller": ("linmotor.control.registry", "make"),
+    "presets": ("linmotor.control.registry", "presets"),
+    # running
+    "simulate": "linmotor.sim", "prepare": "linmotor.sim", "SimOptions": "linmotor.sim",
+    "Result": "linmotor.sim", "SimulationDiverged": "linmotor.sim",
+    # scenarios
+    "load_scenario": ("linmotor.scenarios", "load"), "Scenario": "linmotor.scenarios",
+    "ScenarioError": "linmotor.errors", "builtin_scenarios": ("linmotor.scenarios", "builtin_names"),
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    where = _EXPORTS.get(name)
+    if where is None:
+        raise AttributeError(f"module 'linmotor' has no attribute {name!r}")
+    mod, attr = where if isinstance(where, tuple) else (where, name)
+    value = getattr(importlib.import_module(mod), attr)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))
