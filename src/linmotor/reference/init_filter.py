@@ -5,10 +5,16 @@
 ``eps = y_d - y_r`` obeys the homogeneous ODE ``eps''' + b1 eps'' + b2 eps' + b3 eps = 0``,
 so ``y_d = y_r + eps`` with ``eps`` the free response ``exp(A t) eps(0)`` of the companion
 matrix ``A``; it is evaluated exactly (to rounding) by a matrix exponential.
+
+On a uniform time grid ``t_k = t_0 + k h`` (the engine's sample times) the exponentials
+factor: with ``k = j B + i``, ``exp(A t_k) = exp(A (t_0 + j B h)) exp(A i h)``, so about
+``2 sqrt(n)`` matrix exponentials and one 3x3 product per time replace ``n`` exponentials
+(the same values to rounding: one extra matrix product per time).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -48,6 +54,40 @@ def expm_times(a: np.ndarray, tau: np.ndarray) -> np.ndarray:
     out = np.empty_like(e)
     out[order] = e * scale[:, None] / scale[None, :]  # undo the balancing a -> S^-1 a S
     return out
+
+
+def _uniform_step(t: np.ndarray) -> float | None:
+    """The step ``h`` if ``t`` is ``t_0 + k h`` to within a few ulps of ``max |t|``, else None."""
+    n = t.size
+    if n < 64:
+        return None
+    h = (t[-1] - t[0]) / (n - 1)
+    if not h > 0.0:
+        return None
+    tol = 8.0 * np.finfo(float).eps * max(abs(float(t[0])), abs(float(t[-1])))
+    if np.max(np.abs(t - (t[0] + np.arange(n) * h))) > tol:
+        return None
+    return float(h)
+
+
+def free_response(a: np.ndarray, t: np.ndarray, x0: np.ndarray) -> np.ndarray:
+    """``exp(a t_i) x0`` for every ``t_i >= 0``: an ``(n, m)`` array.
+
+    A uniform grid is factored into ``exp(a (t_0 + j B h)) (exp(a i h) x0)`` with
+    ``B = ceil(sqrt(n))``; any other set of times gets one exponential each.
+    """
+    h = _uniform_step(t)
+    if h is None:
+        out = np.empty((t.size, a.shape[0]))
+        for i in range(0, t.size, _CHUNK):  # bounded memory for long time grids
+            out[i : i + _CHUNK] = expm_times(a, t[i : i + _CHUNK]) @ x0
+        return out
+    n = t.size
+    nb = int(math.ceil(math.sqrt(n)))
+    nj = -(-n // nb)
+    fine = expm_times(a, np.arange(nb) * h) @ x0                     # (B, m): exp(a i h) x0
+    coarse = expm_times(a, t[0] + np.arange(nj) * (nb * h))          # (J, m, m)
+    return (coarse @ fine.T).transpose(0, 2, 1).reshape(nj * nb, a.shape[0])[:n]
 
 
 def _optional_finite(name: str, value):
@@ -140,9 +180,7 @@ class InitializationFilter(Reference):
         out = np.zeros((t.size, 4))
         if not np.any(e0):
             return out
-        a = self.companion()
-        for i in range(0, t.size, _CHUNK):  # bounded memory for long time grids
-            out[i : i + _CHUNK, :3] = expm_times(a, t[i : i + _CHUNK]) @ e0
+        out[:, :3] = free_response(self.companion(), t, e0)
         out[:, 3] = -(b3 * out[:, 0] + b2 * out[:, 1] + b1 * out[:, 2])
         return out
 
