@@ -379,6 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--duration", type=_duration, metavar="S", help="shorten every run to S seconds (for tests)")
     common(sp)
     sp.set_defaults(func=cmd_reproduce)
+    importlib.import_module("linmotor.commands.sweep").register(sub)
     return p
 
 

@@ -1,0 +1,1 @@
+"""Subcommands of the linmotor command, one module each (``register(subparsers)``)."""

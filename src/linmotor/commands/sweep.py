@@ -1,0 +1,110 @@
+"""``linmotor sweep FILE``: every case of a sweep file on all cores or a Dask cluster.
+
+Exit codes: 0 when the sweep finished (diverged or failed cases are recorded, counted and
+listed, they do not stop it), 1 when the executor broke (rerun to resume), 2 for bad
+input. See docs/sweeps.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1")
+    return n
+
+
+def register(sub) -> None:
+    sp = sub.add_parser("sweep", help="run every case of a sweep file in parallel (resumable store, Dask)",
+                        description="Run every (case, controller) of a sweep file on N local processes or a "
+                        "Dask cluster; each finished run is committed to an SQLite store, so rerunning the "
+                        "same command resumes. See docs/sweeps.md.")
+    sp.add_argument("file", metavar="FILE", help="the sweep file (TOML)")
+    sp.add_argument("--workers", "-j", type=_workers, metavar="N",
+                    help="local worker processes (default: all cores); with --dask local, its workers")
+    sp.add_argument("--dask", metavar="ADDRESS", help="run on a dask.distributed scheduler at ADDRESS "
+                    "(host:port), or 'local' for a LocalCluster on this machine")
+    sp.add_argument("--store", metavar="FILE.sqlite", help="SQLite store of finished runs; rerunning with "
+                    "the same store skips them (default: DIR/store.sqlite with --out, else in memory)")
+    sp.add_argument("--json", metavar="FILE", help="write one record per (case, controller) as JSON (- for stdout)")
+    sp.add_argument("--out", metavar="DIR", help="write the sweep report: report.html, figures, metrics.json/.csv, "
+                    "results.parquet, worst_cases.txt")
+    sp.add_argument("-q", "--quiet", action="store_true", help="no progress bar or notes on stderr")
+    sp.set_defaults(func=cmd_sweep)
+
+
+def cmd_sweep(args) -> int:
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from .. import sweeps
+    from ..cli import RunFailed, _check_json_dest, _check_out_dir, _info, _show_progress, write_json
+    from ..sweeps import report, runner
+    from ..sweeps.store import Store
+
+    out = _check_out_dir(args.out)
+    _check_json_dest(args.json)
+    if args.dask is not None:
+        runner.check_dask_address(args.dask)
+    sweep = sweeps.load(args.file)
+    store_path = args.store or (str(out / "store.sqlite") if out is not None else ":memory:")
+    if out is not None and args.store is None:
+        out.mkdir(parents=True, exist_ok=True)
+    store = Store(store_path)
+    n_runs = len(sweep.cases) * len(sweep.controllers)
+    _info(f"sweep {sweep.name}: {len(sweep.cases)} cases x {len(sweep.controllers)} controllers = {n_runs} runs"
+          + ("" if args.store or out is not None else " (no --store: nothing is kept for resuming)"), args.quiet)
+
+    bar = tqdm(total=0, desc=f"sweep {sweep.name}", unit="run", file=sys.stderr, leave=False,
+               disable=not _show_progress(args.quiet), dynamic_ncols=True)
+    failed = [0]
+
+    def progress(row):
+        if bar.total == 0:
+            bar.total = outcome_total[0]
+            bar.refresh()
+        failed[0] += row["status"] != "ok"
+        bar.update(1)
+        bar.set_postfix(failed=failed[0], refresh=False)
+
+    outcome_total = [len(runner.tasks(sweep, store.done()))]
+    try:
+        outcome = runner.run(sweep, store, workers=args.workers, dask=args.dask, progress=progress)
+    except runner.SweepAborted as exc:
+        bar.close()
+        raise RunFailed(f"sweep {sweep.name}: {exc}") from None
+    finally:
+        bar.close()
+    records = runner.records(sweep, store)
+    store.close()
+
+    where = (f"{outcome.workers} Dask workers ({args.dask})" if outcome.executor == "dask"
+             else f"{outcome.workers} local processes")
+    rate = outcome.ran / outcome.wall_s if outcome.wall_s > 0 and outcome.ran else 0.0
+    _info(f"sweep {sweep.name}: {outcome.ran} runs done now ({outcome.failed} diverged or failed) on {where} "
+          f"in {outcome.wall_s:.1f} s ({rate:.2f} runs/s), {outcome.skipped} already in the store"
+          + (f" {store_path}" if store_path != ':memory:' else ""), args.quiet)
+    dest = sys.stderr if args.json == "-" else sys.stdout
+    table = report.percentiles(records, sweep.metrics)
+    with __import__("pandas").option_context("display.width", 200, "display.max_columns", 20):
+        print(table.to_string(float_format=lambda x: f"{x:.4g}") if len(table) else "(no runs)", file=dest)
+    bad = [r for r in records if r.get("status", "ok") != "ok"]
+    for r in bad[:10]:
+        print(f"case {r['case']} {r['controller']}: {r['status']}", file=dest)
+    if len(bad) > 10:
+        print(f"... and {len(bad) - 10} more failed runs (see --json or the store)", file=dest)
+    if args.json:
+        write_json(records, args.json)
+    if out is not None:
+        path = report.write(sweep, records, out)
+        _info(f"wrote {out}/: report.html, metrics.json, metrics.csv, results.parquet, worst_cases.txt, "
+              f"figures ({Path(path).name})", args.quiet)
+    return 0

@@ -1,0 +1,299 @@
+"""Sweeps: many runs of one base scenario with some key paths varied.
+
+A sweep file (TOML, :mod:`linmotor.sweeps.schema`) names a base scenario, its controllers,
+fixed overrides and what varies; :func:`load` validates it and every case it expands to
+(each case is the base scenario with ``--set``-style overrides, built exactly as
+``linmotor validate`` would) before anything runs. :func:`linmotor.sweeps.runner.run`
+maps the (case, controller) runs through a process pool or a Dask cluster into a
+resumable SQLite store (:mod:`linmotor.sweeps.store`). See docs/sweeps.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from ..scenarios import ScenarioError
+
+__all__ = ["Case", "Sweep", "SweepError", "load", "load_text", "set_line", "flatten"]
+
+
+class SweepError(ScenarioError):
+    """A sweep file is wrong; the message names the file, key and value (exit code 2)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case of a sweep: the base scenario with ``overrides`` (fixed ``[set]`` + ``params``)."""
+
+    index: int
+    params: dict          # varied key path -> value
+    overrides: dict       # every override of the case (the fixed ones, then params)
+    scenario_hash: str    # sha256 of the resolved scenario (linmotor show), 20 hex digits
+    scenario: str         # the scenario's name
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: its cases and the controllers run on each."""
+
+    name: str
+    source: str           # file label for messages
+    base: str             # the base scenario as given (a built-in name or a file path)
+    base_text: str        # its TOML text (shipped to the workers, which may be other machines)
+    controllers: tuple
+    cases: tuple
+    paths: tuple          # the varied key paths, in file order
+    fixed: dict           # the [set] overrides
+    metrics: tuple        # metrics of the report (figures, worst cases)
+    config: object        # the SweepCfg
+
+    def runs(self) -> list[tuple]:
+        """Every (case, controller) of the sweep."""
+        return [(c, k) for c in self.cases for k in self.controllers]
+
+
+#: scalar metrics of a run's record (``run --json``) that a sweep can report and tune
+METRICS = ("e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um", "u_rms", "u_max", "saturated_fraction",
+           "chattering")
+
+
+def flatten(d: dict, prefix: str = "") -> dict:
+    """Nested tables as dotted key paths: ``{"sim": {"Ts": 1e-4}}`` -> ``{"sim.Ts": 1e-4}``."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}.{k}" if prefix else str(k)
+        if isinstance(v, dict):
+            out.update(flatten(v, key))
+        else:
+            out[key] = v
+    return out
+
+
+def _toml_value(v) -> str:
+    import tomli_w
+
+    return tomli_w.dumps({"v": v})[4:].strip()
+
+
+def set_line(overrides: dict) -> str:
+    """``--set`` options that reproduce a case: ``--set plant.motor.payload=3.5 ...``."""
+    import shlex
+
+    return " ".join(f"--set {shlex.quote(f'{k}={_toml_value(v)}')}" for k, v in overrides.items())
+
+
+def _fmt(v) -> str:
+    return _toml_value(v) if not isinstance(v, str) else repr(v)
+
+
+def _base_spec(base: str, sweep_dir: Path | None) -> str:
+    """A built-in name stays a name; a relative file path is relative to the sweep file."""
+    from .. import scenarios
+
+    p = Path(base)
+    if base in scenarios.builtin_names() and not p.exists():
+        return base
+    if sweep_dir is not None and not p.is_absolute() and (p.suffix == ".toml" or "/" in base):
+        q = sweep_dir / p
+        if q.exists() or not p.exists():
+            return str(q)
+    return base
+
+
+def _base_text(spec: str) -> str:
+    from .. import scenarios
+
+    if spec in scenarios.builtin_names() and not Path(spec).exists():
+        return (resources.files("linmotor.scenarios") / f"{spec}.toml").read_text(encoding="utf-8")
+    return Path(spec).read_text(encoding="utf-8-sig")
+
+
+def _lookup(resolved: dict, path: str, scenario=None):
+    """The base scenario's value at a key path (controllers[NAME] and [i] accepted), or None."""
+    node = resolved
+    keys = path.split(".")
+    for i, k in enumerate(keys):
+        idx = None
+        if k.endswith("]") and "[" in k:
+            k, _, rest = k.partition("[")
+            idx = rest[:-1].strip("'\"")
+        if not isinstance(node, dict) or k not in node:
+            return None
+        node = node[k]
+        if idx is not None:
+            if not isinstance(node, list):
+                return None
+            if idx.lstrip("-").isdigit():
+                j = int(idx)
+                if not -len(node) <= j < len(node):
+                    return None
+                node = node[j]
+            else:
+                hit = [e for e in node if isinstance(e, dict) and e.get("name") == idx]
+                if not hit:
+                    return None
+                node = hit[0]
+                if keys[i + 1 : i + 2] == ["params"] and len(keys) == i + 3 and scenario is not None:
+                    p = node.get("params", {})
+                    if keys[-1] in p:
+                        return p[keys[-1]]
+                    return getattr(scenario.controller(idx), keys[-1], None)  # the preset's default
+    return node
+
+
+def _pydantic_message(exc: ValidationError, source: str) -> str:
+    err = exc.errors()[0]
+    loc = "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in err["loc"]).lstrip(".") or "(top level)"
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key (accepted are the keys listed in docs/sweeps.md)"
+    elif err["type"] == "missing":
+        msg = "required key is missing"
+    else:
+        msg = err["msg"]
+    got = "" if err["type"] == "missing" else f"; got {err.get('input')!r}"
+    return f"{source}: {loc}: {msg}{got}"
+
+
+def _check(cfg, source: str) -> None:
+    from .schema import KINDS
+
+    seen = set()
+    for i, v in enumerate(cfg.vary):
+        where = f"{source}: vary[{i}] ({v.path})"
+        given = [k for k in KINDS if getattr(v, k) is not None]
+        if len(given) != 1:
+            raise SweepError(f"{where}: {'no' if not given else ' and '.join(given)} "
+                             f"given: accepted is exactly one of {', '.join(KINDS)}")
+        kind = given[0]
+        if v.path in seen:
+            raise SweepError(f"{where}: path appears twice: accepted is one [[vary]] per key path")
+        seen.add(v.path)
+        if v.path in cfg.set:
+            raise SweepError(f"{where}: path is also in [set]: accepted is either fixed or varied")
+        val = getattr(v, kind)
+        if kind in ("uniform", "loguniform", "integers"):
+            lo, hi = val
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise SweepError(f"{where}: {kind} = {val!r} is an empty or invalid range: "
+                                 "accepted is [low, high] with finite low < high")
+            if kind == "loguniform" and lo <= 0:
+                raise SweepError(f"{where}: loguniform = {val!r} is invalid: accepted is 0 < low < high")
+        if kind == "normal":
+            mean, std = val
+            if not (math.isfinite(mean) and math.isfinite(std)) or std <= 0:
+                raise SweepError(f"{where}: normal = {val!r} is invalid (scale {std!r}): "
+                                 "accepted is [mean, std] with std > 0")
+        if v.points is not None and (v.points < 2 or kind not in ("uniform", "loguniform", "normal")):
+            raise SweepError(f"{where}: points = {v.points!r} is invalid: accepted is an integer >= 2, "
+                             "with uniform, loguniform or normal")
+        if cfg.design == "grid" and kind in ("uniform", "loguniform", "normal") and v.points is None:
+            raise SweepError(f"{where}: {kind} on a grid needs points = N (grid values), "
+                             "or a design random, lhs or sobol")
+        if v.relative and kind not in ("values", "uniform", "normal", "loguniform", "choice"):
+            raise SweepError(f"{where}: relative = true is invalid with {kind}: accepted with values, "
+                             "uniform, normal, loguniform or choice")
+    for m in cfg.metrics:
+        if m not in METRICS and not m.endswith(("_e_max_um", "_e_rms_um")):
+            raise SweepError(f"{source}: metrics: {m!r} is invalid: accepted are {', '.join(METRICS)} "
+                             "or a window's <window>_e_max_um / <window>_e_rms_um")
+    if cfg.design == "grid":
+        if cfg.samples is not None:
+            raise SweepError(f"{source}: samples = {cfg.samples!r} is invalid with design = 'grid' "
+                             "(the grid is every combination): accepted is no samples, or a design "
+                             "random, lhs or sobol")
+    else:
+        if cfg.samples is None or cfg.samples < 1:
+            raise SweepError(f"{source}: samples = {cfg.samples!r} is invalid with design = "
+                             f"{cfg.design!r}: accepted is an integer >= 1")
+        if cfg.design == "sobol" and cfg.samples & (cfg.samples - 1):
+            lo = 1 << (cfg.samples.bit_length() - 1)
+            raise SweepError(f"{source}: samples = {cfg.samples} is invalid with design = 'sobol': accepted "
+                             f"is a power of 2 (a Sobol' sequence is balanced only then), e.g. {lo} or {2 * lo}")
+
+
+def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None, max_cases: int = 1_000_000) -> Sweep:
+    """Validate a sweep file's text and every case it expands to."""
+    from .. import scenarios
+    from .design import draw
+    from .schema import SweepCfg
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{source}: not valid TOML: {exc}") from None
+    try:
+        cfg = SweepCfg.model_validate(data)
+    except ValidationError as exc:
+        raise SweepError(_pydantic_message(exc, source)) from None
+    _check(cfg, source)
+    fixed = flatten(cfg.set)
+    spec = _base_spec(cfg.base, sweep_dir)
+    try:
+        base = scenarios.load(spec, fixed)
+    except ScenarioError as exc:
+        raise SweepError(f"{source}: base = {cfg.base!r} with [set]: {exc}") from None
+    names = cfg.controllers if cfg.controllers is not None else [c.name for c in base.controllers]
+    if not names:
+        raise SweepError(f"{source}: controllers = [] is invalid: accepted is a non-empty list of "
+                         f"controllers of {base.name!r} ({', '.join(c.name for c in base.controllers)})")
+    if len(set(names)) != len(names):
+        raise SweepError(f"{source}: controllers: a controller is named twice")
+    for n in names:
+        try:
+            base.controller(n)
+        except ScenarioError as exc:
+            raise SweepError(f"{source}: controllers: {exc}") from None
+
+    resolved = base.config.model_dump(mode="python")
+    paths = tuple(v.path for v in cfg.vary)
+    factors = []
+    for i, v in enumerate(cfg.vary):
+        b = _lookup(resolved, v.path, base)
+        if v.relative:
+            if isinstance(b, bool) or not isinstance(b, (int, float)):
+                raise SweepError(f"{source}: vary[{i}] ({v.path}): relative = true needs a number in the base "
+                                 f"scenario; got {b!r}")
+        factors.append(b if v.relative else None)
+
+    points = draw(cfg)
+    if len(points) > max_cases:
+        raise SweepError(f"{source}: {len(points)} cases is too many: accepted is at most {max_cases}")
+    cases = []
+    for i, p in enumerate(points):
+        params = {}
+        for path, x, f in zip(paths, p, factors):
+            params[path] = x * f if f is not None else x
+            if isinstance(params[path], float) and isinstance(f, int) and not isinstance(f, bool):
+                params[path] = float(params[path])
+        overrides = {**fixed, **params}
+        try:
+            s = scenarios.load(spec, overrides)
+        except ScenarioError as exc:
+            what = ", ".join(f"{k}={_fmt(x)}" for k, x in params.items())
+            raise SweepError(f"{source}: case {i} ({what}): {exc}") from None
+        digest = hashlib.sha256(scenarios.to_toml(s.config).encode()).hexdigest()[:20]
+        cases.append(Case(i, params, overrides, digest, s.name))
+    name = cfg.name or (Path(source).stem if source not in ("<sweep>", "<stdin>") else base.name)
+    return Sweep(name=name, source=source, base=spec, base_text=_base_text(spec), controllers=tuple(names),
+                 cases=tuple(cases), paths=paths, fixed=fixed, metrics=tuple(cfg.metrics), config=cfg)
+
+
+def load(path: str | Path, max_cases: int = 1_000_000) -> Sweep:
+    """Read and validate a sweep file and every case it expands to."""
+    p = Path(path)
+    if not p.exists():
+        raise SweepError(f"{path}: no such file")
+    if p.is_dir():
+        raise SweepError(f"{path}: is a directory, accepted is a TOML sweep file")
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    return load_text(text, str(path), p.resolve().parent, max_cases)

@@ -1,0 +1,206 @@
+"""The sweep report: percentile tables, worst cases with the command that reproduces each,
+and per metric a figure of the metric against every varied parameter (each controller's
+runs as dots, their median and 10-90 % band over bins of the parameter)."""
+
+from __future__ import annotations
+
+import math
+import shlex
+from pathlib import Path
+
+import numpy as np
+
+from . import set_line
+
+PERCENTILES = (50, 90, 99)
+BAND = (10, 90)
+
+_LABELS = {"e_max_um": "e_M [µm]", "e_rms_um": "L2[e] [µm]", "e_final_um": "e_F [µm]",
+           "e_rms_final_um": "L2[e] last period [µm]", "u_rms": "u rms [V]", "u_max": "u max [V]",
+           "saturated_fraction": "saturated fraction", "chattering": "chattering index"}
+
+
+def label(metric: str) -> str:
+    return _LABELS.get(metric, metric)
+
+
+def _ok(r) -> bool:
+    return r.get("status", "ok") == "ok"
+
+
+def percentiles(records: list, metrics) -> "object":
+    """A DataFrame: per (controller, metric) the number of runs, failed ones, p50/p90/p99/max
+    over the runs that finished (diverged or failed runs are counted, not included)."""
+    import pandas as pd
+
+    rows = []
+    ctrls = list(dict.fromkeys(r["controller"] for r in records))
+    for c in ctrls:
+        mine = [r for r in records if r["controller"] == c]
+        good = [r for r in mine if _ok(r)]
+        for m in metrics:
+            x = np.array([r[m] for r in good if isinstance(r.get(m), (int, float)) and r[m] is not None], float)
+            x = x[np.isfinite(x)]
+            row = {"controller": c, "metric": m, "runs": len(mine), "failed": len(mine) - len(good)}
+            for p in PERCENTILES:
+                row[f"p{p}"] = float(np.percentile(x, p)) if x.size else math.nan
+            row["max"] = float(x.max()) if x.size else math.nan
+            rows.append(row)
+    return pd.DataFrame(rows).set_index(["controller", "metric"]) if rows else pd.DataFrame()
+
+
+def command(sweep, case, controller: str) -> str:
+    """``linmotor run`` with the ``--set`` line that reproduces one run of a sweep."""
+    return f"linmotor run {shlex.quote(sweep.base)} -c {shlex.quote(controller)} {set_line(case.overrides)}".strip()
+
+
+def worst(sweep, records: list, metric: str, n: int = 5) -> list:
+    """Per controller, the ``n`` runs with the largest ``metric``, then every failed run."""
+    cases = {c.index: c for c in sweep.cases}
+    out = []
+    for c in dict.fromkeys(r["controller"] for r in records):
+        mine = [r for r in records if r["controller"] == c]
+        bad = [r for r in mine if not _ok(r)]
+        good = sorted((r for r in mine if _ok(r) and r.get(metric) is not None), key=lambda r: -r[metric])
+        for r in good[:n] + bad:
+            out.append({"controller": c, "case": r["case"], metric: r.get(metric) if _ok(r) else None,
+                        **{p: r.get(p) for p in sweep.paths},
+                        "status": r.get("status", "ok"), "command": command(sweep, cases[r["case"]], c)})
+    return out
+
+
+def _numeric(vals) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)
+
+
+def metric_figure(sweep, records: list, metric: str):
+    """One panel per varied parameter: metric against it, dots + median + 10-90 % band per controller."""
+    from ..report.figures import plt
+
+    paths = list(sweep.paths)
+    ncol = min(3, len(paths))
+    nrow = -(-len(paths) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow + 0.5), squeeze=False, sharey=True)
+    ctrls = list(dict.fromkeys(r["controller"] for r in records))
+    for j, path in enumerate(paths):
+        ax = axes[j // ncol, j % ncol]
+        allx = [r.get(path) for r in records]
+        numeric = _numeric(allx)
+        cats = None if numeric else list(dict.fromkeys(map(str, allx)))
+        for ci, c in enumerate(ctrls):
+            good = [r for r in records if r["controller"] == c and _ok(r) and r.get(metric) is not None]
+            if not good:
+                continue
+            x = np.array([r[path] if numeric else cats.index(str(r[path])) for r in good], float)
+            y = np.array([r[metric] for r in good], float)
+            color = f"C{ci}"
+            ax.plot(x, y, ".", ms=4, alpha=0.45, color=color)
+            ux = np.unique(x)
+            if ux.size <= 12 and 2 * ux.size <= x.size:  # grid-like: each value is a group
+                centers = ux
+                groups = [y[x == u] for u in ux]
+            else:
+                nb = int(min(12, max(2, round(math.sqrt(x.size)))))
+                edges = np.quantile(x, np.linspace(0, 1, nb + 1))
+                idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, nb - 1)
+                centers = np.array([x[idx == b].mean() for b in range(nb) if np.any(idx == b)])
+                groups = [y[idx == b] for b in range(nb) if np.any(idx == b)]
+            med = [np.median(g) for g in groups]
+            lo = [np.percentile(g, BAND[0]) for g in groups]
+            hi = [np.percentile(g, BAND[1]) for g in groups]
+            ax.fill_between(centers, lo, hi, color=color, alpha=0.18, lw=0)
+            ax.plot(centers, med, "-", color=color, lw=1.6, label=c)
+        if cats is not None:
+            ax.set_xticks(range(len(cats)), cats, rotation=30, fontsize=7)
+        ax.set_xlabel(path, fontsize=8)
+        if j % ncol == 0:
+            ax.set_ylabel(label(metric))
+        ax.grid(True, alpha=0.3)
+    for k in range(len(paths), nrow * ncol):
+        axes[k // ncol, k % ncol].set_visible(False)
+    axes[0, 0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"{sweep.name}: {label(metric)} per case (dots), median (line) and "
+                 f"{BAND[0]}-{BAND[1]} % band", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def section(sweep, records: list, out_dir, title: str | None = None, stem: str | None = None):
+    """A report section (linmotor.report.base.Section): the table, worst cases, figures."""
+    import pandas as pd
+
+    from ..report.base import Figure, Section, Table
+    from ..report.figures import save
+
+    stem = stem or "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in sweep.name)
+    n_cases, n_ctrl = len(sweep.cases), len(sweep.controllers)
+    failed = sum(not _ok(r) for r in records)
+    cfg = sweep.config
+    varied = "; ".join(_describe(v) for v in cfg.vary)
+    text = (f"Base scenario `{sweep.base}`, {n_cases} cases x {n_ctrl} controllers "
+            f"({', '.join(sweep.controllers)}), design {cfg.design}"
+            + (f" ({cfg.samples} samples, seed {cfg.seed})" if cfg.design != "grid" else "")
+            + f". Varied: {varied}."
+            + (f" Fixed: {set_line(sweep.fixed)}." if sweep.fixed else "")
+            + f" {len(records)} runs recorded, {failed} diverged or failed"
+            + (f", {n_cases * n_ctrl - len(records)} not run yet" if len(records) < n_cases * n_ctrl else "")
+            + ". Percentiles are over the runs that finished; each worst case can be rerun with its command.")
+    tables = [Table("Percentiles over the cases (50/90/99 % and max)", percentiles(records, sweep.metrics))]
+    for m in sweep.metrics[:1]:
+        w = worst(sweep, records, m)
+        if w:
+            tables.append(Table(f"Worst cases by {label(m)}, with the command that reproduces each",
+                                pd.DataFrame(w)))
+    figs = []
+    if records:
+        for m in sweep.metrics:
+            figs.append(Figure(f"{label(m)} against each varied parameter",
+                               save(metric_figure(sweep, records, m), out_dir, f"{stem}-{m}")))
+    return Section(title or f"Sweep {sweep.name}", text, tables, figs)
+
+
+def _describe(v) -> str:
+    from .schema import KINDS
+
+    kind = next(k for k in KINDS if getattr(v, k) is not None)
+    val = getattr(v, kind)
+    rel = " (factors of the base value)" if v.relative else ""
+    if kind in ("values", "choice") and len(val) > 6:
+        val = f"{len(val)} values {val[0]!r} ... {val[-1]!r}"
+    return f"{v.path} {kind} {val}{rel}"
+
+
+def write(sweep, records: list, out_dir) -> Path:
+    """The sweep report in ``out_dir``: report.html, figures (PNG, SVG), metrics.json/.csv,
+    results.parquet, worst_cases.txt. Returns the report's path."""
+    from ..cli import write_csv, write_json
+    from ..report import html
+    from ..report.base import PaperReport
+    from ..report.files import atomic_write
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sec = section(sweep, records, out)
+    write_json(records, out / "metrics.json")
+    write_csv(records, out / "metrics.csv")
+    _parquet(records, out / "results.parquet")
+    with atomic_write(out / "worst_cases.txt") as f:
+        for m in sweep.metrics:
+            for w in worst(sweep, records, m):
+                v = w.get(m)
+                f.write(f"# {w['controller']} case {w['case']}: {m} = "
+                        f"{'-' if v is None else f'{v:.6g}'} ({w['status']})\n{w['command']}\n")
+    rep = PaperReport(paper="sweep", title=f"sweep {sweep.name}", sections=[sec], records=records)
+    return html.write_report([rep], out / "report.html", records=records, title=f"linmotor: sweep {sweep.name}")
+
+
+def _parquet(records: list, path: Path) -> None:
+    """Records as Parquet (lists kept as lists), written atomically."""
+    import pandas as pd
+
+    from ..cli import _clean
+    from ..report.files import atomic_write
+
+    df = pd.DataFrame([_clean(r) for r in records])
+    with atomic_write(path, "wb") as f:
+        df.to_parquet(f, index=False)

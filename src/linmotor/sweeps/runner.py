@@ -1,0 +1,292 @@
+"""Running a sweep: (case, controller) runs mapped through an executor into the store.
+
+Executors:
+
+* a local process pool (:class:`concurrent.futures.ProcessPoolExecutor`, ``spawn`` start
+  method); each worker's initializer imports linmotor and runs every controller of the
+  sweep for a few samples, so the compiled code (numba) is loaded once per worker and
+  every case after that costs its simulation only;
+* a ``dask.distributed`` cluster: a scheduler address, or ``local`` for a LocalCluster on
+  this machine (loopback only). Each worker is warmed the same way (``Client.run``).
+
+Both call the same :func:`execute` on the same task dicts, so a case gives the same row,
+bit for bit, wherever it runs. The parent process commits each row to the store as it
+arrives, so nothing is lost or run twice when the sweep is killed and rerun.
+"""
+
+from __future__ import annotations
+
+import atexit
+import hashlib
+import os
+import shutil
+import socket
+import tempfile
+import time
+from dataclasses import dataclass
+
+from . import SweepError
+
+DASK_CONNECT_TIMEOUT_S = 4.0
+"""A scheduler that does not answer within this time is an error (exit 2)."""
+
+WARM_DURATION_SAMPLES = 20
+
+_BASE_FILES: dict = {}
+
+
+class SweepAborted(RuntimeError):
+    """The executor broke (e.g. a worker process was killed); committed rows are kept."""
+
+
+def _base_file(text: str) -> str:
+    """The base scenario's text as a file in this worker process (written once per process)."""
+    key = hashlib.sha256(text.encode()).hexdigest()
+    path = _BASE_FILES.get(key)
+    if path is None:
+        d = tempfile.mkdtemp(prefix="linmotor-sweep-")
+        atexit.register(shutil.rmtree, d, True)
+        path = os.path.join(d, "base.toml")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        _BASE_FILES[key] = path
+    return path
+
+
+def worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def warm(base_text: str, overrides: dict, controllers: tuple) -> str:
+    """Load the compiled code in this process: every controller for a few samples."""
+    from .. import scenarios
+    from ..sim.engine import SimulationDiverged
+
+    try:
+        s = scenarios.load(_base_file(base_text), overrides)
+        for c in controllers:
+            try:
+                s.run(c, duration=WARM_DURATION_SAMPLES * s.options.Ts)
+            except SimulationDiverged:
+                pass
+    except Exception:  # noqa: BLE001 - the runs themselves report any error
+        pass
+    return worker_name()
+
+
+def execute(task: dict) -> dict:
+    """One (case, controller) run: a store row. Never raises: a failure is a row."""
+    from .. import scenarios
+    from ..report.records import record
+    from ..sim.engine import SimulationDiverged
+
+    t0 = time.perf_counter()
+    row = {k: task[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
+    rec, loop = None, None
+    try:
+        s = scenarios.load(_base_file(task["base_text"]), task["overrides"])
+        try:
+            res = s.run(task["controller"])
+            status, message = "ok", None
+        except SimulationDiverged as exc:
+            res, status, message = exc.result, "diverged", str(exc)
+        rec = record(res, s.name)
+        rec["status"] = "ok" if status == "ok" else message
+        loop = float(res.meta.get("sim_wall_s", 0.0))
+    except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
+        status, message = "failed", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+    row.update(status=status, message=message, record=rec, loop_s=loop,
+               wall_s=time.perf_counter() - t0, worker=worker_name())
+    return row
+
+
+def tasks(sweep, done: set) -> list:
+    """Task dicts of the runs not yet in the store (each scenario-controller pair once)."""
+    out, seen = [], set(done)
+    for case, ctrl in sweep.runs():
+        key = (case.scenario_hash, ctrl)
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append({"scenario_hash": case.scenario_hash, "controller": ctrl, "sweep": sweep.name,
+                    "case_index": case.index, "params": case.params, "overrides": case.overrides,
+                    "base_text": sweep.base_text})
+    return out
+
+
+@dataclass
+class Outcome:
+    total: int          # distinct runs of the sweep
+    skipped: int        # already in the store
+    ran: int            # run and committed now
+    failed: int         # of those, status failed or diverged
+    wall_s: float
+    workers: int
+    executor: str
+
+
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _pool(workers: int, sweep):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=warm, initargs=(sweep.base_text, sweep.fixed, sweep.controllers))
+
+
+def check_dask_address(address: str) -> str:
+    """``local`` or a scheduler address (tcp://host:port, host:port, tls://...)."""
+    if address == "local":
+        return address
+    addr = address if "://" in address else f"tcp://{address}"
+    scheme, _, rest = addr.partition("://")
+    host, _, port = rest.rpartition(":")
+    if scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss") or not host or not port.isdigit():
+        raise SweepError(f"--dask {address!r} is invalid: accepted is local or a scheduler address "
+                         "host:port (e.g. tcp://10.0.0.5:8786)")
+    return addr
+
+
+class DaskSession:
+    """A dask.distributed Client (and its LocalCluster for ``local``), closed on exit."""
+
+    def __init__(self, address: str, workers: int | None):
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        self.cluster = None
+        addr = check_dask_address(address)
+        if addr == "local":
+            self.cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
+                                        processes=True, host="127.0.0.1", dashboard_address=None,
+                                        silence_logs=logging.ERROR)
+            self.client = Client(self.cluster)
+        else:
+            t0 = time.monotonic()
+            try:
+                self.client = Client(addr, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
+            except (OSError, TimeoutError) as exc:
+                raise SweepError(f"--dask {address}: no Dask scheduler answered within "
+                                 f"{DASK_CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}); accepted is the "
+                                 "address of a running scheduler (dask scheduler) or local") from None
+            try:
+                self.client.wait_for_workers(1, timeout=max(1.0, 2 * DASK_CONNECT_TIMEOUT_S - (time.monotonic() - t0)))
+            except (OSError, TimeoutError):
+                self.close()
+                raise SweepError(f"--dask {address}: the scheduler answered but has no workers (start "
+                                 f"some with dask worker {addr})") from None
+        self.address = addr
+
+    @property
+    def n_workers(self) -> int:
+        return len(self.client.scheduler_info().get("workers", {}))
+
+    def close(self):
+        try:
+            self.client.close()
+        finally:
+            if self.cluster is not None:
+                self.cluster.close()
+
+
+def run(sweep, store, *, workers: int | None = None, dask: str | None = None, progress=None) -> Outcome:
+    """Run every (case, controller) of ``sweep`` not yet in ``store``; commit each as it finishes.
+
+    ``progress(row)`` is called after each commit. Raises :class:`SweepAborted` if the
+    executor breaks; the rows committed until then stay in the store.
+    """
+    t0 = time.perf_counter()
+    done = store.done()
+    todo = tasks(sweep, done)
+    total = len({(c.scenario_hash, k) for c, k in sweep.runs()})
+    out = Outcome(total=total, skipped=total - len(todo), ran=0, failed=0, wall_s=0.0,
+                  workers=0, executor="dask" if dask else "pool")
+
+    def commit(row):
+        if store.add(row):
+            out.ran += 1
+            out.failed += row["status"] != "ok"
+        if progress is not None:
+            progress(row)
+
+    if not todo:
+        out.wall_s = time.perf_counter() - t0
+        return out
+    if dask:
+        session = DaskSession(dask, workers)
+        try:
+            from distributed import as_completed
+
+            session.client.run(warm, sweep.base_text, sweep.fixed, sweep.controllers)
+            out.workers = session.n_workers
+            futs = [session.client.submit(execute, t, pure=False, key=f"linmotor-{t['scenario_hash']}-{t['controller']}")
+                    for t in todo]
+            by_key = {f.key: t for f, t in zip(futs, todo)}
+            for fut in as_completed(futs):
+                try:
+                    row = fut.result()
+                except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: recorded as failed
+                    t = by_key[fut.key]
+                    row = {k: t[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
+                    row.update(status="failed", message=f"{type(exc).__name__}: {exc}", record=None)
+                commit(row)
+        finally:
+            session.close()
+    else:
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        n = max(1, min(workers or default_workers(), len(todo)))
+        out.workers = n
+        pool = _pool(n, sweep)
+        try:
+            futs = [pool.submit(execute, t) for t in todo]
+            for fut in as_completed(futs):
+                try:
+                    row = fut.result()
+                except BrokenProcessPool as exc:
+                    raise SweepAborted(f"a worker process died ({exc}); {store.count()} runs are in the store; "
+                                       "rerun the same command to resume") from None
+                commit(row)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+    out.wall_s = time.perf_counter() - t0
+    return out
+
+
+def records(sweep, store) -> list:
+    """One record per (case, controller) of the sweep, from the store (finished runs only).
+
+    Fields: ``case``, the varied values under their key paths, the fields of ``run --json``
+    (scenario, controller, metrics, status), then scenario_hash, wall_s, worker.
+    """
+    rows = store.rows()
+    out = []
+    for case, ctrl in sweep.runs():
+        r = rows.get((case.scenario_hash, ctrl))
+        if r is None:
+            continue
+        rec = {"case": case.index, **case.params}
+        if r["record"] is not None:
+            rec.update(r["record"])
+        else:
+            rec.update(scenario=case.scenario, controller=ctrl, status=r["message"] or r["status"])
+        rec.update(scenario_hash=case.scenario_hash, wall_s=r["wall_s"], worker=r["worker"])
+        out.append(rec)
+    return out
+
+
+def frame(sweep, store):
+    """The sweep's records as a pandas DataFrame (lists as Python lists)."""
+    import pandas as pd
+
+    return pd.DataFrame(records(sweep, store))
