@@ -59,6 +59,9 @@ def cmd_sweep(args) -> int:
     if out is not None and args.store is None:
         out.mkdir(parents=True, exist_ok=True)
     store = Store(store_path)
+    dask = None
+    if args.dask is not None and runner.tasks(sweep, store.done()):
+        dask = runner.DaskSession(args.dask, args.workers)  # a scheduler that does not answer: exit 2 now
     n_runs = len(sweep.cases) * len(sweep.controllers)
     _info(f"sweep {sweep.name}: {len(sweep.cases)} cases x {len(sweep.controllers)} controllers = {n_runs} runs"
           + ("" if args.store or out is not None else " (no --store: nothing is kept for resuming)"), args.quiet)
@@ -77,7 +80,7 @@ def cmd_sweep(args) -> int:
 
     outcome_total = [len(runner.tasks(sweep, store.done()))]
     try:
-        outcome = runner.run(sweep, store, workers=args.workers, dask=args.dask, progress=progress)
+        outcome = runner.run(sweep, store, workers=args.workers, dask=dask, progress=progress)
     except runner.SweepAborted as exc:
         bar.close()
         raise RunFailed(f"sweep {sweep.name}: {exc}") from None

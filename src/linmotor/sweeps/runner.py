@@ -196,9 +196,11 @@ class DaskSession:
                 self.cluster.close()
 
 
-def run(sweep, store, *, workers: int | None = None, dask: str | None = None, progress=None) -> Outcome:
+def run(sweep, store, *, workers: int | None = None, dask=None, progress=None) -> Outcome:
     """Run every (case, controller) of ``sweep`` not yet in ``store``; commit each as it finishes.
 
+    ``dask``: None (local process pool), a scheduler address, ``"local"``, or an open
+    :class:`DaskSession` (closed when the run ends).
     ``progress(row)`` is called after each commit. Raises :class:`SweepAborted` if the
     executor breaks; the rows committed until then stay in the store.
     """
@@ -220,7 +222,7 @@ def run(sweep, store, *, workers: int | None = None, dask: str | None = None, pr
         out.wall_s = time.perf_counter() - t0
         return out
     if dask:
-        session = DaskSession(dask, workers)
+        session = dask if isinstance(dask, DaskSession) else DaskSession(dask, workers)
         try:
             from distributed import as_completed
 
