@@ -1,0 +1,104 @@
+"""Throughput of ``linmotor sweep`` (`make bench`): 1000 cases of dcarc-case1-set1 with DCARC1.
+
+Each case is the full 10.1 s scenario (10 RK4 substeps, as the scenario file says) with the
+payload drawn uniformly in [0, 10] kg and the viscous coefficient B in +-30 % of its value
+(design random, seed 1). Steps:
+
+  1. the 1-vs-2-worker speed-up on the first ``--speedup-cases`` cases (default 200): the same
+     cases on a 1-process and a 2-process pool, each into a fresh store (worker start-up and
+     warm-up included in both);
+  2. the whole sweep on ``--workers`` processes (default 2) into a fresh SQLite store: wall
+     time from submitting to the last commit, runs per second;
+  3. the per-case overhead outside the compiled loop, from the rows: inside the worker
+     (scenario load, reference, metrics: the run's wall time minus the loop's), and overall
+     (workers x wall / cases minus the mean loop time: also the transport and the commit).
+
+The last line is machine-readable:
+``sweep: cases=... workers=... wall_s=... runs_per_s=... loop_ms=... overhead_worker_ms=...
+overhead_total_ms=... speedup_2v1=... target_wall_s=60 target_speedup=1.7``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+SWEEP = """
+name = "bench"
+base = "dcarc-case1-set1"
+controllers = ["DCARC1"]
+design = "random"
+samples = {samples}
+seed = 1
+[[vary]]
+path = "plant.motor.payload"
+uniform = [0.0, 10.0]
+[[vary]]
+path = "plant.motor.viscous"
+uniform = [0.7, 1.3]
+relative = true
+"""
+
+
+def timed_run(sweep, workers: int, tmp: Path, tag: str):
+    from linmotor.sweeps import runner
+    from linmotor.sweeps.store import Store
+
+    store = Store(tmp / f"{tag}.sqlite")
+    t0 = time.perf_counter()
+    out = runner.run(sweep, store, workers=workers)
+    wall = time.perf_counter() - t0
+    rows = list(store.rows().values())
+    store.close()
+    assert out.ran == len(sweep.cases) and out.failed == 0, (out.ran, out.failed)
+    return wall, rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=1000)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--speedup-cases", type=int, default=200)
+    args = ap.parse_args()
+
+    from linmotor import sweeps
+
+    print(f"bench_sweep: {os.cpu_count()} cores; dcarc-case1-set1, DCARC1, 10.1 s per case, "
+          "payload U[0, 10] kg, B x U[0.7, 1.3]")
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-") as d:
+        tmp = Path(d)
+        small = sweeps.load_text(SWEEP.format(samples=args.speedup_cases), "bench-small")
+        w1, _ = timed_run(small, 1, tmp, "one")
+        w2, _ = timed_run(small, 2, tmp, "two")
+        speedup = w1 / w2
+        print(f"  speed-up on {args.speedup_cases} cases: 1 worker {w1:.1f} s, 2 workers {w2:.1f} s "
+              f"-> {speedup:.2f}x")
+
+        t0 = time.perf_counter()
+        sweep = sweeps.load_text(SWEEP.format(samples=args.cases), "bench")
+        expand = time.perf_counter() - t0
+        wall, rows = timed_run(sweep, args.workers, tmp, "full")
+    loop = statistics.fmean(r["loop_s"] for r in rows)
+    in_worker = statistics.fmean(r["wall_s"] - r["loop_s"] for r in rows)
+    total = args.workers * wall / len(rows) - loop
+    print(f"  {len(rows)} cases validated and expanded in {expand:.2f} s (before any runs)")
+    print(f"  {len(rows)} cases on {args.workers} workers: {wall:.1f} s wall, {len(rows) / wall:.2f} runs/s")
+    print(f"  per case: compiled loop {loop * 1e3:.1f} ms; outside it {in_worker * 1e3:.2f} ms in the worker "
+          f"(scenario build, reference, metrics), {total * 1e3:.2f} ms overall (with start-up, transport, commit)")
+    ok_wall = wall <= 60.0
+    ok_speed = speedup >= 1.7
+    print(f"  targets: wall <= 60 s {'met' if ok_wall else 'NOT met'}; speed-up >= 1.7 "
+          f"{'met' if ok_speed else 'NOT met'}")
+    print(f"sweep: cases={len(rows)} workers={args.workers} wall_s={wall:.2f} runs_per_s={len(rows) / wall:.2f} "
+          f"loop_ms={loop * 1e3:.2f} overhead_worker_ms={in_worker * 1e3:.2f} overhead_total_ms={total * 1e3:.2f} "
+          f"speedup_2v1={speedup:.2f} target_wall_s=60 target_speedup=1.7")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
