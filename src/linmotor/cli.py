@@ -380,6 +380,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(sp)
     sp.set_defaults(func=cmd_reproduce)
     importlib.import_module("linmotor.commands.sweep").register(sub)
+    importlib.import_module("linmotor.commands.tune").register(sub)
     return p
 
 

@@ -1,0 +1,246 @@
+"""``linmotor tune SCENARIO --controller NAME --params kp,ki,kd``: gains by Optuna.
+
+Minimizes L2[e] (``e_rms_um``; ``--objective e_max_um`` for e_M) of one scenario, or the
+mean or worst case over a sweep's cases (``--robust``), under constraints on the saturated
+fraction (default: never saturate), the chattering index and the input peak. The study is
+kept in ``--storage`` (SQLite) and continues when the same command is run again. Ends with
+the best parameters as a scenario snippet and a comparison with the starting gains;
+``--evaluate SWEEPFILE`` also runs both on the cases of another sweep. See docs/sweeps.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1")
+    return n
+
+
+def _limit(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        x = math.nan
+    if not (math.isfinite(x) and x >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0")
+    return x
+
+
+def register(sub) -> None:
+    sp = sub.add_parser("tune", help="tune controller parameters with Optuna (resumable, robust over a sweep)",
+                        description="Minimize a metric over controller parameters under constraints; "
+                        "see docs/sweeps.md.")
+    sp.add_argument("scenario", metavar="FILE|NAME")
+    sp.add_argument("--controller", "-c", required=True, metavar="NAME", help="the scenario's controller to tune")
+    sp.add_argument("--params", required=True, metavar="P1,P2,...", help="parameters to tune, e.g. kp,ki,kd")
+    sp.add_argument("--range", action="append", metavar="P=LO:HI",
+                    help="search range of a parameter (log-uniform; default start/10 .. 10 start)")
+    sp.add_argument("--trials", type=_positive_int, default=40, metavar="N",
+                    help="finished trials of the study (a rerun with the same storage continues up to N)")
+    sp.add_argument("--storage", metavar="FILE.sqlite", help="Optuna storage (SQLite): resumable study")
+    sp.add_argument("--robust", metavar="SWEEPFILE", help="judge each trial over the cases of this sweep")
+    sp.add_argument("--aggregate", choices=("mean", "worst"), default="mean",
+                    help="with --robust: the mean or the worst case of the objective (default mean)")
+    sp.add_argument("--objective", default="e_rms_um", metavar="METRIC",
+                    help="metric to minimize (default e_rms_um = L2[e]; e_max_um = e_M)")
+    sp.add_argument("--max-saturated", type=_limit, default=0.0, metavar="F",
+                    help="constraint: saturated fraction of the samples (default 0: never saturate)")
+    sp.add_argument("--max-chattering", type=_limit, metavar="X", help="constraint: chattering index")
+    sp.add_argument("--max-u", type=_limit, metavar="V", help="constraint: peak input |u|")
+    sp.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a value (repeatable)")
+    sp.add_argument("--duration", type=_limit, metavar="S", help="simulated time of every run [s]")
+    sp.add_argument("--workers", "-j", type=_positive_int, default=1, metavar="N",
+                    help="trials evaluated in parallel on N processes (default 1)")
+    sp.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
+    sp.add_argument("--evaluate", metavar="SWEEPFILE", help="afterwards, run the start and the best "
+                    "parameters on the cases of this sweep and compare them")
+    sp.add_argument("--json", metavar="FILE", help="write best_params, best_value, start_value, trials, ... (- for stdout)")
+    sp.add_argument("-q", "--quiet", action="store_true", help="no progress or notes on stderr")
+    sp.set_defaults(func=cmd_tune)
+
+
+def _ranges(args, params, start) -> dict:
+    from ..cli import UsageError
+
+    out = {}
+    for r in args.range or []:
+        key, eq, val = r.partition("=")
+        lo, colon, hi = val.partition(":")
+        try:
+            lo_f, hi_f = float(lo), float(hi)
+        except ValueError:
+            lo_f = hi_f = math.nan
+        if not eq or not colon or key.strip() not in params or not (0 < lo_f < hi_f < math.inf):
+            raise UsageError(f"--range {r!r} is invalid: accepted is P=LO:HI with P one of {', '.join(params)} "
+                             "and 0 < LO < HI")
+        out[key.strip()] = (lo_f, hi_f)
+    for p in params:
+        if p not in out:
+            s = float(start[p])
+            if not s > 0:
+                raise UsageError(f"--params {p}: the starting value is {s!r}, so no default range "
+                                 f"(start/10 .. 10 start): accepted is a --range {p}=LO:HI")
+            from ..sweeps.tune import SPAN
+
+            out[p] = (s / SPAN, s * SPAN)
+    return out
+
+
+def _summary(rows: list, metrics=("e_rms_um", "e_max_um", "saturated_fraction", "u_max")) -> dict:
+    import numpy as np
+
+    ok = [r["record"] for r in rows if r["status"] == "ok"]
+    out = {"cases": len(rows), "failed": len(rows) - len(ok)}
+    for m in metrics:
+        x = np.array([r[m] for r in ok], float)
+        out[m] = {"p50": float(np.percentile(x, 50)), "p90": float(np.percentile(x, 90)),
+                  "max": float(x.max()), "mean": float(x.mean())} if x.size else None
+    return out
+
+
+def cmd_tune(args) -> int:
+    from .. import scenarios, sweeps
+    from ..cli import UsageError, _check_json_dest, _info, _overrides
+    from ..sweeps import METRICS, tune
+
+    _check_json_dest(args.json)
+    if args.objective not in METRICS:
+        raise UsageError(f"--objective {args.objective!r} is invalid: accepted is one of {', '.join(METRICS)}")
+    if args.storage is not None:
+        _check_storage(args.storage)
+    over = _overrides(args.set)
+    if args.duration is not None:
+        if args.duration <= 0:
+            raise UsageError(f"--duration {args.duration!r} is invalid: accepted is a number of seconds > 0")
+        over["duration"] = args.duration
+    s = scenarios.load(args.scenario, over)
+    s.controller(args.controller)
+    fields = tune.controller_fields(s, args.controller)
+    params = tuple(p.strip() for p in args.params.split(",") if p.strip())
+    if not params or len(set(params)) != len(params):
+        raise UsageError(f"--params {args.params!r} is invalid: accepted is a comma-separated list of distinct "
+                         f"parameters of {args.controller} ({', '.join(fields)})")
+    for p in params:
+        if p not in fields:
+            raise UsageError(f"--params {p!r} is invalid for {args.controller}: accepted are {', '.join(fields)}")
+    start = {p: float(fields[p]) for p in params}
+    ranges = _ranges(args, params, start)
+
+    base_spec = sweeps._base_spec(args.scenario, None)
+    base_text, cases, label = sweeps._base_text(base_spec), [dict(over)], s.name
+    if args.robust:
+        sw = sweeps.load(args.robust)
+        try:
+            scenarios.load(sw.base, {**sw.cases[0].overrides, **over}).controller(args.controller)
+        except scenarios.ScenarioError as exc:
+            raise UsageError(f"--robust {args.robust}: {exc}") from None
+        base_text, label = sw.base_text, f"{sw.name} ({len(sw.cases)} cases)"
+        cases = [{**c.overrides, **over} for c in sw.cases]
+    problem = tune.Problem(base_text=base_text, base_label=label, controller=args.controller, params=params,
+                           ranges=ranges, cases=cases, start=start, objective=args.objective,
+                           aggregate=args.aggregate if args.robust else "mean",
+                           max_saturated=args.max_saturated, max_chattering=args.max_chattering, max_u=args.max_u)
+    # every parameter at both ends of its range must give a valid scenario (e.g. kd >= 0)
+    for p, (lo, hi) in ranges.items():
+        for v in (lo, hi):
+            try:
+                scenarios.load(base_spec if not args.robust else sw.base,
+                               {**cases[0], f"controllers[{args.controller}].params.{p}": v})
+            except scenarios.ScenarioError as exc:
+                raise UsageError(f"--range {p}: {v!r}: {exc}") from None
+
+    _info(f"tune {args.controller} on {label}: {', '.join(f'{p} in [{lo:g}, {hi:g}]' for p, (lo, hi) in ranges.items())}; "
+          f"minimize {problem.aggregate if args.robust else ''} {args.objective} with saturated fraction <= "
+          f"{args.max_saturated:g}" + (f", chattering <= {args.max_chattering:g}" if args.max_chattering is not None else "")
+          + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "") + f"; {args.trials} trials", args.quiet)
+
+    def progress(number, j):
+        if not args.quiet and sys.stderr.isatty():
+            v = j.get("value")
+            print(f"\r  trial {number}: {'failed' if v is None else f'{v:.4g}'}   ", end="", file=sys.stderr)
+
+    out = tune.tune(problem, args.trials, storage=args.storage, workers=args.workers, seed=args.seed,
+                    progress=progress)
+    if not args.quiet and sys.stderr.isatty():
+        print(file=sys.stderr)
+    dest = sys.stderr if args.json == "-" else sys.stdout
+    preset = s.config.controllers[[c.name for c in s.config.controllers].index(args.controller)].preset or args.controller
+    print(f"# best of {out.trials} trials ({out.feasible} met the constraints), study {out.study_name}", file=dest)
+    print(tune.snippet(args.controller, preset, out.best_params), file=dest, end="")
+    ratio = out.start_value / out.best_value if out.start_value and out.best_value > 0 else math.nan
+    print(f"# {args.objective}: start {out.start_value:.4g} -> best {out.best_value:.4g} ({ratio:.2f}x better)"
+          if out.start_value is not None else f"# {args.objective}: best {out.best_value:.4g}", file=dest)
+    for name, m in (("start", out.start_metrics), ("best", out.best_metrics)):
+        if m:
+            print(f"#   {name}: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items()), file=dest)
+    result = {"scenario": label, "controller": args.controller, "objective": args.objective,
+              "aggregate": problem.aggregate, "best_params": out.best_params, "best_value": out.best_value,
+              "start_params": start, "start_value": out.start_value, "improvement": ratio, "trials": out.trials,
+              "feasible_trials": out.feasible, "best_metrics": out.best_metrics, "start_metrics": out.start_metrics,
+              "constraints": {"max_saturated": args.max_saturated, "max_chattering": args.max_chattering,
+                              "max_u": args.max_u}, "study": out.study_name}
+    if args.evaluate:
+        ev = sweeps.load(args.evaluate)
+        ev_cases = [{**c.overrides, **({"duration": args.duration} if args.duration else {})} for c in ev.cases]
+        try:
+            scenarios.load(ev.base, ev_cases[0]).controller(args.controller)
+        except scenarios.ScenarioError as exc:
+            raise UsageError(f"--evaluate {args.evaluate}: {exc}") from None
+        result["evaluation"] = {"sweep": ev.name}
+        for name, vals in (("start", start), ("best", out.best_params)):
+            rows = tune.evaluate(problem, vals, ev_cases, ev.base_text, args.workers)
+            summ = _summary(rows)
+            result["evaluation"][name] = summ
+            print(f"# on {ev.name} ({summ['cases']} cases, {summ['failed']} failed), {name}: "
+                  + ", ".join(f"{m} p50 {v['p50']:.4g} max {v['max']:.4g}" for m, v in summ.items()
+                              if isinstance(v, dict)), file=dest)
+    if args.json:
+        _write_one(result, args.json)
+    return 0
+
+
+def _write_one(result: dict, dest) -> None:
+    import json
+    from pathlib import Path
+
+    from ..cli import _clean
+    from ..report.files import atomic_write
+
+    text = json.dumps(_clean(result), indent=2) + "\n"
+    if str(dest) == "-":
+        sys.stdout.write(text)
+        return
+    with atomic_write(Path(dest)) as f:
+        f.write(text)
+
+
+def _check_storage(path: str) -> None:
+    """The same checks as the sweep store: a writable SQLite file or a new one."""
+    import os
+    import stat
+    from pathlib import Path
+
+    from ..cli import UsageError
+
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"--storage {path}: is a directory, accepted is an SQLite file path")
+    if p.exists():
+        with open(p, "rb") as f:
+            head = f.read(16)
+        if head and head != b"SQLite format 3\x00":
+            raise UsageError(f"--storage {path}: is not an SQLite database (accepted is an Optuna storage "
+                             "written by linmotor tune, or a new file)")
+        if not (p.stat().st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)) or not os.access(p, os.W_OK):
+            raise UsageError(f"--storage {path}: is read-only: accepted is a writable file")
+    elif str(p.parent) not in ("", ".") and not p.parent.exists():
+        raise UsageError(f"--storage {path}: directory {p.parent} does not exist")

@@ -1,0 +1,241 @@
+"""Gain tuning with Optuna: minimize a metric of one scenario (or of every case of a sweep:
+robust tuning, mean or worst case) over some controller parameters, under constraints.
+
+Each trial sets the parameters through the scenario's key paths
+(``controllers[NAME].params.kp``) and runs the same :func:`linmotor.sweeps.runner.execute`
+as a sweep, so a trial's runs are ordinary sweep runs. The study lives in Optuna's RDB
+storage (an SQLite file): rerunning the same command continues it up to ``trials``
+finished trials; trials that were running when a process was killed are marked failed.
+
+Objective: ``e_rms_um`` (L2[e], the papers' RMS tracking error) by default, or any scalar
+metric of ``run --json`` (e.g. ``e_max_um``, e_M). Constraints (the worst over the cases):
+``saturated_fraction <= max_saturated`` (default 0: never saturate), and optionally
+``chattering <= max_chattering``, ``u_max <= max_u``. A trial whose run diverges fails.
+The first trial is the starting gains, so the comparison with them is always at hand.
+The search space of a parameter is log-uniform over [start/10, 10 start] unless given.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+
+from . import SweepError
+
+SPAN = 10.0  # default search range: start / SPAN .. start * SPAN (log-uniform)
+
+
+@dataclass
+class Problem:
+    """What is tuned and how it is judged."""
+
+    base_text: str                 # the scenario evaluated (TOML text)
+    base_label: str
+    controller: str
+    params: tuple
+    ranges: dict                   # param -> (low, high)
+    cases: list                    # list of override dicts (one per case)
+    start: dict                    # param -> starting value
+    objective: str = "e_rms_um"
+    aggregate: str = "mean"        # mean | worst over the cases
+    max_saturated: float = 0.0
+    max_chattering: float | None = None
+    max_u: float | None = None
+    log: dict = field(default_factory=dict)
+
+    def key(self) -> str:
+        """A study name that changes whenever the problem does."""
+        d = {"base": self.base_text, "ctrl": self.controller, "params": self.params,
+             "ranges": {k: list(v) for k, v in self.ranges.items()}, "cases": self.cases,
+             "objective": self.objective, "aggregate": self.aggregate, "sat": self.max_saturated,
+             "chat": self.max_chattering, "u": self.max_u}
+        h = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
+        return f"linmotor-tune-{self.controller}-{h}"
+
+    def tasks(self, values: dict) -> list:
+        over = {f"controllers[{self.controller}].params.{p}": v for p, v in values.items()}
+        return [{"scenario_hash": "", "controller": self.controller, "sweep": "tune", "case_index": i,
+                 "params": dict(values), "overrides": {**case, **over}, "base_text": self.base_text}
+                for i, case in enumerate(self.cases)]
+
+    def judge(self, rows: list) -> dict:
+        """Objective, constraint values (<= 0 is met) and aggregated metrics of one trial's runs."""
+        bad = [r for r in rows if r["status"] != "ok"]
+        if bad:
+            return {"failed": bad[0]["message"] or bad[0]["status"]}
+        recs = [r["record"] for r in rows]
+
+        def agg(m, how):
+            xs = [float(r[m]) for r in recs]
+            return max(xs) if how == "worst" else sum(xs) / len(xs)
+
+        metrics = {m: agg(m, self.aggregate) for m in ("e_rms_um", "e_max_um", "u_max", "saturated_fraction",
+                                                      "chattering")}
+        metrics[self.objective] = agg(self.objective, self.aggregate)
+        worst = {m: agg(m, "worst") for m in ("saturated_fraction", "chattering", "u_max")}
+        cons = [worst["saturated_fraction"] - self.max_saturated]
+        if self.max_chattering is not None:
+            cons.append(worst["chattering"] - self.max_chattering)
+        if self.max_u is not None:
+            cons.append(worst["u_max"] - self.max_u)
+        return {"value": metrics[self.objective], "constraints": cons, "metrics": metrics,
+                "worst": worst}
+
+
+def controller_fields(scenario, name: str) -> dict:
+    """Numeric parameters of a scenario's controller and their values."""
+    import dataclasses
+
+    c = scenario.controller(name)
+    if dataclasses.is_dataclass(c):
+        items = {f.name: getattr(c, f.name) for f in dataclasses.fields(c)}
+    else:
+        items = dict(vars(c))
+    return {k: v for k, v in items.items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "name"}
+
+
+def _constraints(trial):
+    return trial.user_attrs.get("constraints", [1.0])
+
+
+class Evaluator:
+    """Runs trials' tasks in this process (workers = 1) or on a process pool."""
+
+    def __init__(self, problem: Problem, workers: int):
+        self.workers = workers
+        self.pool = None
+        if workers > 1:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            from .runner import warm
+
+            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                            initializer=warm,
+                                            initargs=(problem.base_text, problem.cases[0], (problem.controller,)))
+
+    def map(self, tasks: list) -> list:
+        from .runner import execute
+
+        if self.pool is None:
+            return [execute(t) for t in tasks]
+        return list(self.pool.map(execute, tasks))
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+@dataclass
+class Outcome:
+    best_params: dict
+    best_value: float
+    start_value: float | None
+    trials: int
+    feasible: int
+    best_metrics: dict
+    start_metrics: dict | None
+    study_name: str
+
+
+def tune(problem: Problem, trials: int, storage: str | None = None, workers: int = 1, seed: int = 0,
+         progress=None) -> Outcome:
+    """Run (or continue) the study up to ``trials`` finished trials; the best feasible trial."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    url = None
+    if storage:
+        url = f"sqlite:///{storage}"
+    native = hasattr(optuna.trial.Trial, "set_constraint")  # Optuna >= 5; older ones take constraints_func
+    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=max(4, min(10, trials // 4)),
+                                         multivariate=True, **({} if native else {"constraints_func": _constraints}))
+    try:
+        study = optuna.create_study(direction="minimize", storage=url, study_name=problem.key(),
+                                    load_if_exists=True, sampler=sampler)
+    except Exception as exc:  # noqa: BLE001 - e.g. not an SQLite file, read-only
+        raise SweepError(f"--storage {storage}: cannot be used as an Optuna study storage: "
+                         f"{' '.join(str(exc).split())[:200]}") from None
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        study.tell(t.number, state=TrialState.FAIL)  # killed mid-trial: failed without a message
+    if not study.get_trials(deepcopy=False):
+        study.enqueue_trial(dict(problem.start), user_attrs={"start": True})
+    dist = {p: optuna.distributions.FloatDistribution(lo, hi, log=problem.log.get(p, True))
+            for p, (lo, hi) in problem.ranges.items()}
+
+    def finished():
+        return [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.FAIL))
+                if t.state == TrialState.COMPLETE or "message" in t.user_attrs]
+
+    ev = Evaluator(problem, workers)
+    try:
+        while len(finished()) < trials:
+            n = min(max(1, workers), trials - len(finished()))
+            batch = [study.ask(dist) for _ in range(n)]
+            tasks, spans = [], []
+            for tr in batch:
+                ts = problem.tasks({p: tr.params[p] for p in problem.params})
+                spans.append((len(tasks), len(tasks) + len(ts)))
+                tasks += ts
+            rows = ev.map(tasks)
+            for tr, (a, b) in zip(batch, spans):
+                j = problem.judge(rows[a:b])
+                if "failed" in j:
+                    tr.set_user_attr("message", j["failed"][:500])
+                    study.tell(tr, state=TrialState.FAIL)
+                else:
+                    tr.set_user_attr("constraints", j["constraints"])
+                    if native:
+                        for name, c in zip(("saturated", "chattering", "u_max"), j["constraints"]):
+                            tr.set_constraint(name, c)
+                    tr.set_user_attr("metrics", j["metrics"])
+                    study.tell(tr, j["value"])
+                if progress is not None:
+                    progress(tr.number, j)
+    finally:
+        ev.close()
+
+    done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    feasible = [t for t in done if all(c <= 0 for c in t.user_attrs.get("constraints", [1.0]))]
+    start = next((t for t in study.get_trials(deepcopy=False) if t.user_attrs.get("start")), None)
+    if not feasible:
+        raise SweepError(f"tune: none of the {len(done)} finished trials met the constraints "
+                         f"(saturated fraction <= {problem.max_saturated:g}"
+                         + (f", chattering <= {problem.max_chattering:g}" if problem.max_chattering is not None else "")
+                         + (f", u_max <= {problem.max_u:g}" if problem.max_u is not None else "")
+                         + "): accepted are looser constraints or other ranges")
+    best = min(feasible, key=lambda t: t.value)
+    return Outcome(best_params={p: best.params[p] for p in problem.params}, best_value=float(best.value),
+                   start_value=None if start is None or start.state != TrialState.COMPLETE else float(start.value),
+                   trials=len(finished()), feasible=len(feasible), best_metrics=best.user_attrs.get("metrics", {}),
+                   start_metrics=None if start is None else start.user_attrs.get("metrics"),
+                   study_name=problem.key())
+
+
+def snippet(controller: str, preset: str, params: dict, name: str | None = None) -> str:
+    """The tuned controller as a scenario-file entry."""
+    import tomli_w
+
+    body = tomli_w.dumps({"controllers": [{"name": name or f"{controller}-tuned", "preset": preset,
+                                           "params": {k: float(v) for k, v in params.items()}}]})
+    return body
+
+
+def evaluate(problem: Problem, values: dict, cases: list, base_text: str, workers: int = 1) -> list:
+    """Records of the controller with ``values`` on other cases (e.g. a payload sweep)."""
+    p = Problem(base_text=base_text, base_label="", controller=problem.controller, params=problem.params,
+                ranges=problem.ranges, cases=cases, start=problem.start)
+    ev = Evaluator(p, workers)
+    try:
+        rows = ev.map(p.tasks(values))
+    finally:
+        ev.close()
+    return rows
+
+
+def finite(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
