@@ -276,6 +276,26 @@ def test_dask_local_cluster_equals_local_pool_bit_for_bit(tmp_path):
                 assert np.float64(x[k]).tobytes() == np.float64(y[k]).tobytes(), k
 
 
+def children(pid: int) -> list:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                if int((d / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                    out.append(int(d.name))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
 def test_sigkill_mid_sweep_then_resume(tmp_path):
     """Kill the sweep (parent and workers) at a random moment, rerun, compare with one uninterrupted run."""
     f = small_sweep(tmp_path, duration=1.5, samples=24)
@@ -297,12 +317,20 @@ def test_sigkill_mid_sweep_then_resume(tmp_path):
                 if n >= 2:
                     break
             time.sleep(0.02)
-        time.sleep(rng.uniform(0.0, 0.4))
+        time.sleep(rng.uniform(0.0, 0.3))
         assert p.poll() is None, "the sweep finished before it could be killed"
-        os.killpg(p.pid, signal.SIGKILL)
+        workers = children(p.pid)
+        os.kill(p.pid, signal.SIGKILL)  # the parent only, like kill -9 PID: its workers must follow
+        p.wait(timeout=30)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and any(alive(w) for w in workers):
+            time.sleep(0.1)
+        assert workers and not any(alive(w) for w in workers), "orphaned worker processes"
     finally:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGKILL)
+        try:
+            os.killpg(p.pid, signal.SIGKILL)  # whatever is left of the process group
+        except ProcessLookupError:
+            pass
         p.wait(timeout=30)
     assert p.returncode == -signal.SIGKILL
     with sqlite3.connect(store) as db:
@@ -317,8 +345,8 @@ def test_sigkill_mid_sweep_then_resume(tmp_path):
         keys = db.execute("SELECT scenario_hash, controller, COUNT(*) FROM runs GROUP BY 1, 2").fetchall()
     assert len(keys) == total and all(k[2] == 1 for k in keys)
     resumed = json.loads(out.read_text())
-    # the uninterrupted reference, in this process on one worker
+    # the uninterrupted reference, in this process
     sw = sweeps.load(f)
     ref = Store(":memory:")
-    runner.run(sw, ref, workers=1)
+    runner.run(sw, ref, inline=True)
     assert stable(resumed) == stable(runner.records(sw, ref))

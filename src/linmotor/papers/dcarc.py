@@ -230,6 +230,9 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
     out_dir.mkdir(parents=True, exist_ok=True)
     report = PaperReport(paper="dcarc", title="Yao, Hu, Lu, Wang (IEEE TCST 2011): DCARC with cogging compensation")
     _case1(out_dir, duration, progress, report)
+    from . import dcarc_studies  # payload x friction Monte Carlo, tuned PID (linmotor.sweeps)
+
+    report.sections += dcarc_studies.sections(out_dir, duration, progress)
     study = velocity_timing_study(duration, progress)
     report.sections.append(Section(
         title="Velocity timing (Case 1, DCARC1)",

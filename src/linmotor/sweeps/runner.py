@@ -23,6 +23,7 @@ import shutil
 import socket
 import tempfile
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from . import SweepError
@@ -72,6 +73,51 @@ def warm(base_text: str, overrides: dict, controllers: tuple) -> str:
     except Exception:  # noqa: BLE001 - the runs themselves report any error
         pass
     return worker_name()
+
+
+def _exit_with_parent(parent: int, period_s: float = 0.5) -> None:
+    """A daemon thread that ends this worker process when its parent is gone (killed): an
+    orphaned worker would otherwise go on computing runs whose results nobody commits."""
+    import threading
+
+    def watch():
+        while True:
+            time.sleep(period_s)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="linmotor-parent-watch", daemon=True).start()
+
+
+def pool_init(base_text: str, overrides: dict, controllers: tuple, parent: int) -> None:
+    """Initializer of a local pool's worker: the parent watch, then the warm-up.
+
+    ``parent`` is the pid of the process that made the pool (a worker whose parent died
+    while it was still starting has already been adopted by another process)."""
+    if os.getppid() != parent:
+        os._exit(1)
+    _exit_with_parent(parent)
+    warm(base_text, overrides, controllers)
+
+
+@contextmanager
+def single_threaded_children():
+    """Worker processes started inside inherit one-thread BLAS settings (read at their import)."""
+    old = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+    os.environ.update(SINGLE_THREAD_ENV)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+#: each worker runs one single-threaded case at a time: BLAS threads would only compete
+#: for the cores (and OpenBLAS's spin-waiting threads take CPU time from the other workers)
+SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def execute(task: dict) -> dict:
@@ -137,7 +183,8 @@ def _pool(workers: int, sweep):
     from concurrent.futures import ProcessPoolExecutor
 
     return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=warm, initargs=(sweep.base_text, sweep.fixed, sweep.controllers))
+                               initializer=pool_init,
+                               initargs=(sweep.base_text, sweep.fixed, sweep.controllers, os.getpid()))
 
 
 def check_dask_address(address: str) -> str:
@@ -196,11 +243,12 @@ class DaskSession:
                 self.cluster.close()
 
 
-def run(sweep, store, *, workers: int | None = None, dask=None, progress=None) -> Outcome:
+def run(sweep, store, *, workers: int | None = None, dask=None, progress=None, inline: bool = False) -> Outcome:
     """Run every (case, controller) of ``sweep`` not yet in ``store``; commit each as it finishes.
 
     ``dask``: None (local process pool), a scheduler address, ``"local"``, or an open
-    :class:`DaskSession` (closed when the run ends).
+    :class:`DaskSession` (closed when the run ends). ``inline``: in this process, one run
+    after the other (small sweeps, where starting worker processes would cost more).
     ``progress(row)`` is called after each commit. Raises :class:`SweepAborted` if the
     executor breaks; the rows committed until then stay in the store.
     """
@@ -241,6 +289,10 @@ def run(sweep, store, *, workers: int | None = None, dask=None, progress=None) -
                 commit(row)
         finally:
             session.close()
+    elif inline:
+        out.workers, out.executor = 1, "inline"
+        for t in todo:
+            commit(execute(t))
     else:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
@@ -249,7 +301,8 @@ def run(sweep, store, *, workers: int | None = None, dask=None, progress=None) -
         out.workers = n
         pool = _pool(n, sweep)
         try:
-            futs = [pool.submit(execute, t) for t in todo]
+            with single_threaded_children():  # the pool starts its processes as tasks arrive
+                futs = [pool.submit(execute, t) for t in todo]
             for fut in as_completed(futs):
                 try:
                     row = fut.result()

@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 from dataclasses import dataclass, field
 
 from . import SweepError
@@ -111,18 +112,23 @@ class Evaluator:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
-            from .runner import warm
+            from .runner import pool_init
 
             self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                            initializer=warm,
-                                            initargs=(problem.base_text, problem.cases[0], (problem.controller,)))
+                                            initializer=pool_init,
+                                            initargs=(problem.base_text, problem.cases[0], (problem.controller,),
+                                                      os.getpid()))
 
     def map(self, tasks: list) -> list:
         from .runner import execute
 
+        from .runner import single_threaded_children
+
         if self.pool is None:
             return [execute(t) for t in tasks]
-        return list(self.pool.map(execute, tasks))
+        with single_threaded_children():
+            futs = [self.pool.submit(execute, t) for t in tasks]
+        return [f.result() for f in futs]
 
     def close(self):
         if self.pool is not None:

@@ -1,0 +1,109 @@
+"""Design studies beside the DCARC reproduction (report sections of ``reproduce dcarc``).
+
+1. A payload x viscous-friction Monte Carlo of PID, DCARC1 and DCARC1-fast on Case 1: the
+   base scenario dcarc-case1-set1 with the payload uniform in [0, 10] kg (the paper's set 2
+   has 5 kg) and the viscous coefficient B within +-30 % of 0.2 V/(m/s), a Latin hypercube of
+   24 cases (seed 7), every run the full 10.1 s.
+2. A tuned PID: Optuna (30 trials) tunes Kp, Ki, Kd of the paper's PID (eq (39)) for the least
+   L2[e] on Case 1 set 2 (5 kg) without saturating; the tuned gains then run on the same Monte
+   Carlo cases as the paper's PID and DCARC1, so they are judged on cases they were not tuned on.
+
+``duration`` (quick runs) shortens every run and uses 4 cases and 6 trials.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from .. import sweeps
+from ..report.base import Figure, Section, Table
+from ..report.figures import save
+from ..sweeps import report as sweep_report
+from ..sweeps import runner
+from ..sweeps import tune as tuning
+from ..sweeps.store import Store
+
+MC = """
+name = "dcarc-case1-payload-friction"
+base = "dcarc-case1-set1"
+controllers = {controllers}
+design = "lhs"
+samples = {samples}
+seed = 7
+metrics = ["e_rms_um", "e_max_um", "saturated_fraction", "chattering"]
+[set]
+{fixed}
+[[vary]]
+path = "plant.motor.payload"
+uniform = [0.0, 10.0]
+[[vary]]
+path = "plant.motor.viscous"
+uniform = [0.7, 1.3]
+relative = true
+"""
+CONTROLLERS = ["PID", "DCARC1", "DCARC1-fast"]
+
+
+def _mc(controllers, samples, fixed: dict):
+    import tomli_w
+
+    text = MC.format(controllers=repr(list(controllers)).replace("'", '"'), samples=samples,
+                     fixed=tomli_w.dumps(fixed) if fixed else "")
+    return sweeps.load_text(text, "dcarc-case1-payload-friction")
+
+
+def _run(sw, inline: bool):
+    store = Store(":memory:")
+    runner.run(sw, store, inline=inline)
+    recs = runner.records(sw, store)
+    store.close()
+    return recs
+
+
+def sections(out_dir, duration=None, progress=None) -> list:
+    """The two study sections (Monte Carlo, tuned PID)."""
+    samples, trials = (24, 30) if duration is None else (4, 6)
+    quick = duration is not None  # a few short runs: in this process, no worker start-up
+    fixed = {} if duration is None else {"duration": float(duration)}
+    if progress:
+        progress(f"Monte Carlo: {samples} cases x {len(CONTROLLERS)} controllers")
+    sw = _mc(CONTROLLERS, samples, fixed)
+    recs = _run(sw, quick)
+    mc = sweep_report.section(sw, recs, out_dir, title="Monte Carlo: payload x viscous friction (Case 1)",
+                              stem="dcarc_case1_mc")
+    mc.text = (f"{mc.text} The paper evaluates two payloads (0 and 5 kg); this samples the plane of payload "
+               "and viscous friction the controllers' offline estimates (M = 0.1, B = 0.2) do not know.")
+
+    # the tuned PID: on set 2, then on the Monte Carlo cases
+    if progress:
+        progress(f"tuning PID on dcarc-case1-set2 ({trials} trials)")
+    from .. import scenarios
+
+    base2 = sweeps._base_text("dcarc-case1-set2")
+    s2 = scenarios.load("dcarc-case1-set2", fixed)
+    start = {k: float(v) for k, v in tuning.controller_fields(s2, "PID").items() if k in ("kp", "ki", "kd")}
+    problem = tuning.Problem(base_text=base2, base_label="dcarc-case1-set2", controller="PID",
+                             params=("kp", "ki", "kd"), ranges={p: (v / 10, v * 10) for p, v in start.items()},
+                             cases=[dict(fixed)], start=start)
+    out = tuning.tune(problem, trials, workers=1 if quick else runner.default_workers(), seed=0)
+    gains = out.best_params
+    if progress:
+        progress("tuned PID on the Monte Carlo cases")
+    tuned_fixed = {**fixed, **{f"controllers[PID].params.{k}": v for k, v in gains.items()}}
+    tuned = [dict(r, controller="PID-tuned") for r in _run(_mc(["PID"], samples, tuned_fixed), quick)]
+    both = [r for r in recs if r["controller"] in ("PID", "DCARC1")] + tuned
+    table = sweep_report.percentiles(both, ["e_rms_um", "e_max_um", "saturated_fraction", "chattering"])
+    gains_t = pd.DataFrame({"paper (eq (39)-(41))": pd.Series(start), "tuned": pd.Series(gains)})
+    gains_t.loc["L2[e] on set 2 [um]"] = [out.start_value, out.best_value]
+    figs = [Figure("L2[e] of the tuned PID beside the paper's PID and DCARC1 on the Monte Carlo cases",
+                   save(sweep_report.metric_figure(sw, both, "e_rms_um"), out_dir, "dcarc_case1_tuned_pid"))]
+    text = (f"Optuna (TPE, seed 0, {out.trials} trials, the paper's gains first) minimized L2[e] of PID on Case 1 set 2 "
+            f"over Kp, Ki, Kd (log-uniform within a factor 10 of the paper's) subject to no saturation: "
+            f"L2[e] {out.start_value:.3g} -> {out.best_value:.3g} um "
+            f"({out.start_value / out.best_value:.1f}x). Then the tuned gains ran on the Monte Carlo cases above. "
+            "Larger gains pass more of the encoder's 0.5 um quantization to the input: compare the chattering "
+            "index (the paper's PID and DCARC1 keep theirs low); `linmotor tune --max-chattering` bounds it.")
+    tuned_sec = Section("Tuned PID beside the paper's PID and DCARC1", text,
+                        [Table("Gains and L2[e] on set 2 (the tuning case)", gains_t),
+                         Table("Percentiles over the Monte Carlo cases", table)], figs)
+    return [mc, tuned_sec]
