@@ -64,12 +64,18 @@ def main() -> int:
     ap.add_argument("--cases", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--speedup-cases", type=int, default=200)
+    ap.add_argument("--substeps", type=int, default=None,
+                    help="RK4 substeps per sample instead of the scenario's 10 (information only)")
     args = ap.parse_args()
 
     from linmotor import sweeps
 
+    global SWEEP
+    if args.substeps:
+        SWEEP += f"[set]\n\"sim.substeps\" = {args.substeps}\n"
+
     print(f"bench_sweep: {os.cpu_count()} cores; dcarc-case1-set1, DCARC1, 10.1 s per case, "
-          "payload U[0, 10] kg, B x U[0.7, 1.3]")
+          f"{args.substeps or 10} RK4 substeps, payload U[0, 10] kg, B x U[0.7, 1.3]")
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as d:
         tmp = Path(d)
         small = sweeps.load_text(SWEEP.format(samples=args.speedup_cases), "bench-small")

@@ -350,3 +350,17 @@ def test_sigkill_mid_sweep_then_resume(tmp_path):
     ref = Store(":memory:")
     runner.run(sw, ref, inline=True)
     assert stable(resumed) == stable(runner.records(sw, ref))
+
+
+def test_documented_sweep_files_are_valid():
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    blocks = []
+    for doc in ("docs/sweeps.md", "README.md"):
+        blocks += re.findall(r"^```[a-z]*\n(.*?)^```$", (root / doc).read_text(encoding="utf-8"), flags=re.S | re.M)
+    found = [b for b in blocks if "[[vary]]" in b]
+    assert len(found) >= 2
+    for text in found:
+        s = sweeps.load_text(text, "doc example")
+        assert s.cases and s.controllers

@@ -154,6 +154,9 @@ def section(sweep, records: list, out_dir, title: str | None = None, stem: str |
     figs = []
     if records:
         for m in sweep.metrics:
+            vals = {r.get(m) for r in records if _ok(r)}
+            if len(vals) <= 1:
+                continue  # the same value in every run (e.g. never saturated): the table says it
             figs.append(Figure(f"{label(m)} against each varied parameter",
                                save(metric_figure(sweep, records, m), out_dir, f"{stem}-{m}")))
     return Section(title or f"Sweep {sweep.name}", text, tables, figs)
