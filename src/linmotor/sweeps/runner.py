@@ -94,8 +94,11 @@ def pool_init(base_text: str, overrides: dict, controllers: tuple, parent: int) 
 
     ``parent`` is the pid of the process that made the pool (a worker whose parent died
     while it was still starting has already been adopted by another process)."""
+    import signal
+
     if os.getppid() != parent:
         os._exit(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle (it stops the pool)
     _exit_with_parent(parent)
     warm(base_text, overrides, controllers)
 
