@@ -15,7 +15,9 @@ payload drawn uniformly in [0, 10] kg and the viscous coefficient B in +-30 % of
 
 The last line is machine-readable:
 ``sweep: cases=... workers=... wall_s=... runs_per_s=... loop_ms=... overhead_worker_ms=...
-overhead_total_ms=... speedup_2v1=... target_wall_s=60 target_speedup=1.7``.
+overhead_total_ms=... speedup_2v1=... loop_ms_1w=... loop_ms_2w=... load1=... target_wall_s=60
+target_speedup=1.7``. ``loop_ms_1w`` and ``loop_ms_2w`` (the mean loop time in the 1- and
+2-worker runs) show whether other processes shared the cores while it ran.
 """
 
 from __future__ import annotations
@@ -75,15 +77,20 @@ def main() -> int:
         SWEEP += f"[set]\n\"sim.substeps\" = {args.substeps}\n"
 
     print(f"bench_sweep: {os.cpu_count()} cores; dcarc-case1-set1, DCARC1, 10.1 s per case, "
-          f"{args.substeps or 10} RK4 substeps, payload U[0, 10] kg, B x U[0.7, 1.3]")
+          f"{args.substeps or 10} RK4 substeps, payload U[0, 10] kg, B x U[0.7, 1.3]; load average "
+          f"{os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as d:
         tmp = Path(d)
         small = sweeps.load_text(SWEEP.format(samples=args.speedup_cases), "bench-small")
-        w1, _ = timed_run(small, 1, tmp, "one")
-        w2, _ = timed_run(small, 2, tmp, "two")
+        w1, r1 = timed_run(small, 1, tmp, "one")
+        w2, r2 = timed_run(small, 2, tmp, "two")
         speedup = w1 / w2
+        l1 = statistics.fmean(r["loop_s"] for r in r1)
+        l2 = statistics.fmean(r["loop_s"] for r in r2)
         print(f"  speed-up on {args.speedup_cases} cases: 1 worker {w1:.1f} s, 2 workers {w2:.1f} s "
-              f"-> {speedup:.2f}x")
+              f"-> {speedup:.2f}x (worker start-up included)")
+        print(f"  mean compiled-loop time per case: {l1 * 1e3:.1f} ms with 1 worker, {l2 * 1e3:.1f} ms with 2 "
+              "(equal when the cores are free; larger when other processes take CPU time)")
 
         t0 = time.perf_counter()
         sweep = sweeps.load_text(SWEEP.format(samples=args.cases), "bench")
@@ -96,13 +103,16 @@ def main() -> int:
     print(f"  {len(rows)} cases on {args.workers} workers: {wall:.1f} s wall, {len(rows) / wall:.2f} runs/s")
     print(f"  per case: compiled loop {loop * 1e3:.1f} ms; outside it {in_worker * 1e3:.2f} ms in the worker "
           f"(scenario build, reference, metrics), {total * 1e3:.2f} ms overall (with start-up, transport, commit)")
+    print(f"  load average (1, 5, 15 min) at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
+          "(other processes on the machine share the cores)")
     ok_wall = wall <= 60.0
     ok_speed = speedup >= 1.7
     print(f"  targets: wall <= 60 s {'met' if ok_wall else 'NOT met'}; speed-up >= 1.7 "
           f"{'met' if ok_speed else 'NOT met'}")
     print(f"sweep: cases={len(rows)} workers={args.workers} wall_s={wall:.2f} runs_per_s={len(rows) / wall:.2f} "
           f"loop_ms={loop * 1e3:.2f} overhead_worker_ms={in_worker * 1e3:.2f} overhead_total_ms={total * 1e3:.2f} "
-          f"speedup_2v1={speedup:.2f} target_wall_s=60 target_speedup=1.7")
+          f"speedup_2v1={speedup:.2f} loop_ms_1w={l1 * 1e3:.2f} loop_ms_2w={l2 * 1e3:.2f} "
+          f"load1={os.getloadavg()[0]:.2f} target_wall_s=60 target_speedup=1.7")
     return 0
 
 
