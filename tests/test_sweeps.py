@@ -364,3 +364,18 @@ def test_documented_sweep_files_are_valid():
     for text in found:
         s = sweeps.load_text(text, "doc example")
         assert s.cases and s.controllers
+
+
+def test_base_scenario_file_beside_the_sweep(tmp_path, capsys):
+    d = tmp_path / "study"
+    d.mkdir()
+    assert cli.main(["show", "demo", "--set", "duration=0.2"]) == 0
+    (d / "mine.toml").write_text(capsys.readouterr().out)
+    f = write(d, 'base = "mine.toml"\n[[vary]]\npath = "plant.motor.payload"\nvalues = [0.5, 1.5]\n')
+    sw = sweeps.load(f)
+    assert Path(sw.base) == d / "mine.toml" and "duration = 0.2" in sw.base_text
+    store = Store(":memory:")
+    out = runner.run(sw, store, inline=True)
+    assert out.ran == 2 * len(sw.controllers) and out.failed == 0
+    recs = runner.records(sw, store)
+    assert {r["plant.motor.payload"] for r in recs} == {0.5, 1.5} and all(r["duration_s"] == pytest.approx(0.2) for r in recs)
