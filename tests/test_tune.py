@@ -95,3 +95,21 @@ def test_storage_that_is_not_sqlite(tmp_path, capsys):
     code = cli.main(["tune", "dcarc-case1-set2", "-c", "PID", "--params", "kp", "--storage", str(junk)])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "is not an SQLite database" in err
+
+
+def test_robust_worst_case_tuning_judges_every_case(tmp_path, capsys):
+    sweep = tmp_path / "rob.toml"
+    sweep.write_text('base = "dcarc-case1-set2"\ncontrollers = ["PID"]\n[set]\nduration = 0.6\n'
+                     '[[vary]]\npath = "plant.motor.payload"\nvalues = [0.0, 10.0]\n')
+    out = tmp_path / "r.json"
+    assert cli.main(["tune", "dcarc-case1-set2", "-c", "PID", "--params", "kp,kd", "--trials", "6", "--robust",
+                     str(sweep), "--aggregate", "worst", "--max-chattering", "0.5", "--json", str(out), "-q"]) == 0
+    capsys.readouterr()
+    res = json.loads(out.read_text())
+    over = {f"controllers[PID].params.{k}": v for k, v in res["best_params"].items()}
+    runs = [record(scenarios.load("dcarc-case1-set2", {"duration": 0.6, "plant.motor.payload": m, **over}).run("PID"))
+            for m in (0.0, 10.0)]
+    assert res["aggregate"] == "worst"
+    assert res["best_value"] == pytest.approx(max(r["e_rms_um"] for r in runs), rel=1e-12)
+    assert max(r["chattering"] for r in runs) <= 0.5 and max(r["saturated_fraction"] for r in runs) == 0.0
+    assert res["best_value"] <= res["start_value"]
