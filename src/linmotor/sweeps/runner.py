@@ -227,7 +227,7 @@ class DaskSession:
                                  f"{DASK_CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}); accepted is the "
                                  "address of a running scheduler (dask scheduler) or local") from None
             try:
-                self.client.wait_for_workers(1, timeout=max(1.0, 2 * DASK_CONNECT_TIMEOUT_S - (time.monotonic() - t0)))
+                self.client.wait_for_workers(1, timeout=max(1.0, DASK_CONNECT_TIMEOUT_S - (time.monotonic() - t0)))
             except (OSError, TimeoutError):
                 self.close()
                 raise SweepError(f"--dask {address}: the scheduler answered but has no workers (start "
