@@ -168,8 +168,13 @@ def cmd_tune(args) -> int:
             v = j.get("value")
             print(f"\r  trial {number}: {'failed' if v is None else f'{v:.4g}'}   ", end="", file=sys.stderr)
 
-    out = tune.tune(problem, args.trials, storage=args.storage, workers=args.workers, seed=args.seed,
-                    progress=progress)
+    try:
+        out = tune.tune(problem, args.trials, storage=args.storage, workers=args.workers, seed=args.seed,
+                        progress=progress)
+    except tune.NoFeasibleTrial as exc:
+        from ..cli import RunFailed
+
+        raise RunFailed(str(exc)) from None
     if not args.quiet and sys.stderr.isatty():
         print(file=sys.stderr)
     dest = sys.stderr if args.json == "-" else sys.stdout

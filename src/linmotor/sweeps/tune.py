@@ -25,6 +25,10 @@ from dataclasses import dataclass, field
 
 from . import SweepError
 
+class NoFeasibleTrial(RuntimeError):
+    """No finished trial met the constraints (a result, not bad input: exit code 1)."""
+
+
 SPAN = 10.0  # default search range: start / SPAN .. start * SPAN (log-uniform)
 
 
@@ -209,7 +213,7 @@ def tune(problem: Problem, trials: int, storage: str | None = None, workers: int
     feasible = [t for t in done if all(c <= 0 for c in t.user_attrs.get("constraints", [1.0]))]
     start = next((t for t in study.get_trials(deepcopy=False) if t.user_attrs.get("start")), None)
     if not feasible:
-        raise SweepError(f"tune: none of the {len(done)} finished trials met the constraints "
+        raise NoFeasibleTrial(f"tune: none of the {len(done)} finished trials met the constraints "
                          f"(saturated fraction <= {problem.max_saturated:g}"
                          + (f", chattering <= {problem.max_chattering:g}" if problem.max_chattering is not None else "")
                          + (f", u_max <= {problem.max_u:g}" if problem.max_u is not None else "")
