@@ -379,3 +379,11 @@ def test_base_scenario_file_beside_the_sweep(tmp_path, capsys):
     assert out.ran == 2 * len(sw.controllers) and out.failed == 0
     recs = runner.records(sw, store)
     assert {r["plant.motor.payload"] for r in recs} == {0.5, 1.5} and all(r["duration_s"] == pytest.approx(0.2) for r in recs)
+
+
+def test_help_imports_neither_dask_nor_optuna_nor_matplotlib():
+    code = ("import sys; from linmotor import cli; cli.build_parser()\n"
+            "print(sorted(m for m in ('dask', 'distributed', 'optuna', 'matplotlib', 'pyarrow') if m in sys.modules))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"
