@@ -298,7 +298,7 @@ def alive(pid: int) -> bool:
 
 def test_sigkill_mid_sweep_then_resume(tmp_path):
     """Kill the sweep (parent and workers) at a random moment, rerun, compare with one uninterrupted run."""
-    f = small_sweep(tmp_path, duration=1.5, samples=24)
+    f = small_sweep(tmp_path, duration=2.0, samples=24)
     store = tmp_path / "k.sqlite"
     total = 48
     rng = random.Random()
