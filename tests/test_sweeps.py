@@ -130,7 +130,7 @@ BASE_HEAD = 'base = "dcarc-case1-set1"\ncontrollers = ["PID"]\ndesign = "random"
 
 
 @pytest.mark.parametrize("body, expect", [
-    ('[[vary]]\npath = "plant.motor.paylod"\nuniform = [0.0, 1.0]\n', "plant.motor.paylod does not exist"),
+    ('[[vary]]\npath = "plant.motor.paylod"\nuniform = [0.0, 1.0]\n', "vary[0].path: plant.motor.paylod does not exist"),
     ('[[vary]]\npath = "plant.motor.payload"\nuniform = [2.0, 2.0]\n', "empty or invalid range"),
     ('[[vary]]\npath = "plant.motor.payload"\nnormal = [1.0, -0.5]\n', "scale -0.5"),
     ('[[vary]]\npath = "plant.motor.payload"\nuniform = [0.0, 1.0]\nnormal = [1.0, 0.1]\n',

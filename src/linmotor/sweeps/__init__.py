@@ -263,6 +263,14 @@ def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None,
         factors.append(b if v.relative else None)
 
     points = draw(cfg)
+    for i, path in enumerate(paths):  # a key path that does not exist is the entry's fault, not a case's
+        try:
+            x = points[0][i] if factors[i] is None else points[0][i] * factors[i]
+            scenarios.load_config(spec, {**fixed, path: x})
+        except ScenarioError as exc:
+            msg = str(exc)
+            if "does not exist" in msg:
+                raise SweepError(f"{source}: vary[{i}].path: {msg.split(': ', 1)[-1]}") from None
     if len(points) > max_cases:
         raise SweepError(f"{source}: {len(points)} cases is too many: accepted is at most {max_cases}")
     cases = []
