@@ -432,6 +432,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_reproduce)
     importlib.import_module("linmotor.commands.analyze").register(sub)
     importlib.import_module("linmotor.commands.identify").register(sub)
+    importlib.import_module("linmotor.commands.sweep").register(sub)
+    importlib.import_module("linmotor.commands.tune").register(sub)
     return p
 
 
@@ -540,7 +542,7 @@ def _quiet_exit() -> None:
             pass
 
 
-_COMMANDS = ("list", "show", "validate", "run", "reproduce")
+_COMMANDS = ("list", "show", "validate", "run", "reproduce", "analyze", "identify", "experiment", "sweep", "tune")
 
 
 def _entry() -> None:  # pragma: no cover - the console script calls main() via sys.exit
