@@ -214,7 +214,7 @@ def test_sweep_rows_equal_single_runs_and_worst_case_command_reproduces(tmp_path
     assert len(recs) == 6 and [r["case"] for r in recs] == [0, 0, 1, 1, 2, 2]
     assert {r["controller"] for r in recs} == {"PID", "DCARC1"}
     for name in ("report.html", "metrics.json", "metrics.csv", "results.parquet", "worst_cases.txt",
-                 "s-e_max_um.png", "s-e_rms_um.svg", "store.sqlite"):
+                 "s_e_max_um.png", "s_e_rms_um.svg", "store.sqlite"):
         assert (out / name).is_file(), name
     import pandas as pd
 

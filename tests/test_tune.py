@@ -42,10 +42,11 @@ def test_tuned_pid_beats_the_papers_pid_and_holds_on_a_payload_sweep(tmp_path, c
     res = json.loads(out.read_text())
     assert res["trials"] == 24 and set(res["best_params"]) == {"kp", "ki", "kd"}
     paper = run_pid({})  # the preset's gains: Kp = 16000, Kd = 50, Ki = 300000 (eq (39)-(41))
-    assert res["start_value"] == pytest.approx(paper["e_rms_um"], rel=1e-12)
-    # the best gains, run again independently: the same L2[e], >= 1.5x better, no saturation
+    assert res["start_value"] == pytest.approx(paper["e_meas_rms_um"], rel=1e-12)  # measured L2[e]: the default
+    # the best gains, run again independently: the same L2[e], >= 1.5x better (measured and true), no saturation
     best = run_pid(res["best_params"])
-    assert best["e_rms_um"] == pytest.approx(res["best_value"], rel=1e-12)
+    assert best["e_meas_rms_um"] == pytest.approx(res["best_value"], rel=1e-12)
+    assert paper["e_meas_rms_um"] / best["e_meas_rms_um"] >= 1.5
     assert paper["e_rms_um"] / best["e_rms_um"] >= 1.5
     assert best["saturated_fraction"] == 0.0
     # the snippet is a scenario-file entry that names the tuned gains
@@ -110,6 +111,6 @@ def test_robust_worst_case_tuning_judges_every_case(tmp_path, capsys):
     runs = [record(scenarios.load("dcarc-case1-set2", {"duration": 0.6, "plant.motor.payload": m, **over}).run("PID"))
             for m in (0.0, 10.0)]
     assert res["aggregate"] == "worst"
-    assert res["best_value"] == pytest.approx(max(r["e_rms_um"] for r in runs), rel=1e-12)
+    assert res["best_value"] == pytest.approx(max(r["e_meas_rms_um"] for r in runs), rel=1e-12)
     assert max(r["chattering"] for r in runs) <= 0.5 and max(r["saturated_fraction"] for r in runs) == 0.0
     assert res["best_value"] <= res["start_value"]

@@ -158,7 +158,7 @@ def section(sweep, records: list, out_dir, title: str | None = None, stem: str |
             if len(vals) <= 1:
                 continue  # the same value in every run (e.g. never saturated): the table says it
             figs.append(Figure(f"{label(m)} against each varied parameter",
-                               save(metric_figure(sweep, records, m), out_dir, f"{stem}-{m}")))
+                               save(metric_figure(sweep, records, m), out_dir, f"{stem}_{m}")))
     return Section(title or f"Sweep {sweep.name}", text, tables, figs)
 
 
