@@ -1,8 +1,9 @@
 """Write rigid_reference.npz: short runs of the rigid plant (compiled, python and solve_ivp
 backends; Karnopp, smooth and LuGre friction; constant and time-varying external force).
 
-The stored file was written by the code of commit df85ebe, before the flexible mode and the
-current-loop lag existed; tests/test_dynamics.py checks that the rigid plant still gives
+The stored file was written by the code of commit 47568ae, before the flexible mode and the
+current-loop lag existed (with the initialization filter's grid evaluation, which changed the
+reference by rounding only); tests/test_dynamics.py checks that the rigid plant still gives
 bit-identical arrays. Run from the repository root: python tests/data/make_rigid_reference.py
 """
 
