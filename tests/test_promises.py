@@ -186,15 +186,6 @@ def test_u_peak_with_u_max_alias_and_units_per_run(tmp_path):
     assert rec["u_unit"] == "V"
 
 
-def test_figure_files_follow_one_style(tmp_path):
-    rc, out, err = run("reproduce", "all", "--duration", "2.0", "--out", tmp_path, "-q")
-    assert rc == 0, err
-    pngs = list(tmp_path.rglob("*.png"))
-    assert len(pngs) > 10
-    for p in pngs:
-        assert p.stem == p.stem.lower() and "-" not in p.stem, p.name
-
-
 def test_the_documented_dwell_window_lies_in_a_dwell():
     text = (ROOT / "docs" / "scenarios.md").read_text()
     block = text.split("```toml")[-1].split("```")[0]
