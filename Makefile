@@ -24,6 +24,7 @@ test: $(STAMP) browser
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_engine.py
+	$(PY) benchmarks/bench_startup.py
 	$(PY) benchmarks/bench_sweep.py
 
 clean:
