@@ -303,3 +303,21 @@ def test_external_force_nonfinite_output_raises():
     plant = Plant(Motor(1.0), external=ext)
     with pytest.raises(ValueError, match="external force"):
         simulate(Stage(plant, Encoder(0.0)), Sequence(np.zeros(10)), ZERO_REF, 0.002, Ts=2e-4)
+
+
+def test_an_unknown_force_term_code_is_refused_not_run_as_friction():
+    import numpy as np
+
+    from linmotor.plant import ForceTerm, Motor, Plant
+
+    class Odd(ForceTerm):
+        n_states = 0
+
+        def encode(self):
+            return 99, np.zeros(3)
+
+        def force(self, x, v):
+            return 0.0 * x
+
+    with pytest.raises(ValueError, match="code 99"):
+        Plant(Motor(1.0), (Odd(),)).compile()

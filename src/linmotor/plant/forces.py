@@ -21,6 +21,8 @@ from .. import validate as V
 
 # term type codes of the compiled kernel
 HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP = 0, 1, 2, 3, 4
+#: the force-term codes the compiled kernel has a branch for
+FORCE_CODES = frozenset((HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP))
 
 
 class ForceTerm:

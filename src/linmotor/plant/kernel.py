@@ -14,7 +14,7 @@ import numpy as np
 from ..jit import njit
 
 from .dynamics import AMPLIFIER, FLEXIBLE
-from .forces import HARMONIC, LUGRE, SMOOTH_FRICTION, TABLE
+from .forces import HARMONIC, KARNOPP, LUGRE, SMOOTH_FRICTION, TABLE
 
 # header of pf
 M_TOTAL, KF, VISCOUS, HEADER = 0, 1, 2, 3
@@ -136,7 +136,7 @@ def net_force(x, v, f, s, ti, pf, anc):
             f -= pf[o] * z + pf[o + 1] * bristle_rate(v, z, pf, o) + pf[o + 2] * v
         elif code == FLEXIBLE or code == AMPLIFIER:
             continue  # dynamics rows (see rhs), not force terms
-        else:  # KARNOPP, always last: it balances the net force of all other terms
+        elif code == KARNOPP:  # always last: it balances the net force of all other terms
             if abs(v) > pf[o + 4]:
                 fr = _stribeck(v, pf, o)
                 f -= fr if v > 0.0 else -fr
@@ -148,6 +148,8 @@ def net_force(x, v, f, s, ti, pf, anc):
                 elif need < -fstat:
                     need = -fstat
                 f -= need
+        else:
+            raise ValueError("unknown force-term code in the plant's term table (see Plant.compile)")
     return f
 
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import validate as V
 from .dynamics import AMPLIFIER, FLEXIBLE, CurrentLoop, FlexibleMode
-from .forces import KARNOPP, CoggingHarmonics, CoggingTable, ExternalForce, ForceTerm
+from .forces import FORCE_CODES, KARNOPP, CoggingHarmonics, CoggingTable, ExternalForce, ForceTerm
 from .kernel import HEADER
 from .motor import Motor
 
@@ -118,6 +118,9 @@ class Plant:
         encoded = []
         for t in self.forces:
             code, p = t.encode()
+            if code not in FORCE_CODES:
+                raise ValueError(f"force term {t!r} encodes as code {code!r}: accepted are the kernel's codes "
+                                 f"{sorted(FORCE_CODES)} (the compiled kernel has no branch for any other)")
             encoded.append((code, np.asarray(p, float), t.n_states))
         encoded.sort(key=lambda e: e[0] == KARNOPP)
         bristle = 2
