@@ -209,7 +209,11 @@ def cmd_list(args) -> int:
 def cmd_show(args) -> int:
     from . import scenarios
 
-    cfg, _ = scenarios.load_config(args.scenario, _overrides(args.set))
+    from .scenarios.build import load_plugins
+
+    cfg, source = scenarios.load_config(args.scenario, _overrides(args.set))
+    spec = Path(args.scenario)
+    load_plugins(cfg, source, str(spec.resolve().parent) if args.scenario != "-" and spec.is_file() else None)
     sys.stdout.write(scenarios.to_toml(cfg))
     return 0
 

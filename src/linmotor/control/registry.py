@@ -52,12 +52,41 @@ def preset(name: str, cls: type, description: str, **defaults) -> None:
     register(name, factory, description)
 
 
+#: the entry-point group of installed controller plugins: each entry names a module whose import
+#: registers presets (with :func:`preset` or :func:`register`), or a function that does
+ENTRY_POINTS = "linmotor.controllers"
+
+
 def _load() -> None:
     global _loaded
     if not _loaded:
+        _loaded = True
         for mod in _BUILTIN_MODULES:
             importlib.import_module(mod)
-        _loaded = True
+        from importlib.metadata import entry_points
+
+        for ep in entry_points(group=ENTRY_POINTS):
+            try:
+                obj = ep.load()
+            except Exception as exc:  # noqa: BLE001 - a broken plugin must not hide the built-ins
+                raise ValueError(f"controller plugin {ep.name!r} ({ep.value}) cannot be loaded: "
+                                 f"{type(exc).__name__}: {exc}") from None
+            if callable(obj) and not isinstance(obj, type):
+                obj()
+
+
+def load_plugin(module: str, search: str | None = None) -> None:
+    """Import a module that registers presets (a scenario's ``plugins`` entry); ``search`` is a
+    directory looked in first (the scenario file's). ValueError naming the module if it fails."""
+    import sys
+
+    _load()
+    if search is not None and search not in sys.path:
+        sys.path.insert(0, search)
+    try:
+        importlib.import_module(module)
+    except Exception as exc:  # noqa: BLE001 - any failure of the user's module is reported in one line
+        raise ValueError(f"{module!r} cannot be imported: {type(exc).__name__}: {exc}") from None
 
 
 def presets() -> dict[str, Preset]:

@@ -20,7 +20,7 @@ from pydantic import ValidationError
 from ..sim import Result, SimOptions, check, simulate
 from ..stage import Stage
 from . import schema as S
-from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage
+from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage, load_plugins
 
 __all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "to_toml"]
 
@@ -233,6 +233,8 @@ def load_config(spec: str, overrides: dict | None = None) -> tuple[S.ScenarioCfg
 def load(spec: str, overrides: dict | None = None) -> Scenario:
     """Load, validate and build a scenario (file path or built-in name)."""
     cfg, source = load_config(spec, overrides)
+    here = str(Path(spec).resolve().parent) if spec != "-" and Path(spec).is_file() else None
+    load_plugins(cfg, source, here)
     with_pos = f"{source}"
     stage = build_stage(cfg, with_pos)
     from .build import at
@@ -262,6 +264,8 @@ def to_toml(cfg: S.ScenarioCfg) -> str:
     from ..control import registry
 
     d = cfg.model_dump(mode="python", exclude_none=True)
+    if not d.get("plugins"):
+        d.pop("plugins", None)
     for c in d.get("controllers", []):  # every parameter, the preset's values resolved
         params = dict(c.get("params") or {})
         params.setdefault("name", c["name"])

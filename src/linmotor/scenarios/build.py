@@ -135,6 +135,13 @@ def build_options(cfg: S.ScenarioCfg, source: str) -> SimOptions:
     return opt
 
 
+def load_plugins(cfg: S.ScenarioCfg, source: str, here: str | None) -> None:
+    """Import the scenario's ``plugins`` (looked for in ``here``, the file's directory, first)."""
+    for i, mod in enumerate(cfg.plugins):
+        with at(source, f"plugins[{i}]"):
+            registry.load_plugin(mod, here)
+
+
 def build_controllers(cfg: S.ScenarioCfg, source: str) -> tuple:
     out = []
     seen = set()

@@ -220,6 +220,8 @@ class WindowCfg(_Strict):
 
 
 class ScenarioCfg(_Strict):
+    # modules that register controller presets (code that is not installed as a plugin)
+    plugins: list[Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")]] = []
     name: Annotated[str, Field(min_length=1, max_length=200, pattern=r"\S")]
     description: str = ""
     paper: Literal["dcarc", "padob"] | None = None
