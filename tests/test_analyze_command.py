@@ -74,7 +74,7 @@ def test_analyze_measure_writes_the_frf(tmp_path):
     assert rc == 0, se
     rec = json.loads((tmp_path / "a.json").read_text())[0]
     assert rec["measured_L_max_abs_db"] < 1.0 and rec["measured_L_max_abs_deg"] < 5.0
-    lines = (tmp_path / "padob-case1_DOB_frf.csv").read_text().splitlines()
+    lines = (tmp_path / "padob_case1_dob_frf.csv").read_text().splitlines()
     assert lines[0].startswith("f_hz,L_db,L_deg,L_model_db") and len(lines) > 40
     assert "measured_L_max_abs_db" in so
 

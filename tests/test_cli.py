@@ -95,13 +95,13 @@ def test_run_with_set_json_stdout_and_out(tmp_path):
     assert isinstance(rec["e_max_per_period_um"], list)
     assert 0 < rec["e_rms_um"] <= rec["e_max_um"]
     assert "e_max_um" in err  # the table goes to stderr when stdout carries JSON
-    for name in ("demo_error.png", "demo_error.svg", "demo_PID.npz", "metrics.json", "metrics.csv", "report.html"):
+    for name in ("demo_error.png", "demo_error.svg", "demo_pid.npz", "metrics.json", "metrics.csv", "report.html"):
         assert (out_dir / name).is_file(), name
     assert json.loads((out_dir / "metrics.json").read_text())[0]["controller"] == "PID"
     assert not [p for p in out_dir.iterdir() if p.name.endswith(".part")]
     from linmotor.sim import Result
 
-    r = Result.load(out_dir / "demo_PID.npz")
+    r = Result.load(out_dir / "demo_pid.npz")
     assert r.duration == pytest.approx(0.2)
 
     rc, out, err = in_process(["run", "demo", "--duration", "0.1", "--quiet", "--json", tmp_path / "m.json"])

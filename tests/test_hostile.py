@@ -246,10 +246,10 @@ def test_controller_names_that_collide_as_files_are_refused(tmp_path):
     f = tmp_path / "s.toml"
     f.write_text('name = "s"\nduration = 0.05\n[plant]\nmotor = { mass = 1.0 }\n[reference]\ntype = "sinusoid"\n'
                  'amplitude = 0.01\nomega = 3.0\n[[controllers]]\nname = "A/B"\npreset = "PID"\n'
-                 '[[controllers]]\nname = "A_B"\npreset = "PID"\n')
+                 '[[controllers]]\nname = "a_b"\npreset = "PID"\n')
     for cmd in ("validate", "run"):
         rc, out, err = cli_run(cmd, f, *(["--out", tmp_path / "o"] if cmd == "run" else []))
-        assert rc == 2 and "'A/B' and 'A_B'" in err
+        assert rc == 2 and "'A/B' and 'a_b'" in err
     assert not (tmp_path / "o").exists()
 
 
@@ -258,10 +258,10 @@ def test_controller_names_that_collide_as_files_are_refused(tmp_path):
 def complete_set(d: Path) -> tuple:
     """The set in ``d``: (metrics.json text, file names); asserts that it is whole."""
     names = sorted(p.name for p in d.iterdir())
-    assert not [n for n in names if n.startswith(".") or n.endswith(".part")], names
+    assert not [n for n in names if (n.startswith(".") and n != ".linmotor-set") or n.endswith(".part")], names
     recs = json.loads((d / "metrics.json").read_text())
     ctrls = {r["controller"] for r in recs}
-    assert {n for n in names if n.endswith(".npz")} == {f"dcarc-case2_{c}.npz" for c in ctrls}
+    assert {n for n in names if n.endswith(".npz")} == {f"dcarc_case2_{c.lower()}.npz" for c in ctrls}
     assert {"metrics.csv", "report.html", "dcarc_case2_error.png", "dcarc_case2_error.svg"} <= set(names)
     html = (d / "report.html").read_text()
     for r in recs:

@@ -166,7 +166,7 @@ def test_records_carry_the_measured_error_and_per_period_rms(tmp_path):
     for k in ("e_meas_max_um", "e_meas_rms_um", "e_meas_final_um", "e_meas_rms_final_um"):
         assert rec[k] > 0
     assert len(rec["e_rms_per_period_um"]) == 2 and len(rec["e_meas_rms_per_period_um"]) == 2
-    r = Result.load(tmp_path / "padob-case1_DOB.npz")
+    r = Result.load(tmp_path / "padob_case1_dob.npz")
     assert rec["e_meas_max_um"] == pytest.approx(np.max(np.abs(r.y - r.ref[:, 0])) * 1e6)
     assert rec["e_meas_max_um"] != rec["e_max_um"]  # quantization: they differ
     assert "e_meas_max_um" in (tmp_path / "metrics.csv").read_text().splitlines()[0]

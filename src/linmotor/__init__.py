@@ -54,4 +54,5 @@ def __getattr__(name: str):
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_EXPORTS))
+    return sorted({n for n in globals() if not n.startswith("_") and n not in ("annotations", "importlib")}
+                  | set(_EXPORTS))

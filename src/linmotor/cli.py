@@ -155,11 +155,11 @@ def _check_stems(names: list, scenario: str) -> None:
     """Refuse controller names whose result files would overwrite each other."""
     seen: dict = {}
     for n in names:
-        stem = file_stem(n)
+        stem = file_stem(scenario, n)
         if stem in seen and seen[stem] != n:
             raise UsageError(f"controller names {seen[stem]!r} and {n!r} of {scenario!r} are invalid together: "
-                             f"both are written as {file_stem(scenario)}_{stem}.npz; accepted are names that "
-                             "differ in letters, digits, '-', '.' or '_'")
+                             f"both are written as {stem}.npz; accepted are names that differ in more than "
+                             "case and punctuation")
         seen[stem] = n
 
 
@@ -200,7 +200,7 @@ def cmd_list(args) -> int:
         except ValueError as exc:  # a broken built-in must not hide the others
             desc = f"(invalid: {exc})"
         print(f"  {n:<{w}}  {' '.join(desc.split())}")
-    print("Controllers (--controller NAME, or preset = NAME in a scenario file):")
+    print("Controllers (preset = NAME in a scenario's [[controllers]]; --controller picks among a scenario's):")
     for n, p in sorted(registry.presets().items()):
         print(f"  {n:<{w}}  {' '.join(p.description.split())}")
     return 0
@@ -295,12 +295,12 @@ def cmd_run(args) -> int:
         with OutputSet(out) as staged:
             rep = summary.scenario_report(s, results, staged.path, records)
             for r in results:
-                r.save(staged.path / f"{file_stem(s.name)}_{file_stem(r.controller)}.npz")
+                r.save(staged.path / f"{file_stem(s.name, r.controller)}.npz")
             write_json(records, staged.path / "metrics.json")
             write_csv(records, staged.path / "metrics.csv")
             html.write_report([rep], staged.path / "report.html", records=records)
             staged.publish()
-        _info(f"wrote {out}/: {file_stem(s.name).lower().replace('-', '_')}_error.png/.svg, one .npz per controller, "
+        _info(f"wrote {out}/: {file_stem(s.name)}_error.png/.svg, {file_stem(s.name, '<controller>')}.npz, "
               "metrics.json, metrics.csv, report.html", args.quiet)
     if failed:
         _err(failed)

@@ -8,7 +8,8 @@
 * :class:`OutputSet` writes a whole output directory: every file goes into a private staging
   directory beside it, and :meth:`OutputSet.publish` swaps the staging directory with the
   output directory in one atomic ``renameat2(RENAME_EXCHANGE)`` (files of the old directory
-  that the new set does not contain are carried over as hard links first). The directory
+  that no earlier set wrote, i.e. the user's own, are carried over as hard links first; a hidden
+  manifest ``.linmotor-set`` lists each set's files). The directory
   therefore holds the complete previous set or the complete new set, whatever happens;
   publishers of the same directory take turns (an ``flock`` on its parent). An interrupted
   writer removes its staging directory; one killed outright leaves it behind, and the next
@@ -32,9 +33,11 @@ __all__ = ["OutputSet", "atomic_write", "check_writable_dir", "check_writable_fi
 _STAGE = ".linmotor-staging-"
 
 
-def file_stem(name: str) -> str:
-    """``name`` as a file-name stem: letters, digits, ``-``, ``.`` and ``_`` kept, the rest ``_``."""
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(name))
+def file_stem(*parts: str) -> str:
+    """The one style of every output file name: the parts in lower case, joined by ``_``, every
+    character but letters, digits and ``.`` made ``_`` (``("dcarc-case1-set1", "PID")`` ->
+    ``dcarc_case1_set1_pid``)."""
+    return "_".join("".join(ch if ch.isalnum() or ch == "." else "_" for ch in str(p)).lower() for p in parts)
 
 
 def _umask() -> int:
@@ -199,8 +202,27 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+MANIFEST = ".linmotor-set"
+
+
+def _manifest(d: Path) -> set:
+    try:
+        return set((d / MANIFEST).read_text(encoding="utf-8").splitlines())
+    except (OSError, UnicodeDecodeError):
+        return set()
+
+
+def _write_manifest(d: Path) -> None:
+    names = sorted(str(p.relative_to(d)) for p in d.rglob("*") if p.is_file() and p.name != MANIFEST)
+    with atomic_write(d / MANIFEST) as f:
+        f.write("\n".join(names) + "\n")
+
+
 def _carry_over(old: Path, new: Path) -> None:
-    """Hard-link (or copy) into ``new`` every file of ``old`` that ``new`` does not have."""
+    """Hard-link (or copy) into ``new`` every file of ``old`` that ``new`` does not have and that
+    was not written by an earlier set (the manifest lists those): your own files stay, outputs of
+    an earlier run that the new set does not repeat do not."""
+    earlier = _manifest(old)
     for root, dirs, files in os.walk(old):
         rel = Path(root).relative_to(old)
         dirs[:] = [d for d in dirs if not d.startswith(_STAGE)]
@@ -208,7 +230,7 @@ def _carry_over(old: Path, new: Path) -> None:
             (new / rel / d).mkdir(exist_ok=True)
         for f in files:
             src, dst = Path(root) / f, new / rel / f
-            if dst.exists() or dst.is_symlink() or f.startswith("."):
+            if dst.exists() or dst.is_symlink() or f.startswith(".") or str(rel / f) in earlier:
                 continue
             try:
                 os.link(src, dst, follow_symlinks=False)
@@ -253,6 +275,7 @@ class OutputSet:
         fd = os.open(t.parent, os.O_RDONLY)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX)  # one publisher of this parent at a time
+            _write_manifest(self.path)
             if t.exists() or t.is_symlink():
                 if not t.is_dir():
                     raise OSError(errno.ENOTDIR, "exists and is not a directory", str(t))

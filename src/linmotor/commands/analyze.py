@@ -150,7 +150,7 @@ def cmd_analyze(args) -> int:
                              "S_model_db": float(20 * np.log10(abs(smm))), "coherence": float(co)}
                             for f, a, b, sm, smm, co in zip(meas["f"], meas["L"], meas["L_model"], meas["S"],
                                                             meas["S_model"], meas["coherence"])]
-                    write_csv(rows, d / f"{file_stem(s.name)}_{file_stem(c.name)}_frf.csv")
+                    write_csv(rows, d / f"{file_stem(s.name, c.name)}_frf.csv")
             write_json(records, d / "analysis.json")
             staged.publish()
         _info(f"wrote {out}/: <scenario>_<controller>_bode.png/.svg, _nyquist.png/.svg"

@@ -417,7 +417,10 @@ def cmd_excitation(args) -> int:
     except ValueError as exc:
         raise _usage(f"experiment excitation: {exc}") from None
     sat = float(np.mean(np.abs(r.u_cmd) >= stage.actuator.u_max))
-    lines = [f"# excitation run of {s.name}: measured position x [m], applied input u [V] (held over "
+    from ..report.records import input_unit
+
+    unit = input_unit(stage.plant.motor.kf)
+    lines = [f"# excitation run of {s.name}: measured position x [m], applied input u [{unit}] (held over "
              f"[t, t+Ts)); speeds {','.join(f'{v:g}' for v in args.speeds)} m/s, stroke {args.stroke:g} m", "t,x,u"]
     lines += [f"{a:.9g},{b:.12g},{c:.9g}" for a, b, c in zip(r.t, r.y, r.u)]
     _write_text(args.out, "\n".join(lines) + "\n")
@@ -426,7 +429,7 @@ def cmd_excitation(args) -> int:
     if sat > 0.001:
         _warn(f"the input saturated in {100 * sat:.1f} % of the samples: lower --accel or --speeds")
     if args.out != "-" and not args.quiet:
-        print(f"wrote {args.out}: {r.t.size} samples, {r.t[-1]:.3g} s, max |u| {np.max(np.abs(r.u)):.3g} V",
+        print(f"wrote {args.out}: {r.t.size} samples, {r.t[-1]:.3g} s, max |u| {np.max(np.abs(r.u)):.3g} {unit}",
               file=sys.stderr)
     return 0
 

@@ -90,7 +90,7 @@ def cmd_sweep(args) -> int:
     store.close()
 
     where = (f"{outcome.workers} Dask workers ({args.dask})" if outcome.executor == "dask"
-             else f"{outcome.workers} local processes")
+             else f"{outcome.workers} local process" + ("es" if outcome.workers != 1 else ""))
     rate = outcome.ran / outcome.wall_s if outcome.wall_s > 0 and outcome.ran else 0.0
     _info(f"sweep {sweep.name}: {outcome.ran} runs done now ({outcome.failed} diverged or failed) on {where} "
           f"in {outcome.wall_s:.1f} s ({rate:.2f} runs/s), {outcome.skipped} already in the store"

@@ -161,7 +161,7 @@ def cmd_tune(args) -> int:
                 raise UsageError(f"--range {p}: {v!r}: {exc}") from None
 
     _info(f"tune {args.controller} on {label}: {', '.join(f'{p} in [{lo:g}, {hi:g}]' for p, (lo, hi) in ranges.items())}; "
-          f"minimize {problem.aggregate if args.robust else ''} {args.objective} with saturated fraction <= "
+          f"minimize {(problem.aggregate + ' ') if args.robust else ''}{args.objective} with saturated fraction <= "
           f"{args.max_saturated:g}" + (f", chattering <= {args.max_chattering:g}" if args.max_chattering is not None else "")
           + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "") + f"; {args.trials} trials", args.quiet)
 
@@ -194,7 +194,7 @@ def cmd_tune(args) -> int:
               "start_params": start, "start_value": out.start_value, "improvement": ratio, "trials": out.trials,
               "feasible_trials": out.feasible, "best_metrics": out.best_metrics, "start_metrics": out.start_metrics,
               "constraints": {"max_saturated": args.max_saturated, "max_chattering": args.max_chattering,
-                              "max_u": args.max_u}, "study": out.study_name}
+                              "max_u": args.max_u}, "study": out.study_name, "evaluation": None}
     if args.evaluate:
         ev = sweeps.load(args.evaluate)
         ev_cases = [{**c.overrides, **({"duration": args.duration} if args.duration else {})} for c in ev.cases]

@@ -34,6 +34,7 @@ def error_panels(results: list, title: str, window=None, signal: str = "e", shar
         ax.set_title(r.meta.get("title", r.controller), fontsize=9)
         ax.set_ylabel("e [µm]")
         ax.grid(True, alpha=0.3)
+    lim = lim or 1.0  # an error that is zero all along (e.g. a run that ends before the first move)
     axes[0, 0].set_ylim(-1.05 * lim, 1.05 * lim)
     axes[-1, 0].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10)
@@ -48,7 +49,7 @@ def save(fig, out_dir, stem: str) -> Path:
     (``dcarc_case2_payload_error.png``); ``stem`` is brought to it.
     """
     out = Path(out_dir)
-    stem = file_stem(stem).lower().replace("-", "_")
+    stem = file_stem(stem)
     for ext, kw in (("png", {"dpi": 120}), ("svg", {})):
         with atomic_write(out / f"{stem}.{ext}", "wb") as f:
             fig.savefig(f, format=ext, **kw)

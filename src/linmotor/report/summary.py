@@ -19,7 +19,7 @@ def scenario_section(scenario, results: list, out_dir, records: list) -> Section
     out_dir = Path(out_dir)
     cols = [c for c in TABLE_COLUMNS if c != "scenario"]
     frame = pd.DataFrame([{c: r.get(c) for c in cols} for r in records]).set_index("controller")
-    sec = Section(title=f"Scenario {scenario.name}", text=scenario.description)
+    sec = Section(title="Metrics and tracking error", text=scenario.description)
     unit = input_unit(scenario.stage.plant.motor.kf)
     sec.tables.append(Table(caption=f"{scenario.name}: metrics (errors in µm, inputs in {unit}; e = x − y_d the "
                                     "true error, e_meas = y − y_d the measured one)", frame=frame))

@@ -58,8 +58,12 @@ class Scenario:
         d = self.duration if duration is None else duration
         from ..sim.engine import check_timing
 
-        with at(src, "sim"):
+        with at(src, "duration and sim"):
             check_timing(self.stage, d, self.options)
+        for i, w in enumerate(self.windows):
+            if w.t1 > d:
+                raise ScenarioError(f"{src}: windows[{i}] ({w.name}): t1 = {w.t1!r} s is invalid for a run of "
+                                    f"{d!r} s: accepted is a window that ends within the run")
         with at(src, "encoder"):
             self.stage.encoder.check(self.options.Ts)
         for i, c in enumerate(self.controllers):
@@ -279,7 +283,9 @@ def to_toml(cfg: S.ScenarioCfg) -> str:
             c.pop("params")
     if not d.get("windows"):
         d.pop("windows", None)
-    head = (f"# Scenario {cfg.name!r}, resolved (every default filled in).\n"
+    head = (f"# Scenario {cfg.name!r}, resolved (every default filled in; keys whose default is none, such as\n"
+            "# encoder.velocity_cutoff, plant.flexible or plant.amplifier, are left out: set them in the file or\n"
+            "# with --set, see docs/scenarios.md).\n"
             "# Edit it and check it with `linmotor validate FILE`; run it with `linmotor run FILE`.\n"
             "# The layout of every key: docs/scenarios.md\n")
     return head + tomli_w.dumps(d)
