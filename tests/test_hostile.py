@@ -261,7 +261,7 @@ def complete_set(d: Path) -> tuple:
     assert not [n for n in names if (n.startswith(".") and n != ".linmotor-set") or n.endswith(".part")], names
     recs = json.loads((d / "metrics.json").read_text())
     ctrls = {r["controller"] for r in recs}
-    assert {n for n in names if n.endswith(".npz")} == {f"dcarc_case2_{c.lower()}.npz" for c in ctrls}
+    assert {n for n in names if n.endswith(".npz")} == {f"dcarc_case2_{c.lower().replace('-', '_')}.npz" for c in ctrls}
     assert {"metrics.csv", "report.html", "dcarc_case2_error.png", "dcarc_case2_error.svg"} <= set(names)
     html = (d / "report.html").read_text()
     for r in recs:
@@ -321,3 +321,77 @@ def test_two_concurrent_runs_into_one_directory_leave_one_complete_set(tmp_path)
     metrics, names = complete_set(d)
     durations = {r["duration_s"] for r in json.loads(metrics)}
     assert len(durations) == 1 and durations <= {0.4, 0.5}  # one run's set, never a mixture
+
+
+# ---- inputs that are not files, outputs that would replace what linmotor did not write ----------
+
+@pytest.mark.parametrize("args, needle", [
+    (["validate", "/dev/zero"], "not a regular file"),
+    (["identify", "cogging", "/dev/zero"], "not a regular file"),
+    (["identify", "motion", "/dev/zero"], "not a regular file"),
+    (["sweep", "/dev/zero"], "not a regular file"),
+    (["validate", ""], "empty path"),
+    (["run", "demo", "--out", ""], "empty path"),
+    (["run", "demo", "--json", ""], "empty path"),
+    (["run", "demo", "--out", "."], "current directory"),
+    (["run", "demo", "--out", ".."], "current directory"),
+    (["validate", "demo", "--set", "plant.forces=[]", "--set", "plant.forces[0].fc=1"], "0 entries"),
+    (["validate", "demo", "--set", "controllers[-1].params.kp=1"], "accepted is an index from 0"),
+    (["validate", "demo", "--set", 'name="a\\u0000b"'], "name"),
+    (["validate", "demo", "--set", "sim.Ts=" + "[" * 3000 + "]" * 3000], "nested too deeply"),
+    (["validate", "demo", "--set", "reference.init_filter.beta=[1e308, 1e308, 1e308]"], "beta"),
+])
+def test_inputs_and_outputs_that_are_refused_at_once(tmp_path, monkeypatch, args, needle):
+    monkeypatch.chdir(tmp_path)
+    t0 = time.perf_counter()
+    rc, out, err = cli_run(*args)
+    assert rc == 2 and needle in err and err.count("\n") == 1, err
+    assert "please report" not in err and time.perf_counter() - t0 < 10
+
+
+def test_an_out_directory_of_other_files_is_not_replaced(tmp_path):
+    d = tmp_path / "mine"
+    d.mkdir()
+    (d / "thesis.tex").write_text("precious")
+    rc, out, err = cli_run("run", "demo", "--duration", "0.05", "-q", "--out", d)
+    assert rc == 2 and "did not write" in err
+    assert (d / "thesis.tex").read_text() == "precious" and len(list(d.iterdir())) == 1
+
+
+def test_user_files_in_an_output_directory_survive_and_old_outputs_do_not(tmp_path):
+    d = tmp_path / "out"
+    assert cli_run("run", "demo", "--duration", "0.05", "-q", "--out", d)[0] == 0
+    (d / "notes.txt").write_text("mine")
+    assert cli_run("run", "dcarc-case2", "-c", "PID", "--duration", "0.05", "-q", "--out", d)[0] == 0
+    names = {p.name for p in d.iterdir()}
+    assert "notes.txt" in names and "dcarc_case2_pid.npz" in names
+    assert "demo_pid.npz" not in names and "demo_error.png" not in names  # the earlier set's files
+
+
+def test_closed_standard_streams_are_one_line(tmp_path):
+    for args, stdio, needle in ((["validate", "-"], {"stdin": subprocess.DEVNULL}, None),):
+        pass
+    p = subprocess.run(f"{sys.executable} -m linmotor validate - <&-", shell=True, capture_output=True,
+                       text=True, cwd=ROOT, timeout=60)
+    assert p.returncode == 2 and "standard input is closed" in p.stderr and "please report" not in p.stderr
+    p = subprocess.run(f"{sys.executable} -m linmotor run demo --duration 0.05 >&-", shell=True, capture_output=True,
+                       text=True, cwd=ROOT, timeout=120)
+    assert p.returncode == 0 and "please report" not in p.stderr and "Traceback" not in p.stderr
+
+
+def test_huge_sweeps_are_refused_before_any_case_is_drawn(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('base = "demo"\ndesign = "grid"\n[[vary]]\npath = "plant.motor.payload"\n'
+                 'integers = [0, 1000000000000]\n')
+    t0 = time.perf_counter()
+    rc, out, err = cli_run("sweep", f, "-j", "1")
+    assert rc == 2 and "cases is too many" in err and time.perf_counter() - t0 < 10
+
+
+def test_a_plugin_that_exits_is_reported(tmp_path):
+    (tmp_path / "exits.py").write_text("import sys\nsys.exit(0)\n")
+    f = tmp_path / "s.toml"
+    f.write_text('plugins = ["exits"]\nname = "p"\nduration = 0.05\n[plant]\nmotor = { mass = 1.0 }\n'
+                 '[reference]\ntype = "sinusoid"\namplitude = 0.01\nomega = 3.0\n[[controllers]]\nname = "PID"\n')
+    rc, out, err = cli_run("validate", f)
+    assert rc == 2 and "plugins[0]" in err and "SystemExit" in err

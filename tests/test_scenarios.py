@@ -132,7 +132,7 @@ def test_not_toml(tmp_path):
 def test_binary_file_is_not_toml(tmp_path):
     p = tmp_path / "b.toml"
     p.write_bytes(bytes(range(256)))
-    assert "not valid TOML" in error_of(p)
+    assert "is not UTF-8 text" in error_of(p)
 
 
 @pytest.mark.parametrize("old, new, path", [

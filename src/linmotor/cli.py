@@ -134,6 +134,8 @@ def table_text(records: list) -> str:
 def _check_out_dir(out: str | None) -> Path | None:
     if out is None:
         return None
+    if out == "":
+        raise UsageError("--out '': is an empty path; accepted is a directory path")
     p = Path(out)
     try:
         check_writable_dir(p, "--out")
@@ -144,7 +146,11 @@ def _check_out_dir(out: str | None) -> Path | None:
 
 def _check_json_dest(dest: str | None) -> None:
     if dest is None or dest == "-":
+        if dest == "-" and sys.stdout is None:
+            raise UsageError("--json -: standard output is closed; accepted is a file path")
         return
+    if dest == "":
+        raise UsageError("--json '': is an empty path; accepted is a file path or - (standard output)")
     try:
         check_writable_file(Path(dest), "--json")
     except ValueError as exc:
@@ -484,6 +490,9 @@ def main(argv: list | None = None) -> int:
     """
     import signal
 
+    for name in ("stdout", "stderr"):  # a closed stream (>&-) becomes /dev/null rather than None
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 - lives as long as the process
     _streams()
     for sig, handler in ((signal.SIGTERM, _on_signal), (signal.SIGHUP, _on_signal),
                          (signal.SIGINT, signal.default_int_handler)):
@@ -522,8 +531,11 @@ def main(argv: list | None = None) -> int:
         except OSError:
             pass
         return 0
+    except RecursionError:
+        _err("the input is nested too deeply (arrays or tables inside each other thousands of levels deep)")
+        return 2
     except OSError as exc:  # the environment failed: a full disk, a file that cannot be written
-        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else " standard output"
         _err(f"cannot write{where}: {exc.strerror or exc}")
         _quiet_exit()
         return 1

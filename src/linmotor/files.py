@@ -28,7 +28,11 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["OutputSet", "atomic_write", "check_writable_dir", "check_writable_file", "file_stem"]
+__all__ = ["OutputSet", "atomic_write", "check_input_file", "check_writable_dir", "check_writable_file", "file_stem",
+           "read_text"]
+
+#: the largest input file read: scenario and sweep files are kilobytes, logs and maps megabytes
+MAX_INPUT_BYTES = 2 * 1024**3
 
 _STAGE = ".linmotor-staging-"
 
@@ -97,6 +101,50 @@ def atomic_write(path, mode: str = "w"):
         raise
 
 
+# ---- inputs -------------------------------------------------------------------------------------
+
+def check_input_file(path, what: str, max_bytes: int = MAX_INPUT_BYTES) -> Path:
+    """The path of a regular, readable file of at most ``max_bytes``; ValueError (path, reason) else.
+
+    A device (/dev/zero), a FIFO or a directory is refused before any byte is read: reading
+    one could block or never end."""
+    if str(path) == "":
+        raise ValueError(f"{what} '': is an empty path; accepted is a file path")
+    p = Path(path)
+    try:
+        st = p.stat()
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise ValueError(f"{path}: cannot be read: a symbolic link loop") from None
+        if p.is_symlink():
+            raise ValueError(f"{path}: cannot be read: a symbolic link to nothing") from None
+        raise ValueError(f"{path}: no such file" if exc.errno == errno.ENOENT
+                         else f"{path}: cannot be read: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"{path}: is a directory, accepted is {what}")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{path}: is not a regular file (a device, FIFO or socket), accepted is {what}")
+    if st.st_size > max_bytes:
+        raise ValueError(f"{path}: is {st.st_size / 1e6:.0f} MB, accepted is {what} of at most "
+                         f"{max_bytes / 1e6:.0f} MB")
+    return p
+
+
+def read_text(path, what: str, max_bytes: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of a file checked by :func:`check_input_file` (a BOM is dropped); ValueError
+    naming the byte that is not UTF-8."""
+    p = check_input_file(path, what, max_bytes)
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+                         f"accepted is {what} in UTF-8") from None
+
+
 # ---- checks made before anything runs --------------------------------------------------------
 
 def _name_max(directory: Path) -> int:
@@ -137,10 +185,33 @@ def _probe(directory: Path, what: str, p: Path) -> None:
 
 
 def check_writable_dir(p: Path, what: str = "--out") -> None:
-    """ValueError (with the path and the reason) unless ``p`` can be made an output directory."""
+    """ValueError (with the path and the reason) unless ``p`` can be made an output directory.
+
+    Accepted: a new directory, an empty one, or an earlier output directory of linmotor (it holds
+    the manifest or a metrics.json). Refused: the current directory or one that contains it (the
+    set is published by swapping the directory: a shell sitting in it would be left in the old
+    one), and a directory of other files (linmotor would not replace a directory it did not write).
+    """
+    if str(p) == "":
+        raise ValueError(f"{what} '': is an empty path; accepted is a directory path")
     try:
+        real = Path(os.path.realpath(p, strict=False))
+        here = Path.cwd().resolve()
+        if real == here or real in here.parents:
+            raise ValueError(f"{what} {p}: is the current directory or contains it; accepted is a directory "
+                             "below it (e.g. results/)")
+        if p.is_symlink() and not p.exists():
+            try:
+                os.path.realpath(p, strict=True)
+            except OSError as exc:
+                raise ValueError(f"{what} {p}: is a symbolic link {'loop' if exc.errno == errno.ELOOP else 'to nothing'}"
+                                 "; accepted is a directory path") from None
         if p.exists() and not p.is_dir():
             raise ValueError(f"{what} {p}: exists and is not a directory; accepted is a directory path")
+        if p.is_dir() and not (p / MANIFEST).is_file() and not (p / "metrics.json").is_file() \
+                and any(not c.name.startswith(".") for c in p.iterdir()):
+            raise ValueError(f"{what} {p}: holds files that linmotor did not write; accepted is a new or empty "
+                             "directory, or an earlier output directory of linmotor")
         _check_components(p if p.exists() else p.parent, what)
         if p.exists():
             _probe(p.absolute().parent, what, p)  # the new set is staged beside the directory
@@ -152,7 +223,15 @@ def check_writable_dir(p: Path, what: str = "--out") -> None:
 
 def check_writable_file(p: Path, what: str = "--json") -> None:
     """ValueError (with the path and the reason) unless ``p`` can be written as a file."""
+    if str(p) == "":
+        raise ValueError(f"{what} '': is an empty path; accepted is a file path or - (standard output)")
     try:
+        if p.is_symlink():
+            try:
+                os.path.realpath(p, strict=True)
+            except OSError as exc:
+                if exc.errno == errno.ELOOP:
+                    raise ValueError(f"{what} {p}: is a symbolic link loop; accepted is a file path") from None
         t = _target(p)
         if t.is_dir():
             raise ValueError(f"{what} {p}: is a directory; accepted is a file path or - (standard output)")

@@ -93,11 +93,12 @@ def _read_table(path: str, columns: dict, what: str):
     import numpy as np
     import pandas as pd
 
-    p = Path(path)
-    if not p.exists():
-        raise _usage(f"{path}: no such file")
-    if p.is_dir():
-        raise _usage(f"{path}: is a directory, accepted is a CSV file of {what}")
+    from ..files import check_input_file
+
+    try:
+        p = check_input_file(path, f"a CSV file of {what}")
+    except ValueError as exc:
+        raise _usage(str(exc)) from None
     try:
         df = pd.read_csv(p, skipinitialspace=True, comment="#")
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:

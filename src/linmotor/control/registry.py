@@ -85,7 +85,7 @@ def load_plugin(module: str, search: str | None = None) -> None:
         sys.path.insert(0, search)
     try:
         importlib.import_module(module)
-    except Exception as exc:  # noqa: BLE001 - any failure of the user's module is reported in one line
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - any failure of the user's module is one line
         raise ValueError(f"{module!r} cannot be imported: {type(exc).__name__}: {exc}") from None
 
 

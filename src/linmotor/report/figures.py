@@ -50,8 +50,12 @@ def save(fig, out_dir, stem: str) -> Path:
     """
     out = Path(out_dir)
     stem = file_stem(stem)
+    import warnings
+
     for ext, kw in (("png", {"dpi": 120}), ("svg", {})):
-        with atomic_write(out / f"{stem}.{ext}", "wb") as f:
+        with atomic_write(out / f"{stem}.{ext}", "wb") as f, warnings.catch_warnings():
+            # a name with characters the font lacks is drawn with boxes, not a warning per glyph
+            warnings.filterwarnings("ignore", message="Glyph .* missing from", category=UserWarning)
             fig.savefig(f, format=ext, **kw)
     plt.close(fig)
     return out / f"{stem}.png"

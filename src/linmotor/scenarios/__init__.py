@@ -96,26 +96,18 @@ def _read(spec: str) -> tuple[dict, str]:
     if spec == "-":
         import sys
 
-        text, source = sys.stdin.read(), "<stdin>"
-    elif p.suffix == ".toml" or p.exists() or p.is_symlink() or "/" in spec or "\\" in spec:
-        if p.is_symlink() and not p.exists():
-            try:
-                p.resolve(strict=True)
-                why = "a symbolic link to nothing"
-            except RuntimeError:
-                why = "a symbolic link loop"
-            except OSError as exc:
-                why = ("a symbolic link loop" if exc.errno == 40 else
-                       f"a symbolic link to nothing ({exc.strerror})")
-            raise ScenarioError(f"{spec}: cannot be read: {why}")
-        if not p.exists():
-            raise ScenarioError(f"{spec}: no such file")
-        if p.is_dir():
-            raise ScenarioError(f"{spec}: is a directory, accepted is a TOML scenario file")
+        if sys.stdin is None:
+            raise ScenarioError("-: standard input is closed; accepted is a scenario on standard input")
+        text, source = sys.stdin.read(64 * 1024**2 + 1), "<stdin>"
+        if len(text) > 64 * 1024**2:
+            raise ScenarioError("<stdin>: is more than 64 MB; accepted is a TOML scenario file of at most 64 MB")
+    elif spec == "" or p.suffix == ".toml" or p.exists() or p.is_symlink() or "/" in spec or "\\" in spec:
+        from ..files import read_text
+
         try:
-            text, source = p.read_text(encoding="utf-8-sig", errors="replace"), str(p)
-        except OSError as exc:
-            raise ScenarioError(f"{spec}: cannot be read: {exc.strerror or exc}") from None
+            text, source = read_text(spec, "a TOML scenario file", 64 * 1024**2), str(p)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
     else:
         f = _builtin_dir() / f"{spec}.toml"
         if not f.is_file():
@@ -128,6 +120,9 @@ def _read(spec: str) -> tuple[dict, str]:
         return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: is nested too deeply to be a scenario (arrays or tables inside "
+                            "each other thousands of levels deep)") from None
 
 
 def _parse_value(text: str):
@@ -168,9 +163,11 @@ def _set(data: dict, resolved: dict, path: str, value, source: str):
                     + (" or one of the names " + ", ".join(names) if names else "") + ")")
             idx = names.index(idx)
         if idx is not None:
-            if not isinstance(rnode[k], list) or not -len(rnode[k]) <= idx < len(rnode[k]):
+            if not isinstance(rnode[k], list) or not 0 <= idx < len(rnode[k]):
                 n = len(rnode[k]) if isinstance(rnode[k], list) else 0
-                raise ScenarioError(f"--set {path}: {where} does not exist in {source} ({k} has {n} entries)")
+                raise ScenarioError(f"--set {path}: {where} does not exist in {source} ({k} has {n} entries: "
+                                    f"accepted is an index from 0 to {n - 1}" + (" or a name" if k == "controllers"
+                                                                               else "") + ")")
             if k not in node:
                 node[k] = copy.deepcopy(rnode[k])
             if last:
@@ -227,8 +224,8 @@ def load_config(spec: str, overrides: dict | None = None) -> tuple[S.ScenarioCfg
     """
     data, source = _read(spec)
     if overrides:
-        resolved = _validate(data, source).model_dump(mode="python")
-        for path, value in overrides.items():
+        for path, value in overrides.items():  # each override sees the ones before it
+            resolved = _validate(data, source).model_dump(mode="python")
             _set(data, resolved, path, _parse_value(value) if isinstance(value, str) else value, source)
         source = f"{source} with --set"
     return _validate(data, source), source

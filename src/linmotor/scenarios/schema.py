@@ -38,6 +38,8 @@ MAX_REPEATS = 100_000
 BUILTIN_WINDOWS = ("constant_speed",)
 
 Length = Annotated[float, Field(ge=-LENGTH, le=LENGTH)]
+#: a scenario or controller name: printable (no control characters), not only blanks
+NAME = r"^[^\x00-\x1f\x7f]*[^\s\x00-\x1f\x7f][^\x00-\x1f\x7f]*$"
 PosLength = Annotated[float, Field(gt=0.0, le=LENGTH)]
 #: a reference's angular frequency [rad/s]: 1e6 rad/s is 160 kHz, far above any sample rate here
 Omega = Annotated[float, Field(le=1e6)]
@@ -158,7 +160,9 @@ class SimCfg(_Strict):
 
 
 class InitFilterCfg(_Strict):
-    beta: list[float] = list(InitializationFilter.beta)
+    # the characteristic polynomial's coefficients: bounded so that the Hurwitz test b1 b2 > b3
+    # cannot overflow (poles up to ~1e5 rad/s give coefficients up to ~1e15)
+    beta: list[Annotated[float, Field(gt=0.0, le=1e15)]] = list(InitializationFilter.beta)
 
 
 class SinusoidCfg(_Strict):
@@ -201,7 +205,7 @@ ReferenceCfg = Annotated[Union[SinusoidCfg, CosineCfg, PointToPointCfg], Field(d
 class ControllerCfg(_Strict):
     """One controller: a preset name (see ``linmotor list``) and parameter overrides."""
 
-    name: Annotated[str, Field(min_length=1, max_length=100, pattern=r"\S")]
+    name: Annotated[str, Field(min_length=1, max_length=100, pattern=NAME)]
     preset: str | None = None     # defaults to name
     params: dict[str, Any] = {}
 
@@ -222,7 +226,7 @@ class WindowCfg(_Strict):
 class ScenarioCfg(_Strict):
     # modules that register controller presets (code that is not installed as a plugin)
     plugins: list[Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")]] = []
-    name: Annotated[str, Field(min_length=1, max_length=200, pattern=r"\S")]
+    name: Annotated[str, Field(min_length=1, max_length=200, pattern=NAME)]
     description: str = ""
     paper: Literal["dcarc", "padob"] | None = None
     duration: float

@@ -112,7 +112,12 @@ def _base_text(spec: str) -> str:
 
     if spec in scenarios.builtin_names() and not Path(spec).exists():
         return (resources.files("linmotor.scenarios") / f"{spec}.toml").read_text(encoding="utf-8")
-    return Path(spec).read_text(encoding="utf-8-sig")
+    from ..files import read_text
+
+    try:
+        return read_text(spec, "a TOML scenario file", 64 * 1024**2)
+    except ValueError as exc:
+        raise SweepError(str(exc)) from None
 
 
 def _lookup(resolved: dict, path: str, scenario=None):
@@ -221,13 +226,15 @@ def _check(cfg, source: str) -> None:
 def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None, max_cases: int = 1_000_000) -> Sweep:
     """Validate a sweep file's text and every case it expands to."""
     from .. import scenarios
-    from .design import draw
+    from .design import count, draw
     from .schema import SweepCfg
 
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SweepError(f"{source}: is nested too deeply to be a sweep file") from None
     try:
         cfg = SweepCfg.model_validate(data)
     except ValidationError as exc:
@@ -262,6 +269,10 @@ def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None,
                                  f"scenario; got {b!r}")
         factors.append(b if v.relative else None)
 
+    n_cases = count(cfg)
+    if n_cases > max_cases:  # refused before a single case is drawn
+        raise SweepError(f"{source}: {n_cases} cases is too many: accepted is at most {max_cases} (each "
+                         "case is validated and stored; split the study into several sweeps)")
     points = draw(cfg)
     for i, path in enumerate(paths):  # a key path that does not exist is the entry's fault, not a case's
         try:
@@ -295,13 +306,11 @@ def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None,
 
 def load(path: str | Path, max_cases: int = 1_000_000) -> Sweep:
     """Read and validate a sweep file and every case it expands to."""
+    from ..files import read_text
+
     p = Path(path)
-    if not p.exists():
-        raise SweepError(f"{path}: no such file")
-    if p.is_dir():
-        raise SweepError(f"{path}: is a directory, accepted is a TOML sweep file")
     try:
-        text = p.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise SweepError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+        text = read_text(path, "a TOML sweep file", 64 * 1024**2)
+    except ValueError as exc:
+        raise SweepError(str(exc)) from None
     return load_text(text, str(path), p.resolve().parent, max_cases)

@@ -79,6 +79,22 @@ def axis(v) -> list:
     return [float(x) for x in norm.ppf((np.arange(n) + 0.5) / n, loc=v.normal[0], scale=v.normal[1])]
 
 
+def axis_length(v) -> int:
+    """The number of grid values of one [[vary]] entry, without making them."""
+    if v.values is not None or v.choice is not None:
+        return len(v.values if v.values is not None else v.choice)
+    if v.integers is not None:
+        return int(v.integers[1]) - int(v.integers[0]) + 1
+    return int(v.points or 0)
+
+
+def count(cfg) -> int:
+    """The number of cases ``cfg`` expands to, computed before any is drawn."""
+    if cfg.design == "grid":
+        return math.prod(axis_length(v) for v in cfg.vary)
+    return int(cfg.samples or 0)
+
+
 def draw(cfg) -> list[tuple]:
     """The varied values of every case, one tuple per case (in the order of ``cfg.vary``)."""
     if cfg.design == "grid":

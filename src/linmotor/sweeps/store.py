@@ -63,10 +63,15 @@ class Store:
     def __init__(self, path: str | Path, option: str = "--store"):
         self.path = str(path)
         label = f"{option} {self.path}"
+        if self.path == "":
+            raise SweepError(f"{option} '': is an empty path; accepted is an SQLite file path")
         if self.path != ":memory:":
             p = Path(self.path)
             if p.is_dir():
                 raise SweepError(f"{label}: is a directory, accepted is an SQLite file path")
+            if p.exists() and not p.is_file():
+                raise SweepError(f"{label}: is not a regular file (a device, FIFO or socket), accepted is an "
+                                 "SQLite file path")
             if p.exists():
                 with open(p, "rb") as f:
                     head = f.read(16)
