@@ -395,3 +395,18 @@ def test_a_plugin_that_exits_is_reported(tmp_path):
                  '[reference]\ntype = "sinusoid"\namplitude = 0.01\nomega = 3.0\n[[controllers]]\nname = "PID"\n')
     rc, out, err = cli_run("validate", f)
     assert rc == 2 and "plugins[0]" in err and "SystemExit" in err
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["tune", "demo", "-c", "PID", "--params", "kp", "--seed", "-1", "--trials", "2"], "--seed -1"),
+    (["tune", "demo", "-c", "PID", "--params", "kp", "--aggregate", "worst", "--trials", "2"], "--robust"),
+    (["experiment", "blocked-force", "demo", "--step", "1e-15", "--out", "m.csv"], "--step"),
+    (["identify", "motion", "dup.csv"], "appears twice"),
+    (["identify", "cogging", "dup.csv", "--harmonics", "100000"], "from 1 to 100"),
+])
+def test_command_options_that_are_refused_at_once(tmp_path, monkeypatch, args, needle):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "dup.csv").write_text("t,x,x,u\n0,0,0,0\n1,1,1,1\n")
+    rc, out, err = cli_run(*args)
+    assert rc == 2 and needle in err and err.count("\n") == 1, err
+    assert not (tmp_path / "m.csv").exists()

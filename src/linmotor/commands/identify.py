@@ -61,8 +61,8 @@ def _harmonics(text):
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1 or auto") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1 or auto")
+    if not 1 <= n <= 100:  # a magnet pitch has a few harmonics of any size (the basis (38) of the paper has 3)
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer from 1 to 100 or auto")
     return n
 
 
@@ -120,6 +120,10 @@ def _read_table(path: str, columns: dict, what: str):
                 first = line
                 break
     fields = [c.strip() for c in first.split(",")]
+    dup = sorted({c for c in fields if fields.count(c) > 1 and c and not numeric(c)})
+    if dup:
+        raise _usage(f"{path}: column {dup[0]!r} appears twice in the header: accepted is a CSV whose columns "
+                     "have distinct names")
     if fields and all(numeric(c) for c in fields):
         raise _usage(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "
                      f"names the columns ({', '.join(columns.values())})")
@@ -380,6 +384,9 @@ def cmd_blocked_force(args) -> int:
 
     _check_dest("--out", args.out)
     s = _load_scenario(args)
+    if abs(args.stop - args.start) / args.step > 10_000_000:
+        raise _usage(f"--step {args.step:g} is invalid for --start {args.start:g} --stop {args.stop:g}: accepted is "
+                     "at most 1e7 map points (a force sensor reads at most a few thousand)")
     try:
         x = map_positions(args.start, args.stop, args.step)
     except ValueError as exc:

@@ -115,6 +115,16 @@ def cmd_tune(args) -> int:
     from ..sweeps import METRICS, tune
 
     _check_json_dest(args.json)
+    if not 0 <= args.seed < 2**32:
+        raise UsageError(f"--seed {args.seed} is invalid: accepted is an integer from 0 to 2**32 - 1")
+    if args.aggregate != "mean" and not args.robust:
+        raise UsageError(f"--aggregate {args.aggregate} is invalid without --robust SWEEPFILE: it says how the "
+                         "cases of a sweep are combined")
+    if args.evaluate is not None:  # checked now, not after the tuning has run
+        try:
+            sweeps.load(args.evaluate)
+        except sweeps.SweepError as exc:
+            raise UsageError(f"--evaluate {args.evaluate}: {exc}") from None
     if args.objective not in METRICS:
         raise UsageError(f"--objective {args.objective!r} is invalid: accepted is one of {', '.join(METRICS)}")
     if args.storage is not None:
