@@ -120,7 +120,15 @@ def _case1(out_dir, duration, progress, report):
         text = ("Sinusoid 0.15 sin(5t - pi/2) + 0.15 m through the initialization filter (23), "
                 f"{'no payload' if payload == 0 else '5 kg payload'}; {sc.duration if duration is None else duration:g} s. "
                 "The paper's numbers are experiments on the real gantry; ours are simulations of the plant "
-                "of docs/assumptions.md (DCARC section), so only the ordering and ratios are comparable.")
+                "of docs/assumptions.md (DCARC section), so only the ordering and ratios are comparable."
+                + ("" if payload == 0 else
+                   " Where this reproduction differs: the paper's DCARC1 errors with the payload are as small "
+                   "as without it, ours are not. Our DCARC1 e_M is the start-up transient of the mass error: "
+                   "with the paper's adaptation rate gamma_M = 1 the mass estimate climbs only slowly from "
+                   "theta_1(0) = 0.1 towards the true 0.1725 (see the estimates figure), and B and A_f "
+                   "drift meanwhile to absorb the missing inertia; the paper's mass estimate must have "
+                   "adapted faster, or started from an updated theta. DCARC1-fast (gamma_M = 100) shows "
+                   "what faster mass adaptation gives (docs/dcarc.md)."))
         report.sections.append(Section(
             title=f"Case 1, {setn} ({'Table I' if setn == 'set1' else 'Table II'})", text=text,
             tables=[Table(f"Case 1 {setn}: ours vs the paper's {'Table I' if setn == 'set1' else 'Table II'}", table),
@@ -185,7 +193,11 @@ def _case2(out_dir, duration, progress, report):
             title=f"Case 2: {nm}",
             text=(f"Back-and-forth point-to-point, {base.distance:g} m, v_max = {base.v_max:g} m/s, a_max = {base.a_max:g} m/s^2, "
                   f"dwell {base.dwell:g} s, {base.repeats} cycles (travel, dwell, cycles assumed). The paper gives "
-                  "no numbers for Case 2, only Figs 6-9."),
+                  "no numbers for Case 2, only Figs 6-9. Where this reproduction differs: without the payload "
+                  "our DCARC1's whole-run L2[e] is not better than PID's (it is at constant speed, as in the "
+                  "paper): the raw backward-difference velocity lags y_d' by Ts/2 y_d'' (about 4 mm/s at "
+                  "40 m/s^2) and the robust term's gain grows with ||phi_d|| while accelerating; "
+                  "DCARC1-fast, with the velocity from the error difference, removes both (docs/dcarc.md)."),
             tables=[Table(f"{nm}: whole run and constant-speed portions", table)], figures=figs))
 
 
@@ -216,7 +228,11 @@ def _case3(out_dir, duration, progress, report):
             title=f"Case 3{payload or ' (no payload)'}",
             text=("Low-speed point-to-point out and back at 0.02, 0.002, 0.0002 m/s (a_max 0.5, 0.05, 0.005 m/s^2, "
                   "travel 0.1, 0.01, 0.001 m) with a 20 nm measurement. The paper reports errors within 10 um "
-                  "during acceleration and within 3 um at constant speed."),
+                  "during acceleration and within 3 um at constant speed. Where this reproduction differs: "
+                  "at 0.002 and 0.0002 m/s our constant-speed e_M (up to about 8 um) is the break-away "
+                  "transient of the first ~0.2 s of the cruise, after which the error settles to tens of nm "
+                  "as in the paper; it comes from the controller's friction shape (2/pi) arctan(1000 v), only "
+                  "0.13 of full Coulomb at 0.2 mm/s, so d_n must learn the rest (docs/dcarc.md)."),
             tables=[Table(f"Case 3{payload}: metrics", table)], figures=figs))
 
 

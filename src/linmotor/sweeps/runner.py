@@ -311,7 +311,9 @@ def run(sweep, store, *, workers: int | None = None, dask=None, progress=None, i
                     row = fut.result()
                 except BrokenProcessPool as exc:
                     raise SweepAborted(f"a worker process died ({exc}); {store.count()} runs are in the store; "
-                                       "rerun the same command to resume") from None
+                                       "rerun the same command to resume (from a Python script: the workers "
+                                       "re-import it, so run the sweep under `if __name__ == \"__main__\":`; "
+                                       "a script without that guard makes every worker die at start)") from None
                 commit(row)
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
