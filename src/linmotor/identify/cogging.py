@@ -196,6 +196,9 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
     if x.size < 5:
         raise ValueError(f"the map has {x.size} rows: accepted is at least 5 (one pitch sampled well)")
     warnings = []
+    if float(np.ptp(f)) <= 1e-12 * max(1.0, float(np.max(np.abs(f)))):
+        raise ValueError("the force column is constant: a cogging map varies with position (accepted is a map "
+                         "of the holding force at each position)")
     freqs, amp = spectrum(x, f)
     if pitch == "auto":
         f0, hi = fundamental(spectral_peaks(x, f, freqs), span)
@@ -211,6 +214,10 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
         if span < p0 * (1 - 1e-9):
             raise ValueError(f"the map spans {span:g} m, shorter than one pitch ({p0:g} m): "
                              "accepted is a map over at least one pitch")
+        dx = float(np.median(np.diff(x)))
+        if p0 < 2.0 * dx:  # the fundamental itself above the map's spatial Nyquist limit
+            raise ValueError(f"pitch = {p0:g} m is invalid for a map sampled every {dx:g} m: accepted is a "
+                             f"pitch of at least two map steps ({2 * dx:g} m)")
         n_ref = None
         pitch_rule = "given"
     dx_max = float(np.max(np.diff(x)))
