@@ -193,17 +193,16 @@ def _overrides(sets: list | None) -> dict:
 # ---- commands ----------------------------------------------------------------------------
 
 def cmd_list(args) -> int:
-    from . import scenarios
     from .control import registry
+    from .scenarios import builtin
 
-    names = scenarios.builtin_names()
+    names = builtin.builtin_names()
     w = max([len(n) for n in names] + [len(n) for n in registry.presets()] + [8])
     print("Scenarios (linmotor show NAME / linmotor run NAME):")
     for n in names:
         try:
-            cfg, _ = scenarios.load_config(n)
-            desc = cfg.description
-        except ValueError as exc:  # a broken built-in must not hide the others
+            desc = builtin.description(n)
+        except (ValueError, OSError) as exc:  # a broken built-in must not hide the others
             desc = f"(invalid: {exc})"
         print(f"  {n:<{w}}  {' '.join(desc.split())}")
     print("Controllers (preset = NAME in a scenario's [[controllers]]; --controller picks among a scenario's):")

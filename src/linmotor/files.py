@@ -18,7 +18,6 @@
 
 from __future__ import annotations
 
-import ctypes
 import errno
 import fcntl
 import os
@@ -255,6 +254,8 @@ _libc = None
 def _exchange(a: Path, b: Path) -> bool:
     """Atomically swap two paths (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
     global _libc
+    import ctypes
+
     try:
         if _libc is None:
             _libc = ctypes.CDLL(None, use_errno=True)
