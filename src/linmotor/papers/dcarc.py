@@ -63,22 +63,29 @@ def _run(sc, name, duration, progress):
 
 
 def _theta_figure(results: list, truth: dict, title: str):
-    """Parameter estimates over time: one panel per group, true values dashed."""
+    """Parameter estimates over time: one panel per group, true values dotted.
+
+    Scalar panels: one colour per controller. The cogging panel: one colour per weight, one line
+    style per controller. Legends sit to the right of the panels, never over the curves.
+    """
     groups = [("M", ["M"]), ("B", ["B"]), ("Af", ["Af"]), ("dn", ["dn"]),
               ("cogging weights", [k for k in truth if k.startswith("Ar")])]
-    fig, axes = plt.subplots(len(groups), 1, figsize=(8, 1.7 * len(groups) + 0.6), sharex=True)
-    styles = ["-", "--", ":", "-."]
+    fig, axes = plt.subplots(len(groups), 1, figsize=(9.5, 1.7 * len(groups) + 0.6), sharex=True)
+    styles = ["-", (0, (4, 1.5)), ":", "-."]
     for ax, (label, keys) in zip(axes, groups):
+        many = len(keys) > 1
         for j, r in enumerate(results):
             for ci, k in enumerate(keys):
                 if k in r.signals:
-                    ax.plot(r.t, r.signals[k], lw=0.8, ls=styles[j % 4], color=f"C{ci}",
-                            label=f"{r.controller} {k}" if len(keys) > 1 or len(results) > 1 else k)
+                    ax.plot(r.t, r.signals[k], lw=0.9, ls=styles[j % 4] if many else "-",
+                            color=f"C{ci}" if many else f"C{j}",
+                            label=f"{r.controller} {k}" if many or len(results) > 1 else k)
         for ci, k in enumerate(keys):
-            ax.axhline(truth[k], color=f"C{ci}", lw=0.6, ls=(0, (1, 3)), alpha=0.9)
+            ax.axhline(truth[k], color=f"C{ci}" if many else "k", lw=0.7, ls=(0, (1, 3)), alpha=0.9)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=6, ncol=4, loc="upper right")
+        ax.legend(fontsize=6, ncol=2 if many else 1, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  borderaxespad=0.0)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(title + " (dotted: true values; dn's true value is the bias d = 0.02 V only)", fontsize=9)
     fig.tight_layout()
