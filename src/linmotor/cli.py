@@ -17,6 +17,7 @@ import os
 import sys
 from pathlib import Path
 
+from .commands.args import number
 from .files import OutputSet, atomic_write, check_writable_dir, check_writable_file, file_stem
 
 PAPERS = {"dcarc": "linmotor.papers.dcarc", "padob": "linmotor.papers.padob"}
@@ -169,15 +170,7 @@ def _check_stems(names: list, scenario: str) -> None:
         seen[stem] = n
 
 
-def _duration(text: str) -> float:
-    try:
-        d = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number of seconds > 0") from None
-    if not (math.isfinite(d) and d > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number of seconds > 0")
-    return d
-
+_duration = number("a number of seconds > 0", lambda v: v > 0)
 
 def _overrides(sets: list | None) -> dict:
     out = {}

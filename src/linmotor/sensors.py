@@ -21,13 +21,6 @@ from .jit import njit
 from . import validate as V
 
 
-def _signal():
-    """scipy.signal, imported when a filter is designed (it is slow to import)."""
-    from scipy import signal
-
-    return signal
-
-
 @dataclass(frozen=True)
 class Encoder:
     """Position sensor and velocity estimate of the digital controller.
@@ -88,10 +81,12 @@ class Encoder:
 
     def velocity_filter(self, Ts: float) -> tuple[np.ndarray, np.ndarray]:
         """IIR coefficients (b, a) of the velocity low-pass at sample time Ts (identity if none)."""
+        from scipy import signal  # slow to import: only when a filter is designed
+
         self.check(Ts)
         if self.velocity_cutoff is None:
             return np.array([1.0]), np.array([1.0])
-        b, a = _signal().butter(self.velocity_filter_order, self.velocity_cutoff, fs=1.0 / Ts)
+        b, a = signal.butter(self.velocity_filter_order, self.velocity_cutoff, fs=1.0 / Ts)
         return b / a[0], a / a[0]
 
 

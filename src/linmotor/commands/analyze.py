@@ -14,9 +14,9 @@ See docs/analysis.md.
 
 from __future__ import annotations
 
-import argparse
-import math
 import sys
+
+from .args import number
 
 #: the table's columns (every field is in the JSON records)
 COLUMNS = ("controller", "closed_loop_stable", "crossover_hz", "phase_margin_deg", "gain_margin_db",
@@ -24,15 +24,7 @@ COLUMNS = ("controller", "closed_loop_stable", "crossover_hz", "phase_margin_deg
 MEASURED_COLUMNS = ("measured_L_max_abs_db", "measured_L_max_abs_deg")
 
 
-def _velocity(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a finite speed in m/s") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a finite speed in m/s")
-    return v
-
+_velocity = number("a finite speed in m/s")
 
 def register(sub) -> None:
     """Add the ``analyze`` subcommand to the ``linmotor`` parser's subparsers."""

@@ -11,6 +11,10 @@ import math
 import sys
 from pathlib import Path
 
+from .args import finite as _number
+from .args import nonnegative as _nonneg
+from .args import positive as _positive
+
 DCARC_PRESETS = ("DCARC1", "DCARC2", "DCARC1-fast")
 
 
@@ -18,36 +22,6 @@ def _usage(msg):
     from ..cli import UsageError
 
     return UsageError(msg)
-
-
-def _positive(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number > 0") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number > 0")
-    return v
-
-
-def _nonneg(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0")
-    return v
-
-
-def _number(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a finite number") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a finite number")
-    return v
 
 
 def _pitch(text):

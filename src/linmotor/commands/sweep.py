@@ -7,19 +7,12 @@ input. See docs/sweeps.md.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
+from .args import integer
 
-def _workers(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1")
-    return n
 
+_workers = integer(1)
 
 def register(sub) -> None:
     sp = sub.add_parser("sweep", help="run every case of a sweep file in parallel (resumable store, Dask)",

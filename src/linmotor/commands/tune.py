@@ -11,29 +11,14 @@ the best parameters as a scenario snippet and a comparison with the starting gai
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 1")
-    return n
+from .args import integer, nonnegative
 
 
-def _limit(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        x = math.nan
-    if not (math.isfinite(x) and x >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0")
-    return x
+_positive_int = integer(1)
+_limit = nonnegative
 
 
 def register(sub) -> None:
@@ -242,22 +227,10 @@ def _write_one(result: dict, dest) -> None:
 
 def _check_storage(path: str) -> None:
     """The same checks as the sweep store: a writable SQLite file or a new one."""
-    import os
-    import stat
-    from pathlib import Path
-
     from ..cli import UsageError
+    from ..sweeps.store import SweepError, check_sqlite_path
 
-    p = Path(path)
-    if p.is_dir():
-        raise UsageError(f"--storage {path}: is a directory, accepted is an SQLite file path")
-    if p.exists():
-        with open(p, "rb") as f:
-            head = f.read(16)
-        if head and head != b"SQLite format 3\x00":
-            raise UsageError(f"--storage {path}: is not an SQLite database (accepted is an Optuna storage "
-                             "written by linmotor tune, or a new file)")
-        if not (p.stat().st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)) or not os.access(p, os.W_OK):
-            raise UsageError(f"--storage {path}: is read-only: accepted is a writable file")
-    elif str(p.parent) not in ("", ".") and not p.parent.exists():
-        raise UsageError(f"--storage {path}: directory {p.parent} does not exist")
+    try:
+        check_sqlite_path(path, "--storage", "an Optuna storage written by linmotor tune")
+    except SweepError as exc:
+        raise UsageError(str(exc)) from None

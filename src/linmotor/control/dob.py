@@ -49,13 +49,6 @@ from ..sensors import iir_step
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 
-def _signal():
-    """scipy.signal, imported when a filter is designed (it is slow to import)."""
-    from scipy import signal
-
-    return signal
-
-
 __all__ = ["QFilter", "DOBController", "design_dob_filters", "dob_block", "pack_dob", "sensitivity"]
 
 
@@ -126,6 +119,8 @@ class QFilter:
 
     def tf(self) -> tuple[np.ndarray, np.ndarray]:
         """Continuous-time ``(num, den)`` of Q(s), descending powers of s, ``den[0] = 1``."""
+        from scipy import signal  # slow to import: only when a filter is designed
+
         if self.kind == "custom":
             num, den = np.array(self.num), np.array(self.den)
         elif self.kind == "binomial":
@@ -135,7 +130,7 @@ class QFilter:
                 den = np.polymul(den, [1.0 / w, 1.0])
             num = np.array([1.0])
         else:
-            num, den = _signal().butter(self.order, 2.0 * math.pi * self.bandwidth, analog=True)
+            num, den = signal.butter(self.order, 2.0 * math.pi * self.bandwidth, analog=True)
         return num / den[0], den / den[0]
 
     def check_nyquist(self, Ts: float) -> None:
@@ -158,15 +153,17 @@ def design_dob_filters(q: QFilter, Mn: float, Bn: float, Ts: float) -> dict:
     ``bu/au``: ZOH equivalent of Q(s) (u path); ``bx/ax``: Tustin equivalent of
     ``Q(s)(Mn s^2 + Bn s)`` (x path, position in metres -> force).
     """
+    from scipy import signal  # slow to import: only when a filter is designed
+
     V.positive("Mn", Mn)
     V.nonnegative("Bn", Bn)
     V.positive("Ts", Ts)
     q.check_nyquist(Ts)
     num, den = q.tf()
     n = den.size - 1
-    bu, au, _ = _signal().cont2discrete((num, den), Ts, method="zoh")
+    bu, au, _ = signal.cont2discrete((num, den), Ts, method="zoh")
     numx = np.polymul(num, [Mn, Bn, 0.0])
-    bx, ax, _ = _signal().cont2discrete((numx, den), Ts, method="bilinear")
+    bx, ax, _ = signal.cont2discrete((numx, den), Ts, method="bilinear")
     bu, au, bx, ax = (_pad(c, n) for c in (bu, au, bx, ax))
     bu, au = bu / au[0], au / au[0]
     bx, ax = bx / ax[0], ax / ax[0]
@@ -178,9 +175,11 @@ def design_dob_filters(q: QFilter, Mn: float, Bn: float, Ts: float) -> dict:
 
 def pack_dob(f: dict, y0: float) -> tuple[np.ndarray, np.ndarray]:
     """Parameter block ``[n, bu, au, bx, ax]`` and state block ``[zi_u, zi_x]`` of :func:`dob_block`."""
+    from scipy import signal  # slow to import: only when a filter is designed
+
     n = f["n"]
     p = np.concatenate(([float(n)], f["bu"], f["au"], f["bx"], f["ax"]))
-    zx = _signal().lfilter_zi(f["bx"], f["ax"]) * y0 if n else np.zeros(0)
+    zx = signal.lfilter_zi(f["bx"], f["ax"]) * y0 if n else np.zeros(0)
     s = np.concatenate((np.zeros(n), zx))
     return p, s
 

@@ -46,13 +46,6 @@ from .base import CompiledController, ControlContext
 from .dob import DOBLaw, dob_block
 from .registry import preset
 
-def _signal():
-    """scipy.signal, imported when a filter is designed (it is slow to import)."""
-    from scipy import signal
-
-    return signal
-
-
 __all__ = ["PADOB", "learning_filter"]
 
 (_TS, _MN, _BN, _K0, _LAM, _K1, _K2, _N, _L, _M, _XSP, _FG, _QO, _DO, _SW, _HS, _SWM) = range(17)
@@ -142,6 +135,8 @@ def learning_filter(cutoff: float | None, taps: int, Ts: float) -> np.ndarray:
 
     ``cutoff=None`` returns ``[1.0]`` (the paper's pure periodic update).
     """
+    from scipy import signal  # slow to import: only when a filter is designed
+
     if cutoff is None:
         return np.array([1.0])
     nyq = 0.5 / Ts
@@ -149,7 +144,7 @@ def learning_filter(cutoff: float | None, taps: int, Ts: float) -> np.ndarray:
         raise ValueError(
             f"learning_cutoff = {cutoff!r} Hz is invalid: accepted is a frequency > 0 and below the "
             f"Nyquist frequency {nyq:g} Hz, or None for no filter")
-    h = _signal().firwin(taps, cutoff, fs=1.0 / Ts)
+    h = signal.firwin(taps, cutoff, fs=1.0 / Ts)
     return h / np.sum(h)
 
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import tomli_w
@@ -20,6 +19,7 @@ from pydantic import ValidationError
 from ..sim import Result, SimOptions, check, simulate
 from ..stage import Stage
 from . import schema as S
+from .builtin import _builtin_dir, builtin_names
 from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage, load_plugins
 
 __all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "to_toml"]
@@ -81,7 +81,6 @@ class Scenario:
         return res
 
 
-from .builtin import _builtin_dir, builtin_names  # noqa: E402
 
 
 def _read(spec: str) -> tuple[dict, str]:

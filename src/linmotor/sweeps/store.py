@@ -57,36 +57,41 @@ def _json(v) -> str:
     return json.dumps(_clean(v), allow_nan=False)
 
 
+def check_sqlite_path(path: str, option: str, what: str) -> None:
+    """SweepError (option, path, reason) unless ``path`` is a writable SQLite file or can be made one;
+    ``what`` says which SQLite file is accepted (a sweep store, an Optuna storage)."""
+    label = f"{option} {path}"
+    if path == "":
+        raise SweepError(f"{option} '': is an empty path; accepted is an SQLite file path")
+    p = Path(path)
+    if p.is_dir():
+        raise SweepError(f"{label}: is a directory, accepted is an SQLite file path")
+    if p.exists() and not p.is_file():
+        raise SweepError(f"{label}: is not a regular file (a device, FIFO or socket), accepted is an "
+                         "SQLite file path")
+    if p.exists():
+        with open(p, "rb") as f:
+            head = f.read(16)
+        if head and head != b"SQLite format 3\x00":
+            raise SweepError(f"{label}: is not an SQLite database (accepted is {what}, or a new file)")
+        if not (p.stat().st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)) or not os.access(p, os.W_OK):
+            raise SweepError(f"{label}: is read-only: accepted is a writable file (results are "
+                             "committed run by run)")
+    elif not p.parent.exists() and str(p.parent) not in ("", "."):
+        raise SweepError(f"{label}: directory {p.parent} does not exist")
+    if not os.access(p.parent if str(p.parent) else Path("."), os.W_OK):
+        raise SweepError(f"{label}: directory {p.parent} is not writable (SQLite keeps its "
+                         "journal beside the file)")
+
+
 class Store:
     """A sweep store (``:memory:`` for a throw-away one)."""
 
     def __init__(self, path: str | Path, option: str = "--store"):
         self.path = str(path)
         label = f"{option} {self.path}"
-        if self.path == "":
-            raise SweepError(f"{option} '': is an empty path; accepted is an SQLite file path")
         if self.path != ":memory:":
-            p = Path(self.path)
-            if p.is_dir():
-                raise SweepError(f"{label}: is a directory, accepted is an SQLite file path")
-            if p.exists() and not p.is_file():
-                raise SweepError(f"{label}: is not a regular file (a device, FIFO or socket), accepted is an "
-                                 "SQLite file path")
-            if p.exists():
-                with open(p, "rb") as f:
-                    head = f.read(16)
-                if head and head != b"SQLite format 3\x00":
-                    raise SweepError(f"{label}: is not an SQLite database (accepted is a store written "
-                                     "by linmotor sweep, or a new file)")
-                if not (p.stat().st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)) \
-                        or not os.access(p, os.W_OK):
-                    raise SweepError(f"{label}: is read-only: accepted is a writable file (results are "
-                                     "committed run by run)")
-            elif not p.parent.exists() and str(p.parent) not in ("", "."):
-                raise SweepError(f"{label}: directory {p.parent} does not exist")
-            if not os.access(p.parent if str(p.parent) else Path("."), os.W_OK):
-                raise SweepError(f"{label}: directory {p.parent} is not writable (SQLite keeps its "
-                                 "journal beside the store)")
+            check_sqlite_path(self.path, option, "a store written by linmotor sweep")
         try:
             self.db = sqlite3.connect(self.path, timeout=30.0)
             tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
