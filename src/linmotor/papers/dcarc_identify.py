@@ -35,7 +35,9 @@ def _map_figure(x, f, est, kf):
     a1.set_ylabel("cogging force [N]")
     a1.set_title(f"Blocked-force map (like Fig. 2); identified pitch {est.pitch * 1e3:.3f} mm", fontsize=9)
     a1.grid(True, alpha=0.3)
-    a1.legend(fontsize=7)
+    lo, hi = a1.get_ylim()
+    a1.set_ylim(lo, hi + 0.3 * (hi - lo))  # headroom: the legend sits above the map, not on it
+    a1.legend(fontsize=7, ncol=2, loc="upper center")
     fr, amp = est.spectrum
     a2.plot(fr * est.pitch, amp, lw=0.8, label="Lomb-Scargle amplitude")
     a2.stem(est.harmonics, est.amplitudes, linefmt="C1-", markerfmt="C1o", basefmt=" ",

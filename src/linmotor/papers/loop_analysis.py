@@ -66,19 +66,26 @@ def _bode(entries, title: str):
     return fig
 
 
+def _loops(name: str, controllers: tuple, label: str, rows: list) -> list:
+    """(controller, model, margins) of each named controller of scenario ``name``; a margins row
+    per controller appended to ``rows``."""
+    sc = scenarios.load(name)
+    entries = []
+    for ctrl in controllers:
+        model = loop_model(sc.stage, sc.controller(ctrl), sc.options)
+        m = margins(model)
+        rows.append(_row(label, ctrl, m))
+        entries.append((ctrl, model, m))
+    return entries
+
+
 def dcarc_section(out_dir, progress=None) -> Section:
     """Loop analysis of the Case 1 PID and DCARC1 (both load sets)."""
     rows, figs = [], []
     for name, label in (("dcarc-case1-set1", "set 1, no load"), ("dcarc-case1-set2", "set 2, 5 kg")):
         if progress:
             progress(f"loop analysis: {name}")
-        sc = scenarios.load(name)
-        entries = []
-        for ctrl in ("PID", "DCARC1"):
-            model = loop_model(sc.stage, sc.controller(ctrl), sc.options)
-            m = margins(model)
-            rows.append(_row(label, ctrl, m))
-            entries.append((ctrl, model, m))
+        entries = _loops(name, ("PID", "DCARC1"), label, rows)
         stem = f"dcarc_loop_{name.rsplit('-', 1)[-1]}"
         figs.append(Figure(f"Case 1 {label}: loop gain L, sensitivity S and margins of PID and DCARC1 "
                            "(adaptation frozen)", save(_bode(entries, f"Case 1, {label}: PID and DCARC1 loops"),
@@ -101,13 +108,7 @@ def padob_section(out_dir, cases: dict, q_table=None, progress=None) -> Section:
     for case, name in cases.items():
         if progress:
             progress(f"loop analysis: {name}")
-        sc = scenarios.load(name)
-        entries = []
-        for ctrl in ("PI-DOB", "DOB"):
-            model = loop_model(sc.stage, sc.controller(ctrl), sc.options)
-            m = margins(model)
-            rows.append(_row(f"Case {case}", ctrl, m))
-            entries.append((ctrl, model, m))
+        entries = _loops(name, ("PI-DOB", "DOB"), f"Case {case}", rows)
         figs.append(Figure(f"Case {case}: loop gain L, sensitivity S and margins of PI-DOB and DOB",
                            save(_bode(entries, f"PADOB Case {case}: PI-DOB and DOB loops"), out_dir,
                                 f"padob_loop_case{case}")))
