@@ -14,7 +14,7 @@ from linmotor.analysis import loop_model, margins
 from linmotor.analysis.measure import compare, measure_frf
 from linmotor.plant import CurrentLoop, FlexibleMode
 from linmotor.sim import simulate
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 
 def timed(f, n=5):

@@ -36,16 +36,17 @@ import scipy.interpolate  # noqa: F401
 import scipy.signal  # noqa: F401
 
 _T_IMPORT = time.perf_counter()
-from linmotor.actuator import Actuator  # noqa: E402
+from linmotor.plant.actuator import Actuator  # noqa: E402
 from linmotor.control import PIDFF  # noqa: E402
 from linmotor.control.pid import pid_step  # noqa: E402
 from linmotor.plant import CoggingHarmonics, Friction, Motor, Plant  # noqa: E402
 from linmotor.plant.kernel import rk4_interval  # noqa: E402
 from linmotor.reference import Sinusoid  # noqa: E402
-from linmotor.sensors import Encoder, quantize  # noqa: E402
+from linmotor.kernels import quantize
+from linmotor.plant.sensors import Encoder  # noqa: E402
 from linmotor.sim import SimOptions, simulate  # noqa: E402
 from linmotor.sim import loop as _loop  # noqa: E402
-from linmotor.stage import Stage  # noqa: E402
+from linmotor.plant.stage import Stage  # noqa: E402
 
 IMPORT_S = time.perf_counter() - _T_IMPORT  # includes eager compilation / cache loads at import
 

@@ -18,15 +18,15 @@ import numpy as np
 from scipy.signal import welch
 
 from linmotor import scenarios
-from linmotor.actuator import Actuator
+from linmotor.plant.actuator import Actuator
 from linmotor.identify import identify_cogging, identify_motion
 from linmotor.identify.experiments import blocked_force_map, excitation_run
 from linmotor.identify.motion import regression
 from linmotor.identify.ols import ols
 from linmotor.plant import CoggingHarmonics, ExternalForce, Friction, Motor, Plant
-from linmotor.sensors import Encoder
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import SimOptions
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 
 def wrap(a):

@@ -14,9 +14,9 @@ from linmotor.analysis.model import plant_discrete
 from linmotor.analysis.signals import Chirp
 from linmotor.control import registry
 from linmotor.plant import CurrentLoop, FlexibleMode, Motor, Plant
-from linmotor.sensors import Encoder
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import SimOptions, SimulationDiverged, simulate
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 from helpers import Sequence
 

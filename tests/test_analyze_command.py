@@ -12,9 +12,9 @@ from linmotor import cli
 from linmotor.analysis.measure import compare, measure_frf
 from linmotor.control import registry
 from linmotor.plant import Friction, Motor, Plant
-from linmotor.sensors import Encoder
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import SimOptions
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 from helpers import command
 

@@ -42,9 +42,9 @@ def test_discrete_filters_unit_dc_gain_and_zero_dc_from_position():
 def test_dob_estimates_a_constant_force_exactly():
     """Nominal plant, no quantization, a constant 5 N resisting force: tau_hat -> 5 N."""
     from linmotor.plant import ExternalForce, Motor, Plant
-    from linmotor.sensors import Encoder
+    from linmotor.plant.sensors import Encoder
     from linmotor.sim import simulate
-    from linmotor.stage import Stage
+    from linmotor.plant.stage import Stage
 
     stage = Stage(plant=Plant(motor=Motor(mass=12.0, viscous=72.38), external=ExternalForce(bias=-5.0)),
                   encoder=Encoder(resolution=0.0))

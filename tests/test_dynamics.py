@@ -11,9 +11,9 @@ import pytest
 from scipy import signal
 
 from linmotor.plant import CurrentLoop, FlexibleMode, Motor, Plant
-from linmotor.sensors import Encoder
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import simulate
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 from helpers import ZERO_REF, Sequence
 

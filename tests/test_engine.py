@@ -12,12 +12,12 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from linmotor.actuator import Actuator  # noqa: E402
+from linmotor.plant.actuator import Actuator  # noqa: E402
 from linmotor.plant import ExternalForce, Friction, LuGre, Motor, Plant  # noqa: E402
 from linmotor.reference import PointToPoint, Sinusoid  # noqa: E402
-from linmotor.sensors import Encoder  # noqa: E402
+from linmotor.plant.sensors import Encoder  # noqa: E402
 from linmotor.sim import Result, SimOptions, SimulationDiverged, simulate  # noqa: E402
-from linmotor.stage import Stage  # noqa: E402
+from linmotor.plant.stage import Stage  # noqa: E402
 
 from helpers import DCARC_REF, KF, ZERO_REF, Sequence, dcarc_cogging, dcarc_motor, dcarc_pid, zoh_propagate  # noqa: E402
 

@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 from linmotor import cli
-from linmotor.actuator import Actuator
+from linmotor.plant.actuator import Actuator
 from linmotor.identify import dcarc_theta, identify_cogging, identify_motion
 from linmotor.identify.experiments import blocked_force_map, excitation_run
 from linmotor.plant import CoggingHarmonics, ExternalForce, Friction, Motor, Plant
-from linmotor.sensors import Encoder
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import SimOptions
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 from helpers import command
 

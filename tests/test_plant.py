@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from linmotor.actuator import Actuator
+from linmotor.plant.actuator import Actuator
 from linmotor.control import PIDFF
 from linmotor.plant import CoggingHarmonics, CoggingTable, ExternalForce, Friction, LuGre, Motor, Plant
 from linmotor.plant import kernel
 from linmotor.plant.forces import KARNOPP
 from linmotor.reference import PointToPoint, Sinusoid
-from linmotor.sensors import Encoder
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import simulate
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 from helpers import KF, ZERO_REF, Sequence, dcarc_cogging, dcarc_motor, zoh_propagate
 

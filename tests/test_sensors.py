@@ -1,4 +1,4 @@
-"""Tests of linmotor.sensors: quantization, noise, the velocity estimate and its timing."""
+"""Tests of linmotor.plant.sensors: quantization, noise, the velocity estimate and its timing."""
 
 from __future__ import annotations
 
@@ -10,12 +10,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
-from linmotor.actuator import Actuator
+from linmotor.plant.actuator import Actuator
 from linmotor.control import PIDFF
 from linmotor.plant import CoggingHarmonics, Friction, Motor, Plant
-from linmotor.sensors import Encoder, iir_step, quantize
+from linmotor.kernels import iir_step, quantize
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import simulate
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 from helpers import DCARC_REF, ZERO_REF, Sequence  # noqa: E402
 

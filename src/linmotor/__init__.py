@@ -20,8 +20,8 @@ _EXPORTS = {
     "Motor": "linmotor.plant", "Plant": "linmotor.plant", "CoggingHarmonics": "linmotor.plant",
     "CoggingTable": "linmotor.plant", "Friction": "linmotor.plant", "LuGre": "linmotor.plant",
     "ExternalForce": "linmotor.plant", "SineStep": "linmotor.plant", "FlexibleMode": "linmotor.plant",
-    "CurrentLoop": "linmotor.plant", "Encoder": "linmotor.sensors", "Actuator": "linmotor.actuator",
-    "Stage": "linmotor.stage",
+    "CurrentLoop": "linmotor.plant", "Encoder": "linmotor.plant.sensors", "Actuator": "linmotor.plant.actuator",
+    "Stage": "linmotor.plant.stage",
     # references
     "Sinusoid": "linmotor.reference", "PointToPoint": "linmotor.reference",
     "InitializationFilter": "linmotor.reference", "Reference": "linmotor.reference",

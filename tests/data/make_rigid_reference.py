@@ -15,9 +15,9 @@ from linmotor import scenarios
 from linmotor.control import PIDFF
 from linmotor.plant import ExternalForce, Friction, LuGre, Motor, Plant
 from linmotor.reference import Sinusoid
-from linmotor.sensors import Encoder
+from linmotor.plant.sensors import Encoder
 from linmotor.sim import simulate
-from linmotor.stage import Stage
+from linmotor.plant.stage import Stage
 
 
 def runs():

@@ -106,7 +106,7 @@ def measure_frf(stage, controller, options, *, velocity: float = DEFAULT_VELOCIT
     from scipy import signal
 
     from ..sim import simulate
-    from ..stage import Stage
+    from ..plant.stage import Stage
 
     Ts = options.Ts
     V.finite("velocity", velocity)

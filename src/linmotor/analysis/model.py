@@ -13,7 +13,7 @@ the two cannot disagree on a delay or a filter. Every signal is a sample at ``t_
     terms, Stribeck slope); cogging, quantization and saturation are left out.
 ``measurement``
     ``y = x + n`` (``n``: measurement noise); ``v = H_v(z) (1 - z^-1)/Ts y``, the backward
-    difference and the encoder's Butterworth low-pass (:meth:`linmotor.sensors.Encoder.velocity_filter`).
+    difference and the encoder's Butterworth low-pass (:meth:`linmotor.plant.sensors.Encoder.velocity_filter`).
 ``computation delay``
     ``ua = u`` (``delay = 0``) or ``ua = z^-1 u`` (``delay = 1``); the controller's
     ``u_prev = z^-1 ua`` (the input applied over the previous interval).
@@ -39,7 +39,7 @@ import numpy as np
 from .. import validate as V
 from ..control.base import Controller
 from ..plant import Friction, LuGre
-from ..stage import Stage
+from ..plant.stage import Stage
 
 REF = ("r0", "r1", "r2")   # reference row y_d, y_d', y_d'' (no linear part reads the jerk)
 

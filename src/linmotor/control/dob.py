@@ -45,7 +45,7 @@ import numpy as np
 from ..jit import njit
 
 from .. import validate as V
-from ..sensors import iir_step
+from ..kernels import iir_step
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 

@@ -6,14 +6,14 @@ from contextlib import contextmanager
 
 
 
-from ..actuator import Actuator
+from ..plant.actuator import Actuator
 from ..control import registry
 from ..plant import (CoggingHarmonics, CoggingTable, CurrentLoop, ExternalForce, FlexibleMode, Friction, LuGre, Motor,
                      Plant, SineStep)
 from ..reference import InitializationFilter, PointToPoint, Sinusoid
-from ..sensors import Encoder
+from ..plant.sensors import Encoder
 from ..sim import SimOptions
-from ..stage import Stage
+from ..plant.stage import Stage
 from ..errors import ScenarioError
 from . import schema as S
 

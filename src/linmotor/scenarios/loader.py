@@ -17,7 +17,7 @@ import tomli_w
 from pydantic import ValidationError
 
 from ..sim import Result, SimOptions, check, simulate
-from ..stage import Stage
+from ..plant.stage import Stage
 from . import schema as S
 from .builtin import _builtin_dir, builtin_names
 from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage, load_plugins

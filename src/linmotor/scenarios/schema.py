@@ -12,10 +12,10 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 # defaults come from the objects the configuration builds, so they cannot drift apart
-from ..actuator import Actuator
+from ..plant.actuator import Actuator
 from ..plant import CoggingTable, FlexibleMode, Friction, LuGre, Motor
 from ..reference import InitializationFilter, PointToPoint, Sinusoid
-from ..sensors import Encoder
+from ..plant.sensors import Encoder
 from ..sim.options import SimOptions
 
 

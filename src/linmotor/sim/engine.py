@@ -25,7 +25,7 @@ from .. import jit
 from .. import validate as V
 from ..control.base import ControlContext, Controller
 from ..reference.base import Reference
-from ..stage import Stage
+from ..plant.stage import Stage
 from .options import SimOptions
 from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL
 from .result import Result
@@ -267,7 +267,7 @@ def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u
                  out_state, out_y, out_v, out_u, out_ua, out_sig, *, backend, opt, rhs, ext=None):
     """The loop of :func:`linmotor.sim.loop.run_loop` in Python (same order of operations)."""
     from ..plant.kernel import rk4_interval, sensed_index
-    from ..sensors import iir_step, quantize
+    from ..kernels import iir_step, quantize
 
     n = ref.shape[0]
     work = np.zeros((5, xs.shape[0]))

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit, types
 
 from ..plant.kernel import rk4_interval, sensed_index
-from ..sensors import iir_step, quantize
+from ..kernels import iir_step, quantize
 
 from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL  # noqa: F401
 

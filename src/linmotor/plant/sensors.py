@@ -16,9 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from .jit import njit
-
-from . import validate as V
+from .. import validate as V
+from ..kernels import quantize
 
 
 @dataclass(frozen=True)
@@ -88,22 +87,3 @@ class Encoder:
             return np.array([1.0]), np.array([1.0])
         b, a = signal.butter(self.velocity_filter_order, self.velocity_cutoff, fs=1.0 / Ts)
         return b / a[0], a / a[0]
-
-
-@njit(cache=True)
-def quantize(x, q):
-    """Round ``x`` to the nearest multiple of ``q`` (``q = 0``: unchanged)."""
-    if q == 0.0:
-        return x
-    return q * np.floor(x / q + 0.5)
-
-
-@njit(cache=True)
-def iir_step(x, b, a, zi):
-    """One step of a direct-form-II-transposed IIR filter (``a[0] == 1``); ``zi`` updated in place."""
-    n = zi.shape[0]
-    y = b[0] * x + (zi[0] if n > 0 else 0.0)
-    for i in range(n):
-        nxt = zi[i + 1] if i + 1 < n else 0.0
-        zi[i] = b[i + 1] * x - a[i + 1] * y + nxt
-    return y
