@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed
 
-.PHONY: demo test bench clean browser
+.PHONY: demo test bench clean clean-cache browser
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -27,5 +27,10 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_startup.py
 	$(PY) benchmarks/bench_sweep.py
 
-clean:
+clean: clean-cache
 	rm -rf $(VENV) results build src/*.egg-info
+
+# numba's on-disk cache keys a kernel on its own file only: after moving or changing a kernel that
+# others call, the callers' cached machine code may still name the old one
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -74,17 +74,16 @@ def _clean(v):
 
 def write_json(records: list, dest: str | Path) -> None:
     """A list of records as JSON into ``dest`` (``-``: stdout), written atomically."""
-    text = json.dumps(_clean(records), indent=2) + "\n"
+    text = json.dumps(_clean(records), indent=2)
+    if str(dest) == "-":
+        _print(text, sys.stdout)
+        return
     try:
-        if str(dest) == "-":
-            sys.stdout.write(text)
-            sys.stdout.flush()
-            return
         with atomic_write(Path(dest)) as f:
-            f.write(text)
+            f.write(text + "\n")
     except OSError as exc:
-        if exc.filename is None and not isinstance(exc, BrokenPipeError):
-            exc.filename = "standard output" if str(dest) == "-" else str(dest)
+        if exc.filename is None:
+            exc.filename = str(dest)
         raise
 
 
