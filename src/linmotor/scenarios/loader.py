@@ -9,6 +9,7 @@ the key path, the value and what is accepted) and builds a :class:`Scenario`.
 from __future__ import annotations
 
 import copy
+import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +23,7 @@ from . import schema as S
 from .builtin import _builtin_dir, builtin_names
 from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage, load_plugins
 
-__all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "to_toml"]
+__all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "resolved_text", "to_toml"]
 
 
 @dataclass(frozen=True)
@@ -83,8 +84,20 @@ class Scenario:
 
 
 
-def _read(spec: str) -> tuple[dict, str]:
-    """TOML data and a source label for a file path, ``-`` (standard input) or a built-in name."""
+def _parse(text: str, source: str) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: is nested too deeply to be a scenario (arrays or tables inside "
+                            "each other thousands of levels deep)") from None
+
+
+def _read_text(spec: str) -> tuple[str, str, str, str]:
+    """(text, source label, directory a relative ``extends`` is read from, identity) of a file
+    path, ``-`` (standard input) or a built-in name. The identity tells two spellings of one
+    file apart from two files (a cycle of ``extends`` is found by it)."""
     p = Path(spec)
     if spec == "-":
         import sys
@@ -94,28 +107,118 @@ def _read(spec: str) -> tuple[dict, str]:
         text, source = sys.stdin.read(64 * 1024**2 + 1), "<stdin>"
         if len(text) > 64 * 1024**2:
             raise ScenarioError("<stdin>: is more than 64 MB; accepted is a TOML scenario file of at most 64 MB")
-    elif spec == "" or p.suffix == ".toml" or p.exists() or p.is_symlink() or "/" in spec or "\\" in spec:
+        return text, source, "", "<stdin>"
+    if spec == "" or p.suffix == ".toml" or p.exists() or p.is_symlink() or "/" in spec or "\\" in spec:
         from ..files import read_text
 
         try:
-            text, source = read_text(spec, "a TOML scenario file", 64 * 1024**2), str(p)
+            text = read_text(spec, "a TOML scenario file", 64 * 1024**2)
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
-    else:
-        f = _builtin_dir() / f"{spec}.toml"
-        if not f.is_file():
-            raise ScenarioError(
-                f"scenario = {spec!r} is invalid: accepted is a TOML file path or a built-in scenario ("
-                + ", ".join(builtin_names()) + ")"
-            )
-        text, source = f.read_text(encoding="utf-8"), f"{spec} (built-in)"
-    try:
-        return tomllib.loads(text), source
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise ScenarioError(f"{source}: is nested too deeply to be a scenario (arrays or tables inside "
-                            "each other thousands of levels deep)") from None
+        return text, str(p), os.path.dirname(spec), f"file:{p.resolve()}"
+    f = _builtin_dir() / f"{spec}.toml"
+    if not f.is_file():
+        raise ScenarioError(
+            f"scenario = {spec!r} is invalid: accepted is a TOML file path or a built-in scenario ("
+            + ", ".join(builtin_names()) + ")"
+        )
+    here = Path(str(_builtin_dir()))
+    return f.read_text(encoding="utf-8"), f"{spec} (built-in)", str(here), f"file:{(here / f'{spec}.toml').resolve()}"
+
+
+def _read(spec: str) -> tuple[dict, str]:
+    """TOML data and a source label for a file path, ``-`` (standard input) or a built-in name."""
+    text, source, _, _ = _read_text(spec)
+    return _parse(text, source), source
+
+
+#: the longest chain of ``extends`` a scenario may have (a extends b extends c ...: 8 links)
+MAX_EXTENDS = 8
+
+
+def _is_path(ref: str) -> bool:
+    """An ``extends`` value names a file (relative to the extending file) or a built-in scenario."""
+    return ref.endswith(".toml") or "/" in ref or "\\" in ref
+
+
+def _merge(base: dict, over: dict) -> dict:
+    """``over`` deep-merged over ``base``: tables merge key by key; a list or a scalar replaces."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _origins(data: dict, source: str, out: dict, prefix: tuple = ()) -> None:
+    """Record ``source`` as the file that set each key path (tables and values) of ``data``."""
+    for k, v in data.items():
+        out[prefix + (k,)] = source
+        if isinstance(v, dict):
+            _origins(v, source, out, prefix + (k,))
+
+
+def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str, dict]:
+    """The TOML data of a scenario's ``text`` (as :func:`_read_text` gives it) with its ``extends``
+    chain merged in (no ``extends`` key left), its source label and {key path: source label of the
+    file that set it}.
+
+    A base need not be a valid scenario on its own (it may hold only a plant, say): only the
+    merged result is validated, like a file without ``extends``.
+    """
+    data = _parse(text, source)
+    layers = []                       # (data without extends, source), the file named first
+    seen = [(ident, source)]
+    while "extends" in data:
+        data = dict(data)
+        ref = data.pop("extends")
+        layers.append((data, source))
+        if not isinstance(ref, str) or not ref.strip():
+            raise ScenarioError(f"{source}: extends = {ref!r} is invalid: accepted is the name of a built-in "
+                                "scenario or a TOML file path relative to this file (a string)")
+        if len(layers) > MAX_EXTENDS:
+            chain = " -> ".join(s for _, s in seen)
+            raise ScenarioError(f"{source}: extends = {ref!r} is invalid: the chain {chain} -> ... is longer than "
+                                f"{MAX_EXTENDS} files; accepted is a chain of at most {MAX_EXTENDS} extends")
+        if _is_path(ref):
+            base_spec = os.path.join(here, ref)  # as the extending file was named: labels stay relative
+        else:
+            if not (_builtin_dir() / f"{ref}.toml").is_file():
+                raise ScenarioError(f"{source}: extends = {ref!r} is invalid: accepted is a built-in scenario ("
+                                    + ", ".join(builtin_names()) + ") or a TOML file path relative to this file "
+                                    "(ending in .toml or containing '/')")
+            base_spec = ref
+        try:
+            text, base_source, base_here, base_ident = _read_text(base_spec)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{source}: extends = {ref!r} is invalid: {exc}") from None
+        if any(i == base_ident for i, _ in seen):
+            chain = " -> ".join([s for _, s in seen] + [base_source])
+            raise ScenarioError(f"{source}: extends = {ref!r} is invalid: it makes a cycle ({chain}); accepted is "
+                                "a chain that ends in a scenario without extends")
+        seen.append((base_ident, base_source))
+        source, here = base_source, base_here
+        data = _parse(text, source)
+    merged, origin = data, {}
+    _origins(data, source, origin)
+    for layer, src in reversed(layers):
+        merged = _merge(merged, layer)
+        _origins(layer, src, origin)
+    return merged, (layers[0][1] if layers else source), origin
+
+
+def _from_base(origin: dict, loc, source: str) -> str:
+    """`` (set in BASE, which SOURCE extends)`` when the key path of a pydantic error was set by a base."""
+    path = []
+    for x in loc:
+        if not isinstance(x, str) or x in _UNION_TAGS:
+            break
+        path.append(x)
+    while path:
+        src = origin.get(tuple(path))
+        if src is not None:
+            return "" if src == source else f" (set in {src}, which {source} extends)"
+        path.pop()
+    return ""
 
 
 def _parse_value(text: str):
@@ -186,12 +289,14 @@ def _loc(loc) -> str:
     return out or "(top level)"
 
 
-def _validate(data: dict, source: str) -> S.ScenarioCfg:
+def _validate(data: dict, source: str, origin: dict | None = None, file: str | None = None) -> S.ScenarioCfg:
+    """``origin`` ({key path: file}) and ``file`` (the file named first) say which file of an
+    ``extends`` chain set a bad key."""
     try:
         return S.ScenarioCfg.model_validate(data)
     except ValidationError as exc:
         err = exc.errors()[0]
-        loc = _loc(err["loc"])
+        loc = _loc(err["loc"]) + (_from_base(origin, err["loc"], file) if origin else "")
         msg = err["msg"]
         if err["type"] == "extra_forbidden":
             msg = "unknown key (check the spelling; see `linmotor show` for the accepted keys)"
@@ -213,15 +318,29 @@ _UNION_TAGS = {"cogging_harmonics", "cogging_table", "friction", "lugre", "sinus
 def load_config(spec: str, overrides: dict | None = None) -> tuple[S.ScenarioCfg, str]:
     """Validated configuration of a file or built-in name with ``{key.path: value}`` overrides.
 
-    Override values may be Python values or strings (parsed as TOML values).
+    Override values may be Python values or strings (parsed as TOML values). A top-level
+    ``extends = "BASE"`` (a built-in name, or a file path relative to this file) is resolved first:
+    the file's tables are deep-merged over BASE's (and BASE's over its own base, up to
+    ``MAX_EXTENDS`` files); the overrides then apply to the merged scenario, and only the merged
+    result is validated (the schema never sees ``extends``).
     """
-    data, source = _read(spec)
+    data, source, origin = _extended(*_read_text(spec))
+    file = source
     if overrides:
         for path, value in overrides.items():  # each override sees the ones before it
-            resolved = _validate(data, source).model_dump(mode="python")
+            resolved = _validate(data, source, origin, file).model_dump(mode="python")
             _set(data, resolved, path, _parse_value(value) if isinstance(value, str) else value, source)
         source = f"{source} with --set"
-    return _validate(data, source), source
+    return _validate(data, source, origin, file), source
+
+
+def resolved_text(spec: str) -> str:
+    """The TOML text of a scenario, self-contained: the file's own text when it has no ``extends``,
+    otherwise its merged data (readable anywhere, e.g. by a sweep's workers on other machines)."""
+    read = _read_text(spec)
+    if "extends" not in _parse(read[0], read[1]):
+        return read[0]
+    return tomli_w.dumps(_extended(*read)[0])
 
 
 def load(spec: str, overrides: dict | None = None) -> Scenario:

@@ -14,7 +14,6 @@ import hashlib
 import math
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -108,14 +107,12 @@ def _base_spec(base: str, sweep_dir: Path | None) -> str:
 
 
 def _base_text(spec: str) -> str:
-    from .. import scenarios
-
-    if spec in scenarios.builtin_names() and not Path(spec).exists():
-        return (resources.files("linmotor.scenarios") / f"{spec}.toml").read_text(encoding="utf-8")
-    from ..files import read_text
+    """The base scenario's TOML text, self-contained (an ``extends`` chain merged in): the workers
+    read it from a temporary file, possibly on another machine."""
+    from ..scenarios.loader import resolved_text
 
     try:
-        return read_text(spec, "a TOML scenario file", 64 * 1024**2)
+        return resolved_text(spec)
     except ValueError as exc:
         raise SweepError(str(exc)) from None
 
