@@ -59,7 +59,7 @@ def test_case1_set2_orderings(case1):
 
 def test_case1_set1_cogging_estimates_within_10_percent(case1):
     r = case1["set1"]["DCARC1"]
-    truth = paper.true_theta(0.0)
+    truth = paper.true_theta("dcarc-case1-set1")
     for k in ("Ar1s", "Ar1c", "Ar2s", "Ar2c", "Ar3s", "Ar3c"):
         assert abs(r.signals[k][-1] - truth[k]) <= 0.1 * abs(truth[k]), k
 

@@ -18,6 +18,7 @@ import pandas as pd
 from .. import scenarios
 from ..control import registry
 from ..metrics import e_max, l2
+from ..plant import CoggingHarmonics, Friction
 from ..report.base import Figure, PaperReport, Section, Table
 from ..report.figures import error_panels, plt, save
 from ..report.records import record
@@ -30,19 +31,46 @@ PAPER_TABLES = {
 }
 CASE1_PERIOD = 2 * math.pi / 5.0
 
-#: the true plant's cogging in the controller's basis (docs/assumptions.md (DCARC section))
-TRUE_AMPLITUDES = (0.02, 0.04, 0.03, 0.006, 0.004)
-TRUE_PHASES = (0.3, 1.0, 2.0, 0.7, 1.9)
+def true_plant(sc) -> dict:
+    """The true plant of a DCARC scenario (a loaded Scenario or a scenario name) in the paper's
+    normalized units, every force-like value divided by the force constant kf: ``M`` [V/(m/s^2)]
+    (mover and payload), ``B`` [V/(m/s)], ``Af`` [V] (Coulomb level), the cogging series
+    ``pitch`` [m], ``harmonics``, ``amplitudes`` [V] and ``phases`` [rad], and ``d`` [V] (the
+    constant external force). Read from the scenario's Stage (docs/assumptions.md (DCARC section)).
+
+    M is mass/kf + payload/kf, the paper's 0.1 + 5/69: the Stage holds the file's normalized values
+    times kf, and each of them divided by kf gives the file's value back, whereas total_mass/kf
+    would round the SI sum (6.9 + 5 kg) first and differ from 0.1 + 5/69 in the last bit.
+    """
+    if isinstance(sc, str):
+        sc = scenarios.load(sc)
+    plant = sc.stage.plant
+    m = plant.motor
+    kf = m.kf
+    cog = next((f for f in plant.forces if isinstance(f, CoggingHarmonics)), None)
+    amps = () if cog is None else tuple(a / kf for a in cog.amplitudes)
+    return {
+        "M": m.mass / kf + m.payload / kf, "B": m.viscous / kf,
+        "Af": sum(f.fc for f in plant.forces if isinstance(f, Friction)) / kf,
+        "pitch": None if cog is None else cog.pitch,
+        "harmonics": () if cog is None else tuple(cog.harmonics or range(1, len(amps) + 1)),
+        "amplitudes": amps,
+        "phases": () if cog is None else tuple(cog.phases or (0.0,) * len(amps)),
+        "d": plant.external.bias / kf,
+    }
 
 
-def true_theta(payload_kg: float = 0.0, q: int = 3) -> dict:
-    """The true plant's theta in normalized units: M, B, Af (= Fc), Ar (q harmonics), d."""
-    out = {"M": 0.1 + payload_kg / 69.0, "B": 0.2, "Af": 0.1}
-    for i in range(q):
-        a, ph = TRUE_AMPLITUDES[i], TRUE_PHASES[i]
-        out[f"Ar{i + 1}s"] = a * math.cos(ph)
-        out[f"Ar{i + 1}c"] = a * math.sin(ph)
-    out["dn"] = 0.02
+def true_theta(sc, q: int = 3) -> dict:
+    """The true plant's theta (DCARC's parameter vector) in normalized units: M, B, Af (= Fc), Ar
+    (harmonics 1..q of the cogging, 0 where the plant has none), d; from :func:`true_plant`."""
+    t = true_plant(sc)
+    out = {"M": t["M"], "B": t["B"], "Af": t["Af"]}
+    for h in range(1, q + 1):
+        i = t["harmonics"].index(h) if h in t["harmonics"] else None
+        a, ph = (0.0, 0.0) if i is None else (t["amplitudes"][i], t["phases"][i])
+        out[f"Ar{h}s"] = a * math.cos(ph)
+        out[f"Ar{h}c"] = a * math.sin(ph)
+    out["dn"] = t["d"]
     return out
 
 
@@ -87,15 +115,16 @@ def _theta_figure(results: list, truth: dict, title: str):
         ax.legend(fontsize=6, ncol=2 if many else 1, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                   borderaxespad=0.0)
     axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title + " (dotted: true values; dn's true value is the bias d = 0.02 V only)", fontsize=9)
+    fig.suptitle(title + f" (dotted: true values; dn's true value is the bias d = {truth['dn']:g} V only)", fontsize=9)
     fig.tight_layout()
     return fig
 
 
 def _case1(out_dir, duration, progress, report):
     sec_results = {}
-    for setn, payload, fig_no in (("set1", 0.0, 3), ("set2", 5.0, 4)):
+    for setn, fig_no in (("set1", 3), ("set2", 4)):
         sc = scenarios.load(f"dcarc-case1-{setn}")
+        payload = sc.stage.plant.motor.payload
         res = {c.name: _run(sc, c.name, duration, progress) for c in sc.controllers}
         sec_results[setn] = res
         for r in res.values():
@@ -116,7 +145,7 @@ def _case1(out_dir, duration, progress, report):
                                save(error_panels([res["DCARC1"], res["DCARC1-fast"]],
                                                  f"Case 1 {setn}: DCARC1 (paper) vs DCARC1-fast"),
                                     out_dir, f"dcarc_case1_{setn}_fast")))
-        truth = true_theta(payload)
+        truth = true_theta(sc)
         est = [res[n] for n in ("DCARC1", "DCARC1-fast") if n in res]
         figs.append(Figure(f"Parameter estimates, Case 1 {setn}",
                            save(_theta_figure(est, truth, f"Case 1 {setn}: parameter estimates"),
@@ -125,14 +154,14 @@ def _case1(out_dir, duration, progress, report):
         for r in est:
             fin[f"{r.controller} final"] = pd.Series({k: float(r.signals[k][-1]) for k in truth})
         text = ("Sinusoid 0.15 sin(5t - pi/2) + 0.15 m through the initialization filter (23), "
-                f"{'no payload' if payload == 0 else '5 kg payload'}; {sc.duration if duration is None else duration:g} s. "
+                f"{'no payload' if payload == 0 else f'{payload:g} kg payload'}; {sc.duration if duration is None else duration:g} s. "
                 "The paper's numbers are experiments on the real gantry; ours are simulations of the plant "
                 "of docs/assumptions.md (DCARC section), so only the ordering and ratios are comparable."
                 + ("" if payload == 0 else
                    " Where this reproduction differs: the paper's DCARC1 errors with the payload are as small "
                    "as without it, ours are not. Our DCARC1 e_M is the start-up transient of the mass error: "
                    "with the paper's adaptation rate gamma_M = 1 the mass estimate climbs only slowly from "
-                   "theta_1(0) = 0.1 towards the true 0.1725 (see the estimates figure), and B and A_f "
+                   f"theta_1(0) = 0.1 towards the true {truth['M']:.4f} (see the estimates figure), and B and A_f "
                    "drift meanwhile to absorb the missing inertia; the paper's mass estimate must have "
                    "adapted faster, or started from an updated theta. DCARC1-fast (gamma_M = 100) shows "
                    "what faster mass adaptation gives (docs/dcarc.md)."))

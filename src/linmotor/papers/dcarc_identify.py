@@ -55,10 +55,12 @@ def _map_figure(x, f, est, kf):
 
 def identification_section(out_dir, duration, progress, report) -> None:
     """Append the identification section (figures into ``out_dir``) and its records to ``report``."""
-    from .dcarc import TRUE_AMPLITUDES, TRUE_PHASES
+    from .dcarc import true_plant
 
     sc = scenarios.load("dcarc-case1-set1")
     kf = sc.stage.plant.motor.kf
+    true = true_plant(sc)  # the simulated plant in volts (force / kf)
+    true_cog = dict(zip(true["harmonics"], zip(true["amplitudes"], true["phases"])))
     if progress is not None:
         progress("identification: blocked-force map")
     x = map_positions(0.05, 0.38, 0.001)
@@ -66,8 +68,7 @@ def identification_section(out_dir, duration, progress, report) -> None:
     cog = identify_cogging(x, f, pitch="auto", harmonics="auto")
     rows = []
     for i, h in enumerate(cog.harmonics):
-        ta = TRUE_AMPLITUDES[h - 1] if h <= len(TRUE_AMPLITUDES) else 0.0
-        tp = TRUE_PHASES[h - 1] if h <= len(TRUE_PHASES) else np.nan
+        ta, tp = true_cog.get(h, (0.0, np.nan))
         lo, hi = cog.ci95[f"A{h}"]
         rows.append({"harmonic": h, "A identified [V]": cog.amplitudes[i] / kf,
                      "A 95 % interval [V]": f"[{lo / kf:.4f}, {hi / kf:.4f}]", "A true [V]": ta,
@@ -84,7 +85,7 @@ def identification_section(out_dir, duration, progress, report) -> None:
     est = identify_motion(exc.t, exc.y, exc.u, pitch=cog.pitch, harmonics=q, units="V")
     u_max = float(sc.stage.actuator.u_max)
     params = dcarc_params(est, u_max=u_max)
-    truth = {"M": 0.1, "B": 0.2, "Af": 0.1, "dn": 0.02}
+    truth = {"M": true["M"], "B": true["B"], "Af": true["Af"], "dn": true["d"]}
     th_rows = []
     for key, nm in (("mass", "M"), ("viscous", "B"), ("coulomb", "Af"), ("bias", "dn")):
         lo, hi = est.ci95[key]

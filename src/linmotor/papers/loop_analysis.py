@@ -82,7 +82,10 @@ def _loops(name: str, controllers: tuple, label: str, rows: list) -> list:
 def dcarc_section(out_dir, progress=None) -> Section:
     """Loop analysis of the Case 1 PID and DCARC1 (both load sets)."""
     rows, figs = [], []
-    for name, label in (("dcarc-case1-set1", "set 1, no load"), ("dcarc-case1-set2", "set 2, 5 kg")):
+    payloads = {name: scenarios.load_config(name)[0].plant.motor.payload
+                for name in ("dcarc-case1-set1", "dcarc-case1-set2")}
+    for name, payload in payloads.items():
+        label = f"set {name[-1]}, " + ("no load" if payload == 0 else f"{payload:g} kg")
         if progress:
             progress(f"loop analysis: {name}")
         entries = _loops(name, ("PID", "DCARC1"), label, rows)
@@ -94,8 +97,8 @@ def dcarc_section(out_dir, progress=None) -> Section:
             "velocity), linearized at 0.05 m/s. DCARC1 enters with its physical-parameter estimates frozen at "
             "theta(0) and its disturbance estimate as the integral of p, i.e. the PID of eqs (40)-(41) with "
             "k_s = k_s1 + the robust gain at the operating point; its loop nearly coincides with the PID's, as "
-            "eqs (40)-(41) intend. The 5 kg payload lowers the crossover and the phase margin of both. See "
-            "docs/analysis.md.")
+            f"eqs (40)-(41) intend. The {payloads['dcarc-case1-set2']:g} kg payload lowers the crossover and the "
+            "phase margin of both. See docs/analysis.md.")
     return Section(title="Loop analysis: Case 1 PID and DCARC1", text=text,
                    tables=[Table("Case 1 margins (model of the loop as simulated)", pd.DataFrame(rows))],
                    figures=figs)

@@ -158,7 +158,7 @@ def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100
                        save(fig, out_dir, "padob_q_study_error")))
 
     sc = scenarios.load(CASES[1])
-    M = sc.stage.plant.motor.mass
+    M = sc.stage.plant.motor.total_mass
     B = sc.stage.plant.motor.viscous
     w = 2 * np.pi * np.logspace(-1, 3.3, 600)
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
@@ -219,8 +219,11 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
                         out_dir, f"padob_case{case}_disturbance")),
         ]
         last = df.iloc[-1]
-        text = (f"Plant M = 12 kg, B = 72.38 N/(m/s); nominal Mn = {Mn:g}, Bn = {Bn:g}. Ts = 0.2 ms, 0.5 µm "
-                f"encoder, detent pitch 0.03 m, binomial Q of order 3 at 100 Hz, K0 = 2400, lambda = 60, "
+        motor = sc.stage.plant.motor
+        pitch = next(f.pitch for f in sc.stage.plant.forces if isinstance(f, CoggingHarmonics))
+        text = (f"Plant M = {motor.total_mass:g} kg, B = {motor.viscous:g} N/(m/s); nominal Mn = {Mn:g}, "
+                f"Bn = {Bn:g}. Ts = {sc.options.Ts * 1e3:g} ms, {sc.stage.encoder.resolution * 1e6:g} µm "
+                f"encoder, detent pitch {pitch:g} m, binomial Q of order 3 at 100 Hz, K0 = 2400, lambda = 60, "
                 f"K1 = K2 = 1200 (docs/assumptions.md (PADOB section)). Last period: PI-DOB {last['PI-DOB']:.2f} µm, "
                 f"PADOB {last['PADOB']:.2f} µm (ratio {last['PI-DOB'] / last['PADOB']:.1f}), PADOB-paper "
                 f"{last['PADOB-paper']:.2f} µm. The split of the learned total into â_M and b̂_B is not unique "
