@@ -272,3 +272,22 @@ def test_a_sweep_over_a_file_that_extends(tmp_path):
     assert "extends" not in tomllib.loads(sw.base_text) and sw.cases[0].scenario == "mine"
     assert scenarios.load(str(write(tmp_path / "w" / "base.toml", sw.base_text))).config == \
         load_config(str(tmp_path / "mine.toml"))[0]
+
+
+# ---- the documented examples -------------------------------------------------------------------
+
+def _doc_blocks():
+    text = (ROOT / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    section = text.split("## `extends`")[1].split("\n## ")[0]
+    return [b.split("```")[0] for b in section.split("```toml\n")[1:]]
+
+
+def test_the_documented_extends_examples(tmp_path):
+    set2, heavier = _doc_blocks()
+    assert tomllib.loads(set2) == tomllib.loads((_builtin_dir() / "dcarc-case1-set2.toml").read_text(encoding="utf-8"))
+    assert load_config(str(write(tmp_path / "set2.toml", set2)))[0] == load_config("dcarc-case1-set2")[0]
+    sc = load(str(write(tmp_path / "heavier.toml", heavier)))
+    assert sc.stage.plant.motor.payload == 2.0 and sc.stage.plant.motor.mass == 0.1 * 69.0
+    assert [type(f).__name__ for f in sc.stage.plant.forces] == ["Friction"]
+    assert [c.name for c in sc.controllers] == ["PID"] and sc.duration == 4.0
+    assert sc.config.reference == load_config("dcarc-case1-set1")[0].reference
