@@ -77,16 +77,21 @@ def _load() -> None:
 
 def load_plugin(module: str, search: str | None = None) -> None:
     """Import a module that registers presets (a scenario's ``plugins`` entry); ``search`` is a
-    directory looked in first (the scenario file's). ValueError naming the module if it fails."""
+    directory looked in first (the scenario file's), for this import only: ``sys.path`` is as
+    before afterwards. ValueError naming the module if it fails."""
     import sys
 
     _load()
-    if search is not None and search not in sys.path:
+    added = search is not None and search not in sys.path
+    if added:
         sys.path.insert(0, search)
     try:
         importlib.import_module(module)
     except (Exception, SystemExit) as exc:  # noqa: BLE001 - any failure of the user's module is one line
         raise ValueError(f"{module!r} cannot be imported: {type(exc).__name__}: {exc}") from None
+    finally:
+        if added and search in sys.path:
+            sys.path.remove(search)
 
 
 def presets() -> dict[str, Preset]:
