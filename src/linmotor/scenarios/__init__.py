@@ -1,8 +1,8 @@
 """Scenarios: a stage, a reference, controllers, a duration, described in one TOML file.
 
 The built-in scenarios ship as TOML files in this package (``linmotor list`` names them).
-:func:`load` (in :mod:`linmotor.scenarios.loader`) reads a file path or a built-in name, applies
-``key.path=value`` overrides, validates (unknown keys, wrong types and out-of-range values are
+:func:`load` (in :mod:`linmotor.scenarios.loader`) reads a file path or a built-in name, merges
+it over the scenario its ``extends`` names (if any), applies ``key.path=value`` overrides, validates (unknown keys, wrong types and out-of-range values are
 errors naming the file, the key path, the value and what is accepted) and builds a
 :class:`Scenario`. The names are loaded on first use, so that importing this package (e.g. for
 :mod:`linmotor.scenarios.builtin`) stays light.

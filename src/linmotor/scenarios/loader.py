@@ -1,8 +1,8 @@
 """Scenarios: a stage, a reference, controllers, a duration, described in one TOML file.
 
 The built-in scenarios ship as TOML files in this package (``linmotor list`` names them).
-:func:`load` reads a file path or a built-in name, applies ``key.path=value`` overrides,
-validates (unknown keys, wrong types and out-of-range values are errors naming the file,
+:func:`load` reads a file path or a built-in name, merges it over the scenario its ``extends``
+names (if any), applies ``key.path=value`` overrides, validates (unknown keys, wrong types and out-of-range values are errors naming the file,
 the key path, the value and what is accepted) and builds a :class:`Scenario`.
 """
 
@@ -124,12 +124,6 @@ def _read_text(spec: str) -> tuple[str, str, str, str]:
         )
     here = Path(str(_builtin_dir()))
     return f.read_text(encoding="utf-8"), f"{spec} (built-in)", str(here), f"file:{(here / f'{spec}.toml').resolve()}"
-
-
-def _read(spec: str) -> tuple[dict, str]:
-    """TOML data and a source label for a file path, ``-`` (standard input) or a built-in name."""
-    text, source, _, _ = _read_text(spec)
-    return _parse(text, source), source
 
 
 #: the longest chain of ``extends`` a scenario may have (a extends b extends c ...: 8 links)
