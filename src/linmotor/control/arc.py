@@ -43,17 +43,23 @@ import numpy as np
 from ..jit import njit
 
 from .. import validate as V
+from ..layout import Block, Layout, block
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 from .projection import check_bounds, projected_update
 
-# ---- parameter layout ------------------------------------------------------------------
-(_TS, _K1, _KS1, _EPS, _DELTA, _SFG, _W, _Q, _REG, _ADAPT, _VEL, _ROBUST, _THM, _N, _SFTYPE,
- _NH) = range(16)
-# then gamma[n], theta0[n], theta_min[n], theta_max[n]
-# ---- state layout: [init, e_prev, p_prev, _, theta[n], phi_prev[n], dphi_prev[n], phi[n], dphi[n], inc[n]]
-_S_INIT, _S_EPREV, _S_PPREV = 0, 1, 2
-_SH = 4
+# ---- array layouts: n = 4 + 2q entries in every block ------------------------------------
+#: flags are 1.0 / 0.0; friction_shape is the index in FRICTION_SHAPES; omega = 2 pi / pitch;
+#: theta_M_norm = ||theta_max - theta_min|| (eq (21))
+PARAMS = Layout("ARCParams", "Ts", "k1", "ks1", "epsilon", "delta_d", "sf_gain", "omega", "harmonics",
+                "regressor_desired", "integration_by_parts", "error_difference", "robust", "theta_M_norm",
+                "friction_shape", Block("gamma"), Block("theta0"), Block("theta_min"), Block("theta_max"))
+#: started: 0.0 until the first sample; e_prev, p_prev, phi_prev, dphi_prev: the previous
+#: sample's values (trapezoidal integrals of eq (35) / (37)); phi, dphi, inc: work space
+STATE = Layout("ARCState", "started", "e_prev", "p_prev", Block("theta"), Block("phi_prev"), Block("dphi_prev"),
+               Block("phi"), Block("dphi"), Block("inc"))
+SIGNALS = Layout("ARCSignals", "p", "u_a", "u_s", "u_s2", "de", Block("theta"), header=False)
+P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 
 FRICTION_SHAPES = ("arctan", "tanh")
 ADAPTATIONS = ("p", "integration_by_parts")
@@ -91,9 +97,9 @@ def regressor_desired(yd, vd, ad, jd, p, phi, dphi):
     ``phi_d = [-y_d'', -y_d', -S_f(y_d'), -S_r(y_d), 1]``; ``phi_d' = [-y_d''', -y_d'',
     -S_f'(y_d') y_d'', -S_r'(y_d) y_d', 0]``.
     """
-    q = int(p[_Q])
-    w = p[_W]
-    sfv, dsfv = _shape(vd, p[_SFG], int(p[_SFTYPE]))
+    q = int(p[P.harmonics])
+    w = p[P.omega]
+    sfv, dsfv = _shape(vd, p[P.sf_gain], int(p[P.friction_shape]))
     phi[0], dphi[0] = -ad, -jd
     phi[1], dphi[1] = -vd, -ad
     phi[2], dphi[2] = -sfv, -dsfv * ad
@@ -108,10 +114,10 @@ def regressor_desired(yd, vd, ad, jd, p, phi, dphi):
 @njit(cache=True)
 def regressor_state(x1, x2, ad, de, p, phi):
     """phi of eq (13): ``[-x2eq', -x2, -S_f(x2), -S_r(x1), 1]`` with ``x2eq' = y_d'' - k1 e'``."""
-    q = int(p[_Q])
-    w = p[_W]
-    sfv, _ = _shape(x2, p[_SFG], int(p[_SFTYPE]))
-    phi[0] = -(ad - p[_K1] * de)
+    q = int(p[P.harmonics])
+    w = p[P.omega]
+    sfv, _ = _shape(x2, p[P.sf_gain], int(p[P.friction_shape]))
+    phi[0] = -(ad - p[P.k1] * de)
     phi[1] = -x2
     phi[2] = -sfv
     for i in range(q):
@@ -129,31 +135,29 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
     phi p over [t_{k-1}, t_k]. Integration by parts (eq (37), DCARC only): the integrals of
     phi_d e and phi_d' e by the trapezoidal rule, the boundary term exact.
     """
-    n = int(p[_N])
-    Ts, k1 = p[_TS], p[_K1]
-    g0 = _NH
-    t0 = g0 + n
-    tmn = t0 + n
-    tmx = tmn + n
-    theta = s[_SH:_SH + n]
-    phi_prev = s[_SH + n:_SH + 2 * n]
-    dphi_prev = s[_SH + 2 * n:_SH + 3 * n]
-    phi = s[_SH + 3 * n:_SH + 4 * n]
-    dphi = s[_SH + 4 * n:_SH + 5 * n]
-    inc = s[_SH + 5 * n:_SH + 6 * n]
-    started = s[_S_INIT] > 0.5
+    Ts, k1 = p[P.Ts], p[P.k1]
+    gamma = block(p, P.gamma)
+    theta0 = block(p, P.theta0)
+    theta = block(s, S.theta)
+    phi_prev = block(s, S.phi_prev)
+    dphi_prev = block(s, S.dphi_prev)
+    phi = block(s, S.phi)
+    dphi = block(s, S.dphi)
+    inc = block(s, S.inc)
+    n = theta.shape[0]
+    started = s[S.started] > 0.5
     if not started:
         for i in range(n):
-            theta[i] = p[t0 + i]
+            theta[i] = theta0[i]
 
     e = y - ref[0]
-    if p[_VEL] > 0.5 and started:
-        de = (e - s[_S_EPREV]) / Ts          # differencing the tracking error itself
+    if p[P.error_difference] > 0.5 and started:
+        de = (e - s[S.e_prev]) / Ts          # differencing the tracking error itself
     else:
         de = v - ref[1]                      # raw: backward difference of y against y_d'(t_k)
     pk = de + k1 * e                         # eq (12)
 
-    if p[_REG] > 0.5:
+    if p[P.regressor_desired] > 0.5:
         regressor_desired(ref[0], ref[1], ref[2], ref[3], p, phi, dphi)
     else:
         regressor_state(y, ref[1] + de, ref[2], de, p, phi)
@@ -162,42 +166,42 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
 
     if started:                              # eq (35): update theta at t_k from [t_{k-1}, t_k]
         h2 = 0.5 * Ts
-        ep = s[_S_EPREV]
-        pp = s[_S_PPREV]
-        if p[_ADAPT] > 0.5:                  # eq (37)
+        ep = s[S.e_prev]
+        pp = s[S.p_prev]
+        if p[P.integration_by_parts] > 0.5:  # eq (37)
             for i in range(n):
                 a = k1 * h2 * (phi_prev[i] * ep + phi[i] * e)
                 b = phi[i] * e - phi_prev[i] * ep
                 c = h2 * (dphi_prev[i] * ep + dphi[i] * e)
-                inc[i] = p[g0 + i] * (a + b - c)
+                inc[i] = gamma[i] * (a + b - c)
         else:                                # eq (35) with tau = phi p
             for i in range(n):
-                inc[i] = p[g0 + i] * h2 * (phi_prev[i] * pp + phi[i] * pk)
-        projected_update(theta, inc, p[tmn:tmn + n], p[tmx:tmx + n])
+                inc[i] = gamma[i] * h2 * (phi_prev[i] * pp + phi[i] * pk)
+        projected_update(theta, inc, block(p, P.theta_min), block(p, P.theta_max))
 
     ua = 0.0
     nphi2 = 0.0
     for i in range(n):
         ua -= phi[i] * theta[i]              # eq (14) / (24)
         nphi2 += phi[i] * phi[i]
-    us1 = -p[_KS1] * pk                      # eq (16) / (27)
+    us1 = -p[P.ks1] * pk                     # eq (16) / (27)
     us2 = 0.0
-    if p[_ROBUST] > 0.5:
-        h = p[_THM] * math.sqrt(nphi2) + p[_DELTA]   # eq (21) / (31)
-        us2 = -h * h * pk / (4.0 * p[_EPS])          # eq (22) / (30)
+    if p[P.robust] > 0.5:
+        h = p[P.theta_M_norm] * math.sqrt(nphi2) + p[P.delta_d]   # eq (21) / (31)
+        us2 = -h * h * pk / (4.0 * p[P.epsilon])                  # eq (22) / (30)
 
     for i in range(n):
         phi_prev[i] = phi[i]
         dphi_prev[i] = dphi[i]
-        sig[i] = theta[i]
-    s[_S_EPREV] = e
-    s[_S_PPREV] = pk
-    s[_S_INIT] = 1.0
-    sig[n] = pk
-    sig[n + 1] = ua
-    sig[n + 2] = us1 + us2
-    sig[n + 3] = us2
-    sig[n + 4] = de
+        sig[G.theta + i] = theta[i]
+    s[S.e_prev] = e
+    s[S.p_prev] = pk
+    s[S.started] = 1.0
+    sig[G.p] = pk
+    sig[G.u_a] = ua
+    sig[G.u_s] = us1 + us2
+    sig[G.u_s2] = us2
+    sig[G.de] = de
     return ua + us1 + us2
 
 
@@ -290,25 +294,20 @@ class _AdaptiveRobust(Controller):
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         n = self.n_params
-        p = np.zeros(_NH + 4 * n)
-        p[_TS], p[_K1], p[_KS1] = ctx.Ts, self.k1, self.ks1
-        p[_EPS], p[_DELTA], p[_SFG] = self.epsilon, self.delta_d, self.sf_gain
-        p[_W], p[_Q] = 2.0 * math.pi / self.pitch, self.harmonics
-        p[_REG] = 1.0 if self.regressor == "desired" else 0.0
-        p[_ADAPT] = 1.0 if self.adaptation == "integration_by_parts" else 0.0
-        p[_VEL] = 1.0 if self.velocity == "error_difference" else 0.0
-        p[_ROBUST] = 1.0 if self.robust else 0.0
-        p[_THM] = float(np.linalg.norm(self.theta_M))
-        p[_N] = n
-        p[_SFTYPE] = FRICTION_SHAPES.index(self.friction_shape)
-        p[_NH:_NH + n] = self.gamma
-        p[_NH + n:_NH + 2 * n] = self.theta0
-        p[_NH + 2 * n:_NH + 3 * n] = self.theta_min
-        p[_NH + 3 * n:_NH + 4 * n] = self.theta_max
-        s = np.zeros(_SH + 6 * n)
-        s[_SH:_SH + n] = self.theta0
-        sig = self.theta_names + ("p", "u_a", "u_s", "u_s2", "de")
-        return CompiledController(arc_step, p, s, sig)
+        p = PARAMS.pack(
+            Ts=ctx.Ts, k1=self.k1, ks1=self.ks1, epsilon=self.epsilon, delta_d=self.delta_d, sf_gain=self.sf_gain,
+            omega=2.0 * math.pi / self.pitch, harmonics=self.harmonics,
+            regressor_desired=1.0 if self.regressor == "desired" else 0.0,
+            integration_by_parts=1.0 if self.adaptation == "integration_by_parts" else 0.0,
+            error_difference=1.0 if self.velocity == "error_difference" else 0.0,
+            robust=1.0 if self.robust else 0.0, theta_M_norm=float(np.linalg.norm(self.theta_M)),
+            friction_shape=FRICTION_SHAPES.index(self.friction_shape),
+            gamma=self.gamma, theta0=self.theta0, theta_min=self.theta_min, theta_max=self.theta_max)
+        zero = np.zeros(n)
+        s = STATE.pack(started=0.0, e_prev=0.0, p_prev=0.0, theta=self.theta0, phi_prev=zero, dphi_prev=zero,
+                       phi=zero, dphi=zero, inc=zero)
+        return CompiledController(arc_step, p, s, SIGNALS.names(theta=self.theta_names), params_layout=PARAMS,
+                                  state_layout=STATE, signals_layout=SIGNALS)
 
 
 @dataclass(frozen=True)
@@ -352,8 +351,8 @@ class DCARC(_AdaptiveRobust):
         e' = v - y_d'(t_k) (v is the backward difference of y: the velocity at t_k - Ts/2),
         or e' = (e_k - e_{k-1})/Ts (the error differenced: y and y_d at the same instants).
 
-    Signals: theta entries (M, B, Af, Ar1s, Ar1c, ..., dn), p, u_a, u_s (= u_s1 + u_s2),
-    u_s2, de (the e' used).
+    Signals (:data:`SIGNALS`): p, u_a, u_s (= u_s1 + u_s2), u_s2, de (the e' used), then the
+    theta entries (M, B, Af, Ar1s, Ar1c, ..., dn).
     """
 
     regressor: str = field(default="desired", repr=False)

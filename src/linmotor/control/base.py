@@ -17,15 +17,24 @@ the commanded input [V] before saturation.
 When ``step`` is a numba ``@njit`` function the whole loop runs compiled; a plain Python
 function also works (the engine then loops in Python, about 40x slower) which is handy
 while prototyping a new law.
+
+The three arrays are declared once, at module level, with :class:`linmotor.layout.Layout`
+(``PARAMS``, ``STATE``, ``SIGNALS``; ``P = PARAMS.at``): the step reads ``p[P.kp]``,
+``s[S.integral]``, writes ``sig[G.u_ff]`` and takes views of variable-length blocks with
+``block(p, P.theta)``; ``compile`` builds the arrays with ``PARAMS.pack(...)`` (a missing or an
+undeclared name is a ValueError naming it) and hands the layouts to the
+:class:`CompiledController`, whose :meth:`~CompiledController.parameters` then prints the
+parameters by name.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..layout import Layout
 from ..reference.base import Reference
 
 
@@ -41,21 +50,66 @@ class ControlContext:
 
 @dataclass
 class CompiledController:
-    """Step function and fresh arrays of one run of a controller."""
+    """Step function and fresh arrays of one run of a controller, with the arrays' layouts.
+
+    ``signal_names`` are the recorded columns of ``sig`` in order (the engine records them by
+    name); without them they are the signal layout's names (a layout without blocks). Given a
+    layout, an array must be one it packed (its length and block headers are checked here).
+    """
 
     step: Callable
     params: np.ndarray
     state: np.ndarray
     signal_names: tuple = ()
+    params_layout: Layout | None = field(default=None, kw_only=True)
+    state_layout: Layout | None = field(default=None, kw_only=True)
+    signals_layout: Layout | None = field(default=None, kw_only=True)
 
     def __post_init__(self):
         self.params = np.ascontiguousarray(self.params, dtype=np.float64)
         self.state = np.ascontiguousarray(self.state, dtype=np.float64)
+        if not self.signal_names and self.signals_layout is not None:
+            self.signal_names = self.signals_layout.names()
+        self.signal_names = tuple(self.signal_names)
+        _check_packed(self.params_layout, self.params, "params")
+        _check_packed(self.state_layout, self.state, "state")
+        lay = self.signals_layout
+        if lay is not None:
+            head = self.signal_names[:len(lay.scalars)]
+            if head != lay.scalars or len(self.signal_names) < lay.fixed or (
+                    not lay.blocks and len(self.signal_names) != lay.fixed):
+                raise ValueError(f"signal_names = {self.signal_names!r} is invalid for {lay!r}: accepted are "
+                                 f"its names, {', '.join(lay.scalars)}, then those of its block")
         if self.params.size == 0:
             self.params = np.zeros(1)
         if self.state.size == 0:
             self.state = np.zeros(1)
-        self.signal_names = tuple(self.signal_names)
+
+    def parameters(self) -> dict:
+        """The parameter array by name (``{name: value}``, blocks as arrays): ``params_layout.unpack``."""
+        if self.params_layout is None:
+            raise ValueError("params_layout = None is invalid for parameters(): accepted is a controller "
+                             "compiled with its parameter Layout (CompiledController(..., params_layout=PARAMS))")
+        return self.params_layout.unpack(self.params)
+
+
+def _check_packed(layout: Layout | None, arr: np.ndarray, what: str) -> None:
+    """ValueError unless ``arr`` has the length and block headers ``layout.pack`` gives it."""
+    if layout is None:
+        return
+    ok = arr.ndim == 1 and arr.size >= layout.fixed
+    end = layout.fixed
+    if ok and layout.header:
+        for b in layout.blocks:
+            i = getattr(layout.at, b)
+            start, n = arr[i], arr[i + 1]
+            ok = ok and start == end and n >= 0 and n == int(n)
+            end = int(start) + int(n) if ok else end
+    if ok and (layout.header or not layout.blocks):
+        ok = arr.size == end
+    if not ok:
+        raise ValueError(f"{what} (an array of {arr.size}) is invalid for {layout!r}: accepted is an array "
+                         f"packed with that layout ({layout.name}.pack)")
 
 
 class Controller:

@@ -46,10 +46,12 @@ from ..jit import njit
 
 from .. import validate as V
 from ..kernels import iir_step
+from ..layout import Block, Layout, block
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 
-__all__ = ["QFilter", "DOBController", "design_dob_filters", "dob_block", "pack_dob", "sensitivity"]
+__all__ = ["FILTER", "FILTER_STATE", "QFilter", "DOBController", "design_dob_filters", "dob_block", "pack_dob",
+           "sensitivity"]
 
 
 # --------------------------------------------------------------------------------------
@@ -173,31 +175,39 @@ def design_dob_filters(q: QFilter, Mn: float, Bn: float, Ts: float) -> dict:
     return {"bu": bu, "au": au, "bx": bx, "ax": ax, "n": n}
 
 
+#: the DOB's filters (``n + 1`` coefficients each, ``a[0] = 1``): what :func:`dob_block` reads
+FILTER = Layout("DOBFilter", Block("bu"), Block("au"), Block("bx"), Block("ax"))
+#: the filters' states (``n`` each): u path, x path
+FILTER_STATE = Layout("DOBFilterState", Block("zu"), Block("zx"))
+F, FS = FILTER.at, FILTER_STATE.at
+
+
 def pack_dob(f: dict, y0: float) -> tuple[np.ndarray, np.ndarray]:
-    """Parameter block ``[n, bu, au, bx, ax]`` and state block ``[zi_u, zi_x]`` of :func:`dob_block`."""
+    """The :data:`FILTER` array of the filters ``f`` and the :data:`FILTER_STATE` array (the x path
+    at the steady state of the position ``y0``) that :func:`dob_block` reads."""
     from scipy import signal  # slow to import: only when a filter is designed
 
     n = f["n"]
-    p = np.concatenate(([float(n)], f["bu"], f["au"], f["bx"], f["ax"]))
+    p = FILTER.pack(bu=f["bu"], au=f["au"], bx=f["bx"], ax=f["ax"])
     zx = signal.lfilter_zi(f["bx"], f["ax"]) * y0 if n else np.zeros(0)
-    s = np.concatenate((np.zeros(n), zx))
+    s = FILTER_STATE.pack(zu=np.zeros(n), zx=zx)
     return p, s
 
 
 @njit(cache=True)
-def dob_block(y, u_prev, p, po, s, so):
+def dob_block(y, u_prev, p, s):
     """DOB output tau_hat at t_k (eq (7) filtered by Q): ``Q[u](t_k) - Q Pn^-1 [y](t_k)``.
 
-    ``p[po:]`` holds ``[n, bu, au, bx, ax]``, ``s[so:]`` the states ``[zi_u, zi_x]``.
+    ``p`` is a :data:`FILTER` array, ``s`` a :data:`FILTER_STATE` array (a controller passes
+    the views ``block(p, P.dob)``, ``block(s, S.dob)`` of its own arrays).
     """
-    n = int(p[po])
-    b0 = po + 1
-    bu = p[b0:b0 + n + 1]
-    au = p[b0 + n + 1:b0 + 2 * n + 2]
-    bx = p[b0 + 2 * n + 2:b0 + 3 * n + 3]
-    ax = p[b0 + 3 * n + 3:b0 + 4 * n + 4]
-    zu = s[so:so + n]
-    zx = s[so + n:so + 2 * n]
+    bu = block(p, F.bu)
+    au = block(p, F.au)
+    bx = block(p, F.bx)
+    ax = block(p, F.ax)
+    zu = block(s, FS.zu)
+    zx = block(s, FS.zx)
+    n = zu.shape[0]
     iir_step(u_prev, bu, au, zu)          # advance with u_{k-1}; b[0] = 0 so zu[0] = Q[u](t_k)
     qu = zu[0] if n > 0 else u_prev
     qx = iir_step(y, bx, ax, zx)
@@ -207,30 +217,34 @@ def dob_block(y, u_prev, p, po, s, so):
 # --------------------------------------------------------------------------------------
 # DOB and PI-DOB controllers
 # --------------------------------------------------------------------------------------
-_TS, _MN, _BN, _K0, _LAM, _KI, _PO, _HS = range(8)
+#: half_sample: 1/2 with ``velocity = 'half_sample'``, else 0; dob: a :data:`FILTER` array
+PARAMS = Layout("DOBParams", "Ts", "Mn", "Bn", "K0", "lam", "KI", "half_sample", Block("dob"))
+#: int_S: int S dt (PI-DOB); dob: a :data:`FILTER_STATE` array
+STATE = Layout("DOBState", "int_S", Block("dob"))
+SIGNALS = Layout("DOBSignals", "tau_hat", "S", "int_S", header=False)
+P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 #: the highest Q-filter order: polynomial (transfer-function) coefficients of higher orders
 #: lose most of their digits when discretized
 MAX_Q_ORDER = 8
 #: the accepted values of ``velocity`` (DOB, PI-DOB, PADOB)
 VELOCITY_MODES = ("half_sample", "raw")
-_HDR = 8
 
 
 @njit(cache=True)
 def dob_step(k, t, y, v, ref, u_prev, p, s, sig):
     """eq (14) + DOB (+ integral of S for PI-DOB): u = Mn xd'' + Bn xd' - K0 S - Mn lam e' - KI int S + tau_hat."""
-    Ts = p[_TS]
-    Mn = p[_MN]
-    lam = p[_LAM]
-    tau_hat = dob_block(y, u_prev, p, _HDR, s, 1)
+    Ts = p[P.Ts]
+    Mn = p[P.Mn]
+    lam = p[P.lam]
+    tau_hat = dob_block(y, u_prev, block(p, P.dob), block(s, S.dob))
     e = y - ref[0]
-    de = v - (ref[1] - p[_HS] * Ts * ref[2])  # p[_HS] = 1/2: xd' at t_k - Ts/2, where v is
-    S = de + lam * e
-    s[0] += Ts * S
-    u = Mn * ref[2] + p[_BN] * ref[1] - p[_K0] * S - Mn * lam * de - p[_KI] * s[0] + tau_hat
-    sig[0] = tau_hat
-    sig[1] = S
-    sig[2] = s[0]
+    de = v - (ref[1] - p[P.half_sample] * Ts * ref[2])  # half_sample = 1/2: xd' at t_k - Ts/2, where v is
+    Sk = de + lam * e                                   # S of eq (14)
+    s[S.int_S] += Ts * Sk
+    u = Mn * ref[2] + p[P.Bn] * ref[1] - p[P.K0] * Sk - Mn * lam * de - p[P.KI] * s[S.int_S] + tau_hat
+    sig[G.tau_hat] = tau_hat
+    sig[G.S] = Sk
+    sig[G.int_S] = s[S.int_S]
     return u
 
 
@@ -313,12 +327,10 @@ class DOBController(DOBLaw):
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         pb, sb = self.dob_arrays(ctx)
-        p = np.zeros(_HDR)
-        p[_TS], p[_MN], p[_BN], p[_K0], p[_LAM], p[_KI] = ctx.Ts, self.Mn, self.Bn, self.K0, self.lam, self.KI
-        p[_HS] = self.half_sample
-        p = np.concatenate((p, pb))
-        s = np.concatenate(([0.0], sb))
-        return CompiledController(dob_step, p, s, ("tau_hat", "S", "int_S"))
+        p = PARAMS.pack(Ts=ctx.Ts, Mn=self.Mn, Bn=self.Bn, K0=self.K0, lam=self.lam, KI=self.KI,
+                        half_sample=self.half_sample, dob=pb)
+        s = STATE.pack(int_S=0.0, dob=sb)
+        return CompiledController(dob_step, p, s, params_layout=PARAMS, state_layout=STATE, signals_layout=SIGNALS)
 
 
 def sensitivity(Mn: float, Bn: float, M: float, B: float, q: QFilter, omega: np.ndarray):

@@ -42,91 +42,97 @@ import numpy as np
 from ..jit import njit
 
 from .. import validate as V
+from ..layout import Block, Layout, block
 from .base import CompiledController, ControlContext
 from .dob import DOBLaw, dob_block
 from .registry import preset
 
 __all__ = ["PADOB", "learning_filter"]
 
-(_TS, _MN, _BN, _K0, _LAM, _K1, _K2, _N, _L, _M, _XSP, _FG, _QO, _DO, _SW, _HS, _SWM) = range(17)
-_HDR = 18
+#: N: samples per period; L = N + m + 1: length of the a_M, b_B ring buffers; m: half-width of
+#: the learning filter q (2 m + 1 taps); x_sp: travel per period; switch_samples: 1.0 for
+#: ``switch = 'samples'``; dob: the DOB's filters (:data:`linmotor.control.dob.FILTER`)
+PARAMS = Layout("PADOBParams", "Ts", "Mn", "Bn", "K0", "lam", "K1", "K2", "N", "L", "m", "x_sp", "forgetting",
+                "switch_periods", "half_sample", "switch_samples", Block("q"), Block("dob"))
+#: x_s: passed trajectory; y_prev: the last position; phase: 0 (DOB), 1 (PADOB); k_switch: the
+#: sample of the switch (-1 before); dob: the DOB's filter states; tau: the DOB output of the
+#: last period (N, indexed k mod N); a_M, b_B: the estimates (L, indexed k mod L)
+STATE = Layout("PADOBState", "x_s", "y_prev", "phase", "k_switch", Block("dob"), Block("tau"), Block("a_M"),
+               Block("b_B"))
+SIGNALS = Layout("PADOBSignals", "tau_hat", "a_M", "b_B", "S", "phase", "x_s", header=False)
+P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 #: the longest period in samples (the memory holds about three periods: 2.4 GB at this bound)
 MAX_PERIOD_SAMPLES = 100_000_000
 #: the accepted values of ``switch``
 SWITCH_MODES = ("travel", "samples")
-# state layout
-_XS, _YP, _PH, _KSW = range(4)
-_SHDR = 4
 
 
 @njit(cache=True)
-def _mem(buf, k, N, L, m, p, qo, fg):
+def _mem(buf, k, N, L, m, q, fg):
     """forget * sum_i q_i buf[k - N + i], i = -m..m (m = 0, q = [1]: the stored value at k - N)."""
     acc = 0.0
     for i in range(-m, m + 1):
-        acc += p[qo + i + m] * buf[(k - N + i) % L]
+        acc += q[i + m] * buf[(k - N + i) % L]
     return fg * acc
 
 
 @njit(cache=True)
 def padob_step(k, t, y, v, ref, u_prev, p, s, sig):
     """PADOB: law (14)+DOB while x_s < 2 x_sp; decomposition (12)-(13); law (16) with (17)-(18)."""
-    Ts = p[_TS]
-    Mn = p[_MN]
-    Bn = p[_BN]
-    K0 = p[_K0]
-    lam = p[_LAM]
-    N = int(p[_N])
-    L = int(p[_L])
-    m = int(p[_M])
-    qo = int(p[_QO])
-    n = int(p[int(p[_DO])])
-    so_dob = _SHDR
-    to = _SHDR + 2 * n      # tau memory (N)
-    ao = to + N             # a_M ring buffer (L)
-    bo = ao + L             # b_B ring buffer (L)
+    Ts = p[P.Ts]
+    Mn = p[P.Mn]
+    Bn = p[P.Bn]
+    K0 = p[P.K0]
+    lam = p[P.lam]
+    N = int(p[P.N])
+    L = int(p[P.L])
+    m = int(p[P.m])
+    q = block(p, P.q)
+    tau = block(s, S.tau)   # the DOB output of the last period (N)
+    aM = block(s, S.a_M)    # a_M ring buffer (L)
+    bB = block(s, S.b_B)    # b_B ring buffer (L)
 
-    tau_hat = dob_block(y, u_prev, p, int(p[_DO]), s, so_dob)
+    tau_hat = dob_block(y, u_prev, block(p, P.dob), block(s, S.dob))
     # Property 1: total passed trajectory from the measured position
-    s[_XS] += abs(y - s[_YP])
-    s[_YP] = y
+    s[S.x_s] += abs(y - s[S.y_prev])
+    s[S.y_prev] = y
     e = y - ref[0]
-    de = v - (ref[1] - p[_HS] * Ts * ref[2])
-    S = de + lam * e
+    de = v - (ref[1] - p[P.half_sample] * Ts * ref[2])
+    Sk = de + lam * e                          # S of eqs (14), (16)
     a_m = 0.0
     b_b = 0.0
-    if p[_SWM] > 0.5:
-        due = k >= p[_SW] * N                 # switch = 'samples': after switch_periods periods
+    if p[P.switch_samples] > 0.5:
+        due = k >= p[P.switch_periods] * N                   # switch = 'samples': after switch_periods periods
     else:
-        due = s[_XS] >= p[_SW] * p[_XSP]      # switch = 'travel': x_s >= switch_periods x_sp
-    if s[_PH] < 0.5 and due and k >= N + m:
+        due = s[S.x_s] >= p[P.switch_periods] * p[P.x_sp]    # switch = 'travel': x_s >= switch_periods x_sp
+    if s[S.phase] < 0.5 and due and k >= N + m:
         # switch: eqs (12)-(13) on the DOB output of the last period -> a_M0, b_B0
-        s[_PH] = 1.0
-        s[_KSW] = k
+        s[S.phase] = 1.0
+        s[S.k_switch] = k
         for i in range(k - N - m, k):
             j = i % N
             jm = (N - j) % N
-            ta = s[to + j]
-            tm = s[to + jm]
-            s[ao + i % L] = 0.5 * (ta + tm)
-            s[bo + i % L] = 0.5 * (ta - tm)
-    if s[_PH] < 0.5:
+            ta = tau[j]
+            tm = tau[jm]
+            aM[i % L] = 0.5 * (ta + tm)
+            bB[i % L] = 0.5 * (ta - tm)
+    if s[S.phase] < 0.5:
         # eq (14) with the DOB
-        s[to + k % N] = tau_hat
-        u = Mn * ref[2] + Bn * ref[1] - K0 * S - Mn * lam * de + tau_hat
+        tau[k % N] = tau_hat
+        u = Mn * ref[2] + Bn * ref[1] - K0 * Sk - Mn * lam * de + tau_hat
     else:
-        fg = p[_FG]
-        a_m = _mem(s[ao:ao + L], k, N, L, m, p, qo, fg) - p[_K1] * S      # eq (17)
-        b_b = _mem(s[bo:bo + L], k, N, L, m, p, qo, fg) - p[_K2] * S      # eq (18)
-        s[ao + k % L] = a_m
-        s[bo + k % L] = b_b
-        u = -K0 * S - Mn * lam * de + Bn * v + Mn * ref[2] + a_m + b_b   # eq (16)
-    sig[0] = tau_hat
-    sig[1] = a_m
-    sig[2] = b_b
-    sig[3] = S
-    sig[4] = s[_PH]
-    sig[5] = s[_XS]
+        fg = p[P.forgetting]
+        a_m = _mem(aM, k, N, L, m, q, fg) - p[P.K1] * Sk      # eq (17)
+        b_b = _mem(bB, k, N, L, m, q, fg) - p[P.K2] * Sk      # eq (18)
+        aM[k % L] = a_m
+        bB[k % L] = b_b
+        u = -K0 * Sk - Mn * lam * de + Bn * v + Mn * ref[2] + a_m + b_b   # eq (16)
+    sig[G.tau_hat] = tau_hat
+    sig[G.a_M] = a_m
+    sig[G.b_B] = b_b
+    sig[G.S] = Sk
+    sig[G.phase] = s[S.phase]
+    sig[G.x_s] = s[S.x_s]
     return u
 
 
@@ -213,23 +219,23 @@ class PADOB(DOBLaw):
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         Ts = ctx.Ts
-        P = self.period if self.period is not None else ctx.reference.period
-        if P is None:
+        period = self.period if self.period is not None else ctx.reference.period
+        if period is None:
             raise ValueError(
                 f"reference.period = None is invalid for {self.name}: accepted is a periodic reference "
                 "(or the controller parameter period > 0)")
-        V.positive("period", P)
-        Nf = P / Ts
+        V.positive("period", period)
+        Nf = period / Ts
         N = int(round(Nf))
         if abs(Nf - N) > 1e-6 or N < 2:
             what = "period" if self.period is not None else "the reference's period"
             raise ValueError(
-                f"{what} = {P!r} s is invalid at Ts = {Ts!r} s: accepted is an integer number (>= 2) of "
+                f"{what} = {period!r} s is invalid at Ts = {Ts!r} s: accepted is an integer number (>= 2) of "
                 f"sample periods (period/Ts = {Nf!r}); change sim.Ts, the reference or the parameter period")
         if N > MAX_PERIOD_SAMPLES:
             what = "period" if self.period is not None else "the reference's period"
             raise ValueError(
-                f"{what} = {P!r} s is invalid at Ts = {Ts!r} s: accepted is at most {MAX_PERIOD_SAMPLES:.0e} "
+                f"{what} = {period!r} s is invalid at Ts = {Ts!r} s: accepted is at most {MAX_PERIOD_SAMPLES:.0e} "
                 f"samples per period (the learning memory holds three periods of samples; got {N})")
         m = (self.learning_taps - 1) // 2 if self.learning_cutoff is not None else 0
         if m >= N:
@@ -244,19 +250,14 @@ class PADOB(DOBLaw):
             raise ValueError(f"x_sp = {xsp!r} m is invalid: accepted is a reference that moves (travel per period > 0)")
         pb, sb = self.dob_arrays(ctx)
         L = N + m + 1
-        hdr = np.zeros(_HDR)
-        hdr[[_TS, _MN, _BN, _K0, _LAM, _K1, _K2]] = Ts, self.Mn, self.Bn, self.K0, self.lam, self.K1, self.K2
-        hdr[_N], hdr[_L], hdr[_M], hdr[_XSP], hdr[_FG], hdr[_SW] = N, L, m, xsp, self.forgetting, self.switch_periods
-        hdr[_HS] = self.half_sample
-        hdr[_SWM] = 1.0 if self.switch == "samples" else 0.0
-        hdr[_QO] = _HDR
-        hdr[_DO] = _HDR + q.size
-        p = np.concatenate((hdr, q, pb))
-        s = np.zeros(_SHDR + sb.size + N + 2 * L)
-        s[_YP] = ctx.y0
-        s[_KSW] = -1.0
-        s[_SHDR:_SHDR + sb.size] = sb
-        return CompiledController(padob_step, p, s, ("tau_hat", "a_M", "b_B", "S", "phase", "x_s"))
+        p = PARAMS.pack(Ts=Ts, Mn=self.Mn, Bn=self.Bn, K0=self.K0, lam=self.lam, K1=self.K1, K2=self.K2, N=N, L=L,
+                        m=m, x_sp=xsp, forgetting=self.forgetting, switch_periods=self.switch_periods,
+                        half_sample=self.half_sample, switch_samples=1.0 if self.switch == "samples" else 0.0,
+                        q=q, dob=pb)
+        s = STATE.pack(x_s=0.0, y_prev=ctx.y0, phase=0.0, k_switch=-1.0, dob=sb, tau=np.zeros(N), a_M=np.zeros(L),
+                       b_B=np.zeros(L))
+        return CompiledController(padob_step, p, s, params_layout=PARAMS, state_layout=STATE,
+                                  signals_layout=SIGNALS)
 
 
 # the switch after two periods of time rather than of measured travel: docs/padob.md measures both

@@ -4,16 +4,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from ..jit import njit
 
 from .. import validate as V
+from ..layout import Layout
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 from .friction_shape import sf
 
-# parameter layout
-_TS, _KP, _KI, _KD, _MFF, _BFF, _AFF, _SFG, _SFDES, _DFF = range(10)
+PARAMS = Layout("PIDParams", "Ts", "kp", "ki", "kd", "mass_ff", "viscous_ff", "coulomb_ff", "sf_gain",
+                "friction_on_desired", "disturbance_ff")
+STATE = Layout("PIDState", "integral")
+SIGNALS = Layout("PIDSignals", "u_ff", "integral", header=False)
+P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 
 
 @njit(cache=True)
@@ -21,12 +24,13 @@ def pid_step(k, t, y, v, ref, u_prev, p, s, sig):
     """u = M ydd + B yd + Af S_f(.) - d_ff - Kp e - Ki int(e) - Kd de (DCARC paper eq (39))."""
     e = y - ref[0]
     de = v - ref[1]
-    s[0] += p[_TS] * e  # rectangular integral, includes the current sample
-    vf = ref[1] if p[_SFDES] > 0.5 else v
-    uff = p[_MFF] * ref[2] + p[_BFF] * ref[1] + p[_AFF] * sf(vf, p[_SFG]) - p[_DFF]
-    ufb = -p[_KP] * e - p[_KI] * s[0] - p[_KD] * de
-    sig[0] = uff
-    sig[1] = s[0]
+    s[S.integral] += p[P.Ts] * e  # rectangular integral, includes the current sample
+    vf = ref[1] if p[P.friction_on_desired] > 0.5 else v
+    uff = (p[P.mass_ff] * ref[2] + p[P.viscous_ff] * ref[1] + p[P.coulomb_ff] * sf(vf, p[P.sf_gain])
+           - p[P.disturbance_ff])
+    ufb = -p[P.kp] * e - p[P.ki] * s[S.integral] - p[P.kd] * de
+    sig[G.u_ff] = uff
+    sig[G.integral] = s[S.integral]
     return uff + ufb
 
 
@@ -60,14 +64,12 @@ class PIDFF(Controller):
         V.boolean("friction_on_desired", self.friction_on_desired)
 
     def compile(self, ctx: ControlContext) -> CompiledController:
-        p = np.zeros(10)
-        p[_TS] = ctx.Ts
-        p[_KP], p[_KI], p[_KD] = self.kp, self.ki, self.kd
-        p[_MFF], p[_BFF], p[_AFF] = self.mass_ff, self.viscous_ff, self.coulomb_ff
-        p[_SFG] = self.sf_gain
-        p[_SFDES] = 1.0 if self.friction_on_desired else 0.0
-        p[_DFF] = self.disturbance_ff
-        return CompiledController(pid_step, p, np.zeros(1), ("u_ff", "integral"))
+        p = PARAMS.pack(Ts=ctx.Ts, kp=self.kp, ki=self.ki, kd=self.kd, mass_ff=self.mass_ff,
+                        viscous_ff=self.viscous_ff, coulomb_ff=self.coulomb_ff, sf_gain=self.sf_gain,
+                        friction_on_desired=1.0 if self.friction_on_desired else 0.0,
+                        disturbance_ff=self.disturbance_ff)
+        return CompiledController(pid_step, p, STATE.pack(integral=0.0), params_layout=PARAMS, state_layout=STATE,
+                                  signals_layout=SIGNALS)
 
 
 # the DCARC paper's PID of eq (39): Kp, Kd, Ki from eqs (40)-(41) with k1 = 300, ks = 50,
