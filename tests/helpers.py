@@ -14,6 +14,7 @@ from scipy.signal import cont2discrete
 
 from linmotor.control import PIDFF
 from linmotor.control.base import CompiledController, Controller
+from linmotor.layout import Block, Layout, block
 from linmotor.plant import CoggingHarmonics, Motor
 from linmotor.reference import Sinusoid
 
@@ -23,12 +24,17 @@ ZERO_REF = Sinusoid(0.0, 1.0)
 DCARC_REF = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
 
 
+SEQUENCE = Layout("SequenceParams", "kx", "kv", Block("u"))
+SEQUENCE_SIGNALS = Layout("SequenceSignals", "u_prev", "t", header=False)
+_P, _G = SEQUENCE.at, SEQUENCE_SIGNALS.at
+
+
 @njit(cache=True)
 def sequence_step(k, t, y, v, ref, u_prev, p, s, sig):
-    """u_k = p[2 + k] + p[0] y_k + p[1] v_k; records u_prev and t."""
-    sig[0] = u_prev
-    sig[1] = t
-    return p[2 + k] + p[0] * y + p[1] * v
+    """u_k = u[k] + kx y_k + kv v_k; records u_prev and t."""
+    sig[_G.u_prev] = u_prev
+    sig[_G.t] = t
+    return block(p, _P.u)[k] + p[_P.kx] * y + p[_P.kv] * v
 
 
 class Sequence(Controller):
@@ -41,11 +47,11 @@ class Sequence(Controller):
         self.kx, self.kv = kx, kv
 
     def compile(self, ctx):
-        p = np.zeros(2 + ctx.n_samples)
+        u = np.zeros(ctx.n_samples)
         n = min(ctx.n_samples, self.u.size)
-        p[0], p[1] = self.kx, self.kv
-        p[2 : 2 + n] = self.u[:n]
-        return CompiledController(sequence_step, p, np.zeros(2), ("u_prev", "t"))
+        u[:n] = self.u[:n]
+        return CompiledController(sequence_step, SEQUENCE.pack(kx=self.kx, kv=self.kv, u=u), np.zeros(2),
+                                  params_layout=SEQUENCE, signals_layout=SEQUENCE_SIGNALS)
 
 
 def dcarc_motor() -> Motor:

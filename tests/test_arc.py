@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from linmotor.control import registry
-from linmotor.control.arc import (ARC, DCARC, PAPER_GAMMA, PAPER_THETA_MAX, PAPER_THETA_MIN, arc_step,
+from linmotor.control.arc import (ARC, DCARC, PAPER_GAMMA, PAPER_THETA_MAX, PAPER_THETA_MIN, SIGNALS, arc_step,
                                   condition_32, dcarc_gains_from_pid, pid_gains_from_dcarc, theta_names)
 from linmotor.control.base import ControlContext
 from linmotor.control.projection import check_bounds, proj, projected_update
@@ -53,7 +53,7 @@ def test_presets_and_names():
     assert isinstance(registry.make("ARC"), ARC)
     cc = DCARC(harmonics=1, gamma=[1] * 6, theta0=[0.1, 0.2, 0.1, 0, 0, 0],
                theta_min=[0, 0, 0, -1, -1, -1], theta_max=[1, 1, 1, 1, 1, 1]).compile(_ctx())
-    assert cc.signal_names[:6] == ("M", "B", "Af", "Ar1s", "Ar1c", "dn") and "p" in cc.signal_names
+    assert cc.signal_names == ("p", "u_a", "u_s", "u_s2", "de", "M", "B", "Af", "Ar1s", "Ar1c", "dn")
     assert theta_names(0) == ("M", "B", "Af", "dn")
 
 
@@ -116,7 +116,8 @@ def test_theta_stays_in_bounds_for_random_signals(seed, scale, mode, gscale):
         y, v = rng.normal() * scale, rng.normal() * scale
         ref = rng.normal(size=4) * scale
         u = arc_step(k, k * 2e-4, y, v, ref, 0.0, cc.params, cc.state, sig)
-        th = sig[:n]
+        th = SIGNALS.unpack(sig)["theta"]
+        assert th.size == n
         assert np.all(th >= lo) and np.all(th <= hi), (k, th)
         assert math.isfinite(u)
 
@@ -137,7 +138,7 @@ def test_eq37_matches_p_based_update_for_smooth_signals():
         sig = np.zeros(len(cc.signal_names))
         for k in range(n):
             arc_step(k, t[k], ref[k, 0] + e[k], ref[k, 1] + de[k], ref[k], 0.0, cc.params, cc.state, sig)
-        out.append(sig[:10].copy())
+        out.append(SIGNALS.unpack(sig)["theta"])
     drift = np.abs(out[0] - np.array([0.1, 0.2, 0.1] + [0] * 7))
     assert np.max(drift) > 1e-4  # the adaptation moved
     np.testing.assert_allclose(out[1], out[0], atol=0.01 * np.max(drift))

@@ -14,17 +14,21 @@ PLUGIN = '''
 """A proportional-derivative law with velocity feedforward: a user's own controller."""
 from dataclasses import dataclass
 
-import numpy as np
-
 from linmotor.control.base import CompiledController, Controller
 from linmotor.control.registry import preset
 from linmotor.jit import njit
+from linmotor.layout import Layout
+
+PARAMS = Layout("PDVParams", "kp", "kd", "kv")
+STATE = Layout("PDVState")
+SIGNALS = Layout("PDVSignals", "u_p", header=False)
+P, G = PARAMS.at, SIGNALS.at
 
 
 @njit(cache=False)
 def pdv_step(k, t, y, v, ref, u_prev, p, s, sig):
-    sig[0] = p[0] * (ref[0] - y)
-    return sig[0] + p[1] * (ref[1] - v) + p[2] * ref[1]
+    sig[G.u_p] = p[P.kp] * (ref[0] - y)
+    return sig[G.u_p] + p[P.kd] * (ref[1] - v) + p[P.kv] * ref[1]
 
 
 @dataclass(frozen=True)
@@ -35,7 +39,8 @@ class PDV(Controller):
     name: str = "PDV"
 
     def compile(self, ctx):
-        return CompiledController(pdv_step, np.array([self.kp, self.kd, self.kv]), np.zeros(1), ("u_p",))
+        return CompiledController(pdv_step, PARAMS.pack(kp=self.kp, kd=self.kd, kv=self.kv), STATE.pack(),
+                                  params_layout=PARAMS, state_layout=STATE, signals_layout=SIGNALS)
 
 
 preset("{name}", PDV, "a user's PD with velocity feedforward", kd=60.0)

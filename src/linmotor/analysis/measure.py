@@ -23,10 +23,14 @@ import numpy as np
 
 from .. import validate as V
 from ..control.base import CompiledController, Controller
+from ..layout import Block, Layout, block
 from .model import DEFAULT_VELOCITY, loop_model
 from .signals import Ramp
 
 _STEPS: dict = {}
+#: the excited controller's parameters: the inner controller's array, the sequence w (per sample)
+EXCITED = Layout("ExcitedParams", Block("inner"), Block("w"))
+E = EXCITED.at
 
 
 def _excited_step(inner, delay: int):
@@ -39,10 +43,9 @@ def _excited_step(inner, delay: int):
     lag = 1 + int(delay)
 
     def step(k, t, y, v, ref, u_prev, p, s, sig):
-        n = int(p[0])
-        j = 1 + n
-        wp = p[j + k - lag] if k >= lag else 0.0
-        return inner(k, t, y, v, ref, u_prev - wp, p[1:j], s, sig) + p[j + k]
+        w = block(p, E.w)
+        wp = w[k - lag] if k >= lag else 0.0
+        return inner(k, t, y, v, ref, u_prev - wp, block(p, E.inner), s, sig) + w[k]
 
     if isinstance(inner, CPUDispatcher):
         from numba import njit
@@ -66,8 +69,9 @@ class Excited(Controller):
         w = np.zeros(ctx.n_samples)
         n = min(w.size, self.w.size)
         w[:n] = self.w[:n]
-        p = np.concatenate(([float(cc.params.size)], cc.params, w))
-        return CompiledController(_excited_step(cc.step, self.delay), p, cc.state, cc.signal_names)
+        return CompiledController(_excited_step(cc.step, self.delay), EXCITED.pack(inner=cc.params, w=w), cc.state,
+                                  cc.signal_names, params_layout=EXCITED, state_layout=cc.state_layout,
+                                  signals_layout=cc.signals_layout)
 
 
 def multisine(period: int, Ts: float, f_lo: float, f_hi: float, lines: int, seed: int):
