@@ -72,12 +72,15 @@ PAPER_THETA_MIN = (0.08, 0.15, 0.08, -0.1, -0.1, -0.1, -0.1, -0.1, -0.1, -0.5)
 PAPER_THETA_MAX = (0.20, 0.35, 0.15, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.5)
 
 
+#: the entries of theta (eq (6)) and of the regressors phi, phi_d (eqs (13), (24)): M, B, Af,
+#: then the block Ar: the 2q cogging weights (Ar1s, Ar1c, ...) and dn last (at T.Ar + 2q)
+THETA = Layout("Theta", "M", "B", "Af", Block("Ar"), header=False)
+T = THETA.at
+
+
 def theta_names(q: int) -> tuple:
     """Names of the entries of theta for q harmonics: M, B, Af, Ar1s, Ar1c, ..., dn."""
-    names = ["M", "B", "Af"]
-    for i in range(1, q + 1):
-        names += [f"Ar{i}s", f"Ar{i}c"]
-    return tuple(names + ["dn"])
+    return THETA.names(Ar=[f"Ar{i}{sc}" for i in range(1, q + 1) for sc in "sc"] + ["dn"])
 
 
 @njit(cache=True, inline="always")
@@ -100,15 +103,15 @@ def regressor_desired(yd, vd, ad, jd, p, phi, dphi):
     q = int(p[P.harmonics])
     w = p[P.omega]
     sfv, dsfv = _shape(vd, p[P.sf_gain], int(p[P.friction_shape]))
-    phi[0], dphi[0] = -ad, -jd
-    phi[1], dphi[1] = -vd, -ad
-    phi[2], dphi[2] = -sfv, -dsfv * ad
+    phi[T.M], dphi[T.M] = -ad, -jd
+    phi[T.B], dphi[T.B] = -vd, -ad
+    phi[T.Af], dphi[T.Af] = -sfv, -dsfv * ad
     for i in range(q):
         kw = (i + 1) * w
         s, c = np.sin(kw * yd), np.cos(kw * yd)
-        phi[3 + 2 * i], dphi[3 + 2 * i] = -s, -kw * c * vd
-        phi[4 + 2 * i], dphi[4 + 2 * i] = -c, kw * s * vd
-    phi[3 + 2 * q], dphi[3 + 2 * q] = 1.0, 0.0
+        phi[T.Ar + 2 * i], dphi[T.Ar + 2 * i] = -s, -kw * c * vd
+        phi[T.Ar + 2 * i + 1], dphi[T.Ar + 2 * i + 1] = -c, kw * s * vd
+    phi[T.Ar + 2 * q], dphi[T.Ar + 2 * q] = 1.0, 0.0   # dn
 
 
 @njit(cache=True)
@@ -117,14 +120,14 @@ def regressor_state(x1, x2, ad, de, p, phi):
     q = int(p[P.harmonics])
     w = p[P.omega]
     sfv, _ = _shape(x2, p[P.sf_gain], int(p[P.friction_shape]))
-    phi[0] = -(ad - p[P.k1] * de)
-    phi[1] = -x2
-    phi[2] = -sfv
+    phi[T.M] = -(ad - p[P.k1] * de)
+    phi[T.B] = -x2
+    phi[T.Af] = -sfv
     for i in range(q):
         kw = (i + 1) * w
-        phi[3 + 2 * i] = -np.sin(kw * x1)
-        phi[4 + 2 * i] = -np.cos(kw * x1)
-    phi[3 + 2 * q] = 1.0
+        phi[T.Ar + 2 * i] = -np.sin(kw * x1)
+        phi[T.Ar + 2 * i + 1] = -np.cos(kw * x1)
+    phi[T.Ar + 2 * q] = 1.0   # dn
 
 
 @njit(cache=True)
@@ -451,16 +454,17 @@ def condition_32(ks1: float, k1: float, k2: float, theta_min, theta_max=None, *,
     if np.any(lo > hi):
         i = int(np.argmax(lo > hi))
         raise ValueError(f"theta_min[{i}] = {float(lo[i])!r} is invalid: accepted is a number <= theta_max[{i}] = {float(hi[i])!r}")
-    if lo[0] <= 0:
-        raise ValueError(f"theta_min[0] (M) = {float(lo[0])!r} is invalid: accepted is a mass > 0")
+    if lo[T.M] <= 0:
+        raise ValueError(f"theta_min[0] (M) = {float(lo[T.M])!r} is invalid: accepted is a mass > 0")
     gfmax = sf_gain * (2.0 / math.pi if friction_shape == "arctan" else 1.0)
     gr = 0.0
     for i in range(q):
-        a = max(abs(lo[3 + 2 * i]), abs(hi[3 + 2 * i]))
-        b = max(abs(lo[4 + 2 * i]), abs(hi[4 + 2 * i]))
+        a = max(abs(lo[T.Ar + 2 * i]), abs(hi[T.Ar + 2 * i]))
+        b = max(abs(lo[T.Ar + 2 * i + 1]), abs(hi[T.Ar + 2 * i + 1]))
         gr += 2 * math.pi * (i + 1) / pitch * math.hypot(a, b)
     best = (-math.inf, None, None)
-    for th1, th2, th3, gf in itertools.product((lo[0], hi[0]), (lo[1], hi[1]), (lo[2], hi[2]), (0.0, gfmax)):
+    for th1, th2, th3, gf in itertools.product((lo[T.M], hi[T.M]), (lo[T.B], hi[T.B]), (lo[T.Af], hi[T.Af]),
+                                               (0.0, gfmax)):
         rhs = k2 + th1 * k1 - th2 - th3 * gf + (th2 * k1 + th3 * k1 * gf + gr) ** 2 / (2 * th1 * k1 ** 3)
         if rhs > best[0]:
             best = (rhs, (float(th1), float(th2), float(th3)), gf)
