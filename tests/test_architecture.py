@@ -27,13 +27,13 @@ def test_the_controller_example_runs(tmp_path):
     assert '"controller": "PDV"' in p.stdout
 
 
-def test_the_controller_session_runs_as_a_doctest(tmp_path):
-    """The session after the example (parameters() by name, pack naming a missing value) holds."""
+def test_the_controller_console_example_runs_as_a_doctest(tmp_path):
+    """The console example after the module (parameters() by name, pack naming a missing value) holds."""
     section = _section()
     (tmp_path / "my_law.py").write_text(re.search(r"```python\n(.*?)```", section, re.S).group(1))
-    (tmp_path / "session.txt").write_text(re.search(r"```pycon\n(.*?)```", section, re.S).group(1))
+    (tmp_path / "console.txt").write_text(re.search(r"```pycon\n(.*?)```", section, re.S).group(1))
     check = ("import doctest, pathlib, sys\nimport my_law\n"
-             "t = doctest.DocTestParser().get_doctest(pathlib.Path('session.txt').read_text(), vars(my_law).copy(),"
+             "t = doctest.DocTestParser().get_doctest(pathlib.Path('console.txt').read_text(), vars(my_law).copy(),"
              " 'architecture.md', None, 0)\n"
              "r = doctest.DocTestRunner()\nr.run(t)\nprint('tried', r.tries, 'failed', r.failures)\n"
              "sys.exit(1 if r.failures or r.tries < 5 else 0)\n")
