@@ -144,7 +144,7 @@ def main(argv=None) -> int:
     warm_s = statistics.median(warm)
     steps_per_s = n_steps / warm_s
     print(f"warm ({BENCH_SUBSTEPS} substep(s)): median of {N_WARM} = {warm_s * 1e3:.2f} ms "
-          f"(min {min(warm) * 1e3:.2f}, max {max(warm) * 1e3:.2f}; loop only {rb.meta['sim_wall_s'] * 1e3:.2f} ms); "
+          f"(min {min(warm) * 1e3:.2f}, max {max(warm) * 1e3:.2f}; loop only {rb.info.sim_wall_s * 1e3:.2f} ms); "
           f"{steps_per_s:.3g} control steps/s")
     warm10 = statistics.median(timed(stage, ctrl, ref, DURATION, Ts=TS, substeps=REF_SUBSTEPS)[0]
                                for _ in range(N_WARM))

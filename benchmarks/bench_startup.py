@@ -32,7 +32,7 @@ from linmotor import scenarios
 s = scenarios.load("dcarc-case1-set1")
 t = time.perf_counter(); r = s.run("DCARC1"); t_first = time.perf_counter() - t
 t = time.perf_counter(); s.run("DCARC1"); t_second = time.perf_counter() - t
-print(t_numba, t_first - t_second, r.meta["sim_wall_s"], t_second - r.meta["sim_wall_s"])
+print(t_numba, t_first - t_second, r.info.sim_wall_s, t_second - r.info.sim_wall_s)
 """
 
 

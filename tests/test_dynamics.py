@@ -97,7 +97,7 @@ def test_flexible_solve_ivp_agrees_with_rk4():
     st = Stage(plant, Encoder(resolution=0.0))
     a = simulate(st, Sequence(u), ZERO_REF, 200 * 2e-4, substeps=20)
     b = simulate(st, Sequence(u), ZERO_REF, 200 * 2e-4, backend="solve_ivp")
-    assert a.meta["position_state"] == 2
+    assert a.info.position_state == 2
     np.testing.assert_allclose(a.y, b.y, rtol=0, atol=1e-9 * np.max(np.abs(b.y)))
     for j in range(b.state.shape[1]):
         np.testing.assert_allclose(a.state[:, j], b.state[:, j], rtol=0, atol=1e-6 * np.max(np.abs(b.state[:, j])))  # RK4, 4th order

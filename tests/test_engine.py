@@ -44,7 +44,7 @@ def test_rk4_agrees_with_solve_ivp_on_cogging_and_lugre():
     stage = Stage(Plant(dcarc_motor(), (dcarc_cogging(), lugre)), Encoder(0.0), Actuator(10.0))
     rk = simulate(stage, dcarc_pid(), DCARC_REF, 0.2, substeps=10)
     ref = simulate(stage, dcarc_pid(), DCARC_REF, 0.2, backend="solve_ivp")
-    assert ref.meta["backend"] == "solve_ivp"
+    assert ref.info.backend == "solve_ivp"
     dx, dv, dz = np.max(np.abs(rk.state - ref.state), axis=0)
     assert dx < 1e-9, f"position differs by {dx} m"
     assert dv < 1e-8, f"velocity differs by {dv} m/s"
@@ -63,7 +63,7 @@ def test_python_backend_bit_identical_to_compiled(delay):
     stage = _rich_stage()
     a = simulate(stage, dcarc_pid(), DCARC_REF, 0.1, delay=delay)
     b = simulate(stage, dcarc_pid(), DCARC_REF, 0.1, delay=delay, backend="python")
-    assert a.meta["backend"] == "compiled" and b.meta["backend"] == "python"
+    assert a.info.backend == "compiled" and b.info.backend == "python"
     assert np.any(a.u_cmd != a.u)  # saturation is exercised
     assert_results_identical(a, b)
 
@@ -228,7 +228,7 @@ def test_save_load_round_trip(lugre_result, tmp_path):
     assert path.suffix == ".npz" and path.exists()
     back = Result.load(path)
     assert_results_identical(lugre_result, back)
-    assert back.meta == lugre_result.meta
+    assert back.info == lugre_result.info
     assert back.windows == lugre_result.windows
     assert back.final_window == lugre_result.final_window
     assert back.period == lugre_result.period and back.status == lugre_result.status
@@ -244,10 +244,10 @@ def test_plot_returns_axes(lugre_result):
 
 
 def test_meta(lugre_result):
-    m = lugre_result.meta
-    assert m["Ts"] == 2e-4 and m["substeps"] == 10 and m["delay"] == 0 and m["u_max"] == 10.0
-    assert m["resolution"] == 0.5e-6 and m["backend"] == "compiled" and m["controller"] == "PID"
-    assert m["duration"] == pytest.approx(0.05)
+    m = lugre_result.info
+    assert m.Ts == 2e-4 and m.substeps == 10 and m.delay == 0 and m.u_max == 10.0
+    assert m.resolution == 0.5e-6 and m.backend == "compiled" and m.controller == "PID"
+    assert m.duration == pytest.approx(0.05)
 
 
 # --------------------------------------------------------------------------- bad input

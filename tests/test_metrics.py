@@ -9,7 +9,7 @@ import pytest
 
 from linmotor import metrics as M
 from linmotor.reference import PointToPoint, Sinusoid
-from linmotor.sim import Result
+from linmotor.sim import Result, RunInfo
 
 
 def make_result(t, x, ref, u_cmd, u_max=math.inf, period=None, windows=None, final_window=None):
@@ -17,7 +17,9 @@ def make_result(t, x, ref, u_cmd, u_max=math.inf, period=None, windows=None, fin
     u = np.clip(u_cmd, -u_max, u_max)
     return Result(
         t=t, ref=ref, state=np.column_stack((x, np.zeros(n))), y=x.copy(), v_meas=np.zeros(n),
-        u_cmd=u_cmd, u=u, signals={}, meta={"u_max": u_max, "duration": n * (t[1] - t[0])},
+        u_cmd=u_cmd, u=u, signals={},
+        info=RunInfo(controller="", Ts=float(t[1] - t[0]), substeps=1, delay=0, u_max=u_max, resolution=0.0, kf=1.0,
+                     duration=n * (t[1] - t[0]), backend="compiled"),
         windows=windows or {}, final_window=final_window or (0.0, float(t[-1])), period=period,
     )
 

@@ -125,7 +125,7 @@ def summary(result) -> dict:
     out["u_rms"] = rms(u)
     out["u_peak"] = peak(uc)
     out["u_max"] = out["u_peak"]
-    out["saturated_fraction"] = saturated_fraction(uc, result.meta.get("u_max", math.inf))
+    out["saturated_fraction"] = saturated_fraction(uc, result.info.u_max)
     out["chattering"] = chattering_index(u)
     out["duration_s"] = duration
     if result.period:

@@ -137,7 +137,7 @@ def _read_log(args):
         except Exception as exc:  # noqa: BLE001 - any unreadable archive is bad input
             raise _usage(f"{args.data}: not a linmotor result (.npz written by linmotor run --out): "
                          f"{' '.join(str(exc).split())[:120]}") from None
-        return r.t, r.y, r.u, dict(r.meta)
+        return r.t, r.y, r.u, {"u_max": r.info.u_max, "resolution": r.info.resolution}
     cols = _read_table(args.data, {"time": args.time, "position": args.position, "input": args.input},
                        "time, position and input")
     return cols["time"], cols["position"], cols["input"], {}

@@ -222,8 +222,7 @@ def _case3(out_dir, duration, progress, report):
                              "e_M const. speed [um]": rec.get("constant_speed_e_max_um", np.nan),
                              "L2[e] const. speed [um]": rec.get("constant_speed_e_rms_um", np.nan)})
                 if c.name == "DCARC1":
-                    r.meta["title"] = f"{sc.name}: DCARC1"
-                    results.append(r)
+                    results.append(r)  # titled "<scenario>: DCARC1" by Scenario.run
         table = pd.DataFrame(rows).set_index(["scenario", "controller"])
         figs = [Figure(f"Case 3{payload}: DCARC1 tracking errors (like Fig. {figs_no[0]})",
                        save(error_panels(results, f"Case 3{payload}: DCARC1 (like Fig. {figs_no[0]})", sharex=False), out_dir,

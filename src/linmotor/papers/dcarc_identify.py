@@ -104,8 +104,7 @@ def identification_section(out_dir, duration, progress, report) -> None:
         if progress is not None:
             progress(f"identification: {label}")
         c = registry.make("DCARC1", name=label, **kw)
-        r = simulate(sc.stage, c, sc.reference, duration or sc.duration, sc.options)
-        r.meta["title"] = f"{sc.name}: {label}"
+        r = simulate(sc.stage, c, sc.reference, duration or sc.duration, sc.options, title=f"{sc.name}: {label}")
         runs[label] = r
         rec = record(r, f"{sc.name}-identified" if "identified" in label else f"{sc.name}-paper-theta0")
         report.records.append(rec)

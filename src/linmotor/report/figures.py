@@ -31,7 +31,7 @@ def error_panels(results: list, title: str, window=None, signal: str = "e", shar
             t, e = t[m], e[m]
         ax.plot(t, e, lw=0.6)
         lim = max(lim, float(np.max(np.abs(e))) if e.size else 0.0)
-        ax.set_title(r.meta.get("title", r.controller), fontsize=9)
+        ax.set_title(r.info.label, fontsize=9)
         ax.set_ylabel("e [µm]")
         ax.grid(True, alpha=0.3)
     lim = lim or 1.0  # an error that is zero all along (e.g. a run that ends before the first move)

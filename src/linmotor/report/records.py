@@ -26,11 +26,11 @@ def record(result: Result, scenario: str | None = None) -> dict:
     ``<window>_e_rms_um`` / ``<window>_e_meas_max_um``.
     """
     m = result.metrics()
-    rec = {"scenario": scenario or result.meta.get("scenario", ""), "controller": result.controller}
+    rec = {"scenario": scenario or result.info.scenario, "controller": result.controller}
     rec.update(m)
     for key in ("e_max_per_period_um", "e_rms_per_period_um", "e_meas_max_per_period_um",
                 "e_meas_rms_per_period_um"):
         rec.setdefault(key, [])
-    rec["u_unit"] = input_unit(float(result.meta.get("kf", 0.0)))
-    rec["sim_wall_s"] = float(result.meta.get("sim_wall_s", 0.0))
+    rec["u_unit"] = input_unit(float(result.info.kf))
+    rec["sim_wall_s"] = float(result.info.sim_wall_s)
     return rec

@@ -70,15 +70,16 @@ class Scenario:
             with at(src, f"controllers[{i}] ({c.name})"):
                 check(self.stage, c, self.reference, d, self.options)
 
-    def run(self, controller: str, duration: float | None = None) -> Result:
-        """Simulate one of the scenario's controllers (raises SimulationDiverged on divergence)."""
+    def run(self, controller: str, duration: float | None = None, *, title: str | None = None) -> Result:
+        """Simulate one of the scenario's controllers (raises SimulationDiverged on divergence).
+
+        The result carries the scenario's name, its windows (after the reference's own) and
+        ``title`` (by default ``"<scenario>: <controller>"``).
+        """
         c = self.controller(controller)
-        res = simulate(self.stage, c, self.reference, duration or self.duration, self.options)
-        res.meta["scenario"] = self.name
-        res.meta["title"] = f"{self.name}: {c.name}"
-        for w in self.windows:
-            res.windows.setdefault(w.name, []).append((w.t0, w.t1))
-        return res
+        return simulate(self.stage, c, self.reference, duration or self.duration, self.options,
+                        scenario=self.name, title=f"{self.name}: {c.name}" if title is None else title,
+                        windows=[(w.name, w.t0, w.t1) for w in self.windows])
 
 
 

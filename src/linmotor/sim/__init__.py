@@ -1,7 +1,9 @@
 """The sampled-data engine and its result."""
 
-from .engine import Prepared, SimulationDiverged, check, prepare, run, simulate
+from .engine import Prepared, SimulationDiverged, assemble, check, prepare, run, simulate
 from .options import SimOptions
 from .result import Result
+from .run_info import Failure, RunInfo
 
-__all__ = ["Prepared", "Result", "SimOptions", "SimulationDiverged", "check", "prepare", "run", "simulate"]
+__all__ = ["Failure", "Prepared", "Result", "RunInfo", "SimOptions", "SimulationDiverged", "assemble", "check",
+           "prepare", "run", "simulate"]

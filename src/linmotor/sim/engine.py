@@ -5,16 +5,19 @@ Backends:
 ``'compiled'`` (default)
     the whole loop in numba (:func:`linmotor.sim.loop.run_loop`), plant by fixed-step RK4;
 ``'python'``
-    the same loop in Python around the same compiled RK4 interval (for controllers whose
-    step is a plain Python function);
+    the same source run by Python (``run_loop.py_func``) around the same compiled kernels
+    (for controllers whose step is a plain Python function);
 ``'solve_ivp'``
-    the same loop in Python, the plant integrated by scipy's ``solve_ivp`` restarted at
+    the same source run by Python, the plant integrated by scipy's ``solve_ivp`` restarted at
     every sample (DOP853, tight tolerances): the accuracy reference.
+
+A run has three steps: :func:`prepare` checks it and samples its inputs, :func:`run` passes
+them to the loop (as the named bundles of :func:`loop_inputs`), :func:`assemble` builds the
+:class:`Result` and its :class:`RunInfo` from what the loop recorded.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from dataclasses import dataclass
@@ -29,20 +32,22 @@ from ..plant.stage import Stage
 from .options import SimOptions
 from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL
 from .result import Result
+from .run_info import Failure, RunInfo
 
 
 class SimulationDiverged(RuntimeError):
     """A run stopped because a signal became non-finite or left the travel range.
 
-    ``result`` holds the run up to and including the failing sample; ``time`` [s] and
-    ``signal`` say when and where.
+    ``result`` holds the run up to and including the failing sample; ``time`` [s],
+    ``sample`` and ``signal`` say when and where (as ``result.info.failure``).
     """
 
-    def __init__(self, message: str, result: Result, time: float, signal: str):
+    def __init__(self, message: str, result: Result, time: float, signal: str, sample: int | None = None):
         super().__init__(message)
         self.result = result
         self.time = time
         self.signal = signal
+        self.sample = sample
 
 
 def _ext_grid(stage: Stage, n: int, opt: SimOptions) -> np.ndarray:
@@ -164,150 +169,223 @@ def check(stage: Stage, controller: Controller, reference: Reference, duration: 
 
 
 def simulate(stage: Stage, controller: Controller, reference: Reference, duration: float,
-             options: SimOptions | None = None, **kw) -> Result:
+             options: SimOptions | None = None, *, scenario: str = "", title: str | None = None,
+             windows=(), **kw) -> Result:
     """Run ``controller`` on ``stage`` along ``reference`` for ``duration`` seconds.
 
-    Keyword arguments are :class:`SimOptions` fields (``Ts=``, ``substeps=``, ...).
+    Keyword arguments are :class:`SimOptions` fields (``Ts=``, ``substeps=``, ...), and the
+    labels of the result (see :func:`run`): ``scenario``, ``title`` and extra ``windows``.
     Raises :class:`SimulationDiverged` (with the partial result) if the run diverges.
     """
-    return run(prepare(stage, controller, reference, duration, options, **kw))
+    return run(prepare(stage, controller, reference, duration, options, **kw),
+               scenario=scenario, title=title, windows=windows)
 
 
-def run(prep: Prepared) -> Result:
-    """Run a prepared simulation (see :func:`prepare`)."""
-    if prep.t is None:
-        raise ValueError("prepared = a check-only preparation is invalid: accepted is prepare(..., sample=True)")
-    stage, controller, opt, n, cc, cp = prep.stage, prep.controller, prep.options, prep.n, prep.cc, prep.cp
-    plant, ref_obj, t, ref = stage.plant, prep.reference, prep.t, prep.ref
-    xs = plant.initial_state()
-    q = float(stage.encoder.resolution)
-    nsig = len(cc.signal_names)
-    out_state = np.zeros((n + 1, cp.n_states))  # one row more: the state after a failing interval
-    out_y, out_v, out_u, out_ua = (np.zeros(n) for _ in range(4))
-    out_sig = np.zeros((n, nsig))
-    u_max = float(stage.actuator.u_max)
-    h = opt.Ts / opt.substeps
-    lo, hi = plant.x0 - opt.travel, plant.x0 + opt.travel
+@dataclass(frozen=True)
+class LoopInputs:
+    """Everything the loop reads and writes, in the named bundles of :mod:`linmotor.sim.loop`."""
 
+    step: object        # the controller's step: a compiled dispatcher or a Python function
+    control: tuple      # loop.Control
+    plant: tuple        # loop.PlantState (its state array is advanced in place)
+    sensor: tuple       # loop.Sensor
+    limits: tuple       # loop.Limits
+    out: tuple          # loop.Record (filled in place)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How the loop ended: a status code of :mod:`linmotor.sim.status`, the sample it stopped
+    at (``n`` when it ran through), the backend that ran and the loop's wall time [s]."""
+
+    status: int
+    k: int
+    backend: str
+    wall_s: float
+
+
+def loop_inputs(prep: Prepared) -> LoopInputs:
+    """The loop's bundles, built from a prepared run (the one place that builds them).
+
+    Every scalar is converted to the exact type of the loop's signature, fresh output arrays
+    are allocated, and the plant starts from its initial state.
+    """
     jit.load()  # numba from here on (see linmotor.jit)
-    from numba.core.registry import CPUDispatcher
+    from . import loop as L
+
+    stage, opt, n, cc, cp = prep.stage, prep.options, prep.n, prep.cc, prep.cp
+    plant = stage.plant
+    return LoopInputs(
+        step=jit.resolve(cc.step),
+        control=L.Control(p=cc.params, s=cc.state, ref=prep.ref),
+        plant=L.PlantState(xs=plant.initial_state(), ti=cp.ti, pf=cp.pf, fext=prep.fext, nsub=int(opt.substeps),
+                           h=float(opt.Ts / opt.substeps)),
+        sensor=L.Sensor(noise=prep.noise, q=float(stage.encoder.resolution), vb=prep.vb, va=prep.va),
+        limits=L.Limits(u_max=float(stage.actuator.u_max), delay=int(opt.delay),
+                        x_lo=float(plant.x0 - opt.travel), x_hi=float(plant.x0 + opt.travel)),
+        out=L.Record(state=np.zeros((n + 1, cp.n_states)),  # one row more: the state after a failing interval
+                     y=np.zeros(n), v=np.zeros(n), u=np.zeros(n), ua=np.zeros(n),
+                     sig=np.zeros((n, len(cc.signal_names)))),
+    )
+
+
+def _solve_ivp_interval(prep: Prepared):
+    """An interval integrator with ``rk4_interval``'s arguments that restarts scipy's DOP853
+    over each sample interval (the ``solve_ivp`` backend)."""
+    from scipy.integrate import solve_ivp
 
     from ..plant.kernel import rhs_py
-    from .loop import run_loop
 
-    step = jit.resolve(cc.step)
-    args = (step, cc.params, cc.state, xs, cp.ti, cp.pf, opt.substeps, h, prep.fext, prep.noise, q, prep.vb,
-            prep.va, ref, u_max, opt.delay, lo, hi, out_state, out_y, out_v, out_u, out_ua, out_sig)
-    backend = opt.backend
-    if backend == "compiled" and not isinstance(step, CPUDispatcher):
+    opt, ext = prep.options, prep.stage.plant.external
+    rhs = rhs_py(prep.cp.ti, prep.cp.pf)
+
+    def interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
+        k = f0 // (2 * nsub)
+        Ts = h * nsub  # as the loop computes it
+        if not ext.time_varying:
+            f = lambda tt, ss: rhs(tt, ss, u, fext[0])  # noqa: E731
+        else:  # the external force evaluated where the integrator asks for it
+            f = lambda tt, ss: rhs(tt, ss, u, float(ext.sample(np.array([tt]))[0]))  # noqa: E731
+        sol = solve_ivp(f, (k * Ts, (k + 1) * Ts), s, method="DOP853", rtol=opt.rtol, atol=opt.atol)
+        s[:] = sol.y[:, -1]
+
+    return interval
+
+
+def _python_step(step):
+    """A step called by Python returns what the compiled signature would: a float."""
+    return lambda k, t, y, v, ref, u_prev, p, s, sig: float(step(k, t, y, v, ref, u_prev, p, s, sig))
+
+
+def _labels(scenario, title, windows) -> list:
+    """Check the labels given to a run; its extra windows as (name, t0, t1) tuples."""
+    if not isinstance(scenario, str):
+        raise ValueError(f"scenario = {scenario!r} is invalid: accepted is a string (the scenario's name)")
+    if title is not None and not isinstance(title, str):
+        raise ValueError(f"title = {title!r} is invalid: accepted is a string, or None for the controller's name")
+    bad = ValueError(f"windows = {windows!r} is invalid: accepted is a sequence of (name, t0, t1) with a non-empty "
+                     "name and finite t0 < t1 [s], or of linmotor.reference.Window")
+    out = []
+    for w in windows if isinstance(windows, (list, tuple)) else ():
+        try:
+            name, t0, t1 = (w.name, w.t0, w.t1) if hasattr(w, "t1") else w
+            t0, t1 = float(t0), float(t1)
+        except (TypeError, ValueError):
+            raise bad from None
+        if not (isinstance(name, str) and name and np.isfinite(t0) and np.isfinite(t1) and t0 < t1):
+            raise bad
+        out.append((name, t0, t1))
+    if not isinstance(windows, (list, tuple)):
+        raise bad
+    return out
+
+
+def run(prep: Prepared, *, scenario: str = "", title: str | None = None, windows=()) -> Result:
+    """Run a prepared simulation (see :func:`prepare`) and assemble its :class:`Result`.
+
+    ``scenario`` and ``title`` label the result (``info.scenario``, ``info.title``: by default
+    the controller's name); ``windows``, a sequence of ``(name, t0, t1)`` (or
+    :class:`linmotor.reference.Window`), are added to the reference's windows for windowed
+    metrics. Raises :class:`SimulationDiverged` (with the partial result) if the run diverges.
+    """
+    if prep.t is None:
+        raise ValueError("prepared = a check-only preparation is invalid: accepted is prepare(..., sample=True)")
+    extra = _labels(scenario, title, windows)
+    li = loop_inputs(prep)
+    from numba.core.registry import CPUDispatcher
+
+    from .loop import python_loop, run_loop
+
+    backend = prep.options.backend
+    if backend == "compiled" and not isinstance(li.step, CPUDispatcher):
         backend = "python"  # a plain Python step function cannot be called from compiled code
     wall = time.perf_counter()
     if backend == "compiled":
-        status, kend = run_loop(*args)
+        status, k = run_loop(li.step, li.control, li.plant, li.sensor, li.limits, li.out)
     else:
-        status, kend = _python_loop(*args, backend=backend, opt=opt, rhs=rhs_py(cp.ti, cp.pf),
-                                    ext=plant.external)
+        loop = python_loop(_solve_ivp_interval(prep) if backend == "solve_ivp" else None)
+        status, k = loop(_python_step(li.step), li.control, li.plant, li.sensor, li.limits, li.out)
     wall = time.perf_counter() - wall
+    res = assemble(prep, li, Outcome(int(status), int(k), backend, wall), scenario=scenario, title=title,
+                   windows=extra)
+    f = res.info.failure
+    if f is not None:
+        raise SimulationDiverged(
+            f"simulation of {res.controller!r} diverged at t = {f.time:.6g} s (sample {f.sample}, signal "
+            f"{f.signal}): {f.reason}", res, f.time, f.signal, f.sample)
+    return res
 
-    duration = prep.duration
-    meta = {
-        "controller": controller.name, "Ts": opt.Ts, "substeps": opt.substeps, "delay": opt.delay,
-        "u_max": u_max, "resolution": q, "kf": float(plant.motor.kf), "duration": n * opt.Ts, "backend": backend,
-        "sim_wall_s": wall,
-    }
-    if cp.position_state:
-        meta["position_state"] = cp.position_state  # the encoder reads the load side
-    if plant.flexible is not None or plant.amplifier is not None:
-        nb = cp.n_states - 2 - (2 if plant.flexible is not None else 0) - (1 if plant.amplifier is not None else 0)
-        meta["state_names"] = (["x_motor", "v_motor"] + [f"z{j + 1}" for j in range(nb)]
-                               + (["x_load", "v_load"] if plant.flexible is not None else [])
-                               + (["F_applied"] if plant.amplifier is not None else []))
+
+def _state_names(prep: Prepared) -> tuple | None:
+    """Names of the state columns with a flexible mode or a current loop (else None)."""
+    plant, ns = prep.stage.plant, prep.cp.n_states
+    if plant.flexible is None and plant.amplifier is None:
+        return None
+    nb = ns - 2 - (2 if plant.flexible is not None else 0) - (1 if plant.amplifier is not None else 0)
+    return tuple(["x_motor", "v_motor"] + [f"z{j + 1}" for j in range(nb)]
+                 + (["x_load", "v_load"] if plant.flexible is not None else [])
+                 + (["F_applied"] if plant.amplifier is not None else []))
+
+
+def _failure(prep: Prepared, li: LoopInputs, status: int, k: int) -> Failure:
+    Ts, tk = prep.options.Ts, float(prep.t[k])
+    xs, lim = li.plant.xs, li.limits
+    if status == NONFINITE_INPUT:
+        return Failure(tk, k, "u", f"controller {prep.controller.name!r} returned u = {li.out.u[k]!r}")
+    if status == NONFINITE_STATE:
+        return Failure(tk, k, "state", f"the plant state became non-finite over [{tk:.6g}, {tk + Ts:.6g}] s")
+    assert status == TRAVEL, status
+    return Failure(tk, k, "x", f"position x = {xs[0]:.6g} m left the travel range [{lim.x_lo:g}, {lim.x_hi:g}] m "
+                               f"over [{tk:.6g}, {tk + Ts:.6g}] s")
+
+
+def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str = "", title: str | None = None,
+             windows=()) -> Result:
+    """The :class:`Result` of a run from what the loop recorded (a diverged run's too).
+
+    ``windows``: extra ``(name, t0, t1)`` windows after the reference's own. A diverged run
+    keeps its samples up to the failing one, plus a last row at t_{k+1} with the state the
+    failing interval reached (the blow-up), so that its metrics show it; its ``info.status``
+    and ``info.failure`` say why.
+    """
+    stage, controller, opt, n, cp = prep.stage, prep.controller, prep.options, prep.n, prep.cp
+    ref_obj, t, ref, out = prep.reference, prep.t, prep.ref, li.out
+    status, k = outcome.status, outcome.k
     wins: dict = {}
-    for w in ref_obj.windows(duration):
+    for w in ref_obj.windows(prep.duration):
         wins.setdefault(w.name, []).append((w.t0, w.t1))
-    if status == OK:
+    for name, t0, t1 in windows:
+        wins.setdefault(name, []).append((t0, t1))
+    failure = None if status == OK else _failure(prep, li, status, k)
+    info = RunInfo(
+        controller=controller.name, Ts=opt.Ts, substeps=opt.substeps, delay=opt.delay, u_max=li.limits.u_max,
+        resolution=li.sensor.q, kf=float(stage.plant.motor.kf),
+        duration=n * opt.Ts if failure is None else (k + 2) * opt.Ts - opt.Ts,
+        backend=outcome.backend, sim_wall_s=outcome.wall_s, scenario=scenario,
+        title=controller.name if title is None else title, position_state=cp.position_state,
+        state_names=_state_names(prep),
+        status="ok" if failure is None else f"diverged at t = {failure.time:.6g} s (sample {k}): {failure.reason}",
+        failure=failure,
+    )
+    names = prep.cc.signal_names
+    if failure is None:
         return Result(
-            t=t, ref=ref, state=out_state[:n], y=out_y, v_meas=out_v, u_cmd=out_u, u=out_ua,
-            signals={name: out_sig[:, j].copy() for j, name in enumerate(cc.signal_names)},
-            meta=meta, windows=wins, final_window=ref_obj.final_window(n * opt.Ts), period=ref_obj.period,
+            t=t, ref=ref, state=out.state[:n], y=out.y, v_meas=out.v, u_cmd=out.u, u=out.ua,
+            signals={name: out.sig[:, j].copy() for j, name in enumerate(names)},
+            info=info, windows=wins, final_window=ref_obj.final_window(n * opt.Ts), period=ref_obj.period,
         )
-    # a diverged run keeps its samples up to the failing one, plus a last row at t_{k+1} with the
-    # state the failing interval reached (the blow-up), so that its metrics show it
-    m = kend + 2
-    out_state[kend + 1] = xs
-    tl = np.append(t[:kend + 1], (kend + 1) * opt.Ts)
-    refl = np.vstack((ref[:kend + 1], ref_obj.evaluate(tl[-1:])))
+    m = k + 2
+    xs = li.plant.xs
+    out.state[k + 1] = xs
+    tl = np.append(t[:k + 1], (k + 1) * opt.Ts)
+    refl = np.vstack((ref[:k + 1], ref_obj.evaluate(tl[-1:])))
     nan = np.array([np.nan])
     xm = xs[cp.position_state or 0]
     yl = float(stage.encoder.quantized(xm)) if np.isfinite(xm) else np.nan
-    meta["duration"] = m * opt.Ts - opt.Ts
-    res = Result(
-        t=tl, ref=refl, state=out_state[:m].copy(), y=np.append(out_y[:kend + 1], yl),
-        v_meas=np.append(out_v[:kend + 1], nan), u_cmd=np.append(out_u[:kend + 1], nan),
-        u=np.append(out_ua[:kend + 1], nan),
-        signals={name: np.append(out_sig[:kend + 1, j], nan) for j, name in enumerate(cc.signal_names)},
-        meta=meta, windows=wins, final_window=ref_obj.final_window(meta["duration"]), period=ref_obj.period,
+    return Result(
+        t=tl, ref=refl, state=out.state[:m].copy(), y=np.append(out.y[:k + 1], yl),
+        v_meas=np.append(out.v[:k + 1], nan), u_cmd=np.append(out.u[:k + 1], nan),
+        u=np.append(out.ua[:k + 1], nan),
+        signals={name: np.append(out.sig[:k + 1, j], nan) for j, name in enumerate(names)},
+        info=info, windows=wins, final_window=ref_obj.final_window(info.duration), period=ref_obj.period,
     )
-    tk = float(t[kend])
-    if status == NONFINITE_INPUT:
-        sig, what = "u", f"controller {controller.name!r} returned u = {out_u[kend]!r}"
-    elif status == NONFINITE_STATE:
-        sig, what = "state", f"the plant state became non-finite over [{tk:.6g}, {tk + opt.Ts:.6g}] s"
-    else:
-        sig, what = "x", (f"position x = {xs[0]:.6g} m left the travel range [{lo:g}, {hi:g}] m over "
-                          f"[{tk:.6g}, {tk + opt.Ts:.6g}] s")
-    res.status = f"diverged at t = {tk:.6g} s (sample {kend}): {what}"
-    raise SimulationDiverged(
-        f"simulation of {controller.name!r} diverged at t = {tk:.6g} s (sample {kend}, signal {sig}): {what}",
-        res, tk, sig,
-    )
-
-
-def _python_loop(step, p, s, xs, ti, pf, nsub, h, fext, noise, q, vb, va, ref, u_max, delay, lo, hi,
-                 out_state, out_y, out_v, out_u, out_ua, out_sig, *, backend, opt, rhs, ext=None):
-    """The loop of :func:`linmotor.sim.loop.run_loop` in Python (same order of operations)."""
-    from ..plant.kernel import rk4_interval, sensed_index
-    from ..kernels import iir_step, quantize
-
-    n = ref.shape[0]
-    work = np.zeros((5, xs.shape[0]))
-    anc = np.zeros((max(ti.shape[0], 1), 3))
-    zi = np.zeros(max(len(vb), len(va)) - 1)
-    sig = np.zeros(out_sig.shape[1])
-    Ts = h * nsub
-    isens = sensed_index(ti, pf)
-    y_prev = u_applied = u_pending = 0.0
-    for k in range(n):
-        out_state[k] = xs
-        y = quantize(xs[isens] + (noise[k] if noise.shape[0] > 1 else 0.0), q)
-        vd = 0.0 if k == 0 else (y - y_prev) / Ts
-        if zi.shape[0]:
-            vd = iir_step(vd, vb, va, zi)
-        y_prev = y
-        u = float(step(k, k * Ts, y, vd, ref[k], u_applied, p, s, sig))
-        out_y[k], out_v[k], out_u[k] = y, vd, u
-        out_sig[k] = sig
-        if not math.isfinite(u):
-            return NONFINITE_INPUT, k
-        us = min(max(u, -u_max), u_max)
-        if delay == 0:
-            u_applied = us
-        else:
-            u_applied, u_pending = u_pending, us
-        out_ua[k] = u_applied
-        if backend == "solve_ivp":
-            if ext is None or not ext.time_varying:
-                f = lambda tt, ss, _u=u_applied, _f=fext[0]: rhs(tt, ss, _u, _f)  # noqa: E731
-            else:  # the external force evaluated where the integrator asks for it
-                f = lambda tt, ss, _u=u_applied: rhs(tt, ss, _u, float(ext.sample(np.array([tt]))[0]))  # noqa: E731
-            from scipy.integrate import solve_ivp
-
-            sol = solve_ivp(f, (k * Ts, (k + 1) * Ts), xs, method="DOP853", rtol=opt.rtol, atol=opt.atol)
-            xs[:] = sol.y[:, -1]
-        else:
-            rk4_interval(xs, u_applied, fext, 2 * nsub * k, nsub, h, ti, pf, work, anc)
-        if not np.all(np.isfinite(xs)):
-            return NONFINITE_STATE, k
-        if xs[0] < lo or xs[0] > hi:
-            return TRAVEL, k
-    return OK, n

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .. import metrics as _metrics
+from .run_info import RunInfo
 
 
-@dataclass
+@dataclass(frozen=True)
 class Result:
     """Sampled record of one closed-loop run, one row per control sample t_k = k*Ts.
 
@@ -24,11 +26,14 @@ class Result:
     u_cmd : (n,) commanded input [V] (before saturation)
     u : (n,) input [V] applied over [t_k, t_{k+1}) (after saturation, and delay if any)
     signals : dict of (n,) arrays, the controller's internal signals
-    meta : dict: controller, Ts, substeps, delay, u_max, resolution, duration, ...
+    info : :class:`~linmotor.sim.run_info.RunInfo`: scenario, controller, Ts, substeps, delay,
+        u_max, resolution, duration, backend, title, status, ... (how the run was made and ended)
     windows : dict name -> list of (t0, t1) windows for windowed metrics
     final_window : (t0, t1) for e_F
     period : task period [s] of a periodic reference, or None
-    status : 'ok' or the reason the run stopped
+
+    A Result is built once, by the engine (or :meth:`load`), and not changed afterwards: a
+    title, a scenario name or extra windows are arguments of ``simulate`` / ``Scenario.run``.
     """
 
     t: np.ndarray
@@ -39,22 +44,21 @@ class Result:
     u_cmd: np.ndarray
     u: np.ndarray
     signals: dict
-    meta: dict = field(default_factory=dict)
+    info: RunInfo
     windows: dict = field(default_factory=dict)
     final_window: tuple = (0.0, 0.0)
     period: float | None = None
-    status: str = "ok"
 
     # ---- derived signals -------------------------------------------------------------
     @property
     def x(self) -> np.ndarray:
-        """True position [m] (of the side the encoder reads, see ``meta['position_state']``)."""
-        return self.state[:, int(self.meta.get("position_state", 0))]
+        """True position [m] (of the side the encoder reads, see ``info.position_state``)."""
+        return self.state[:, self.info.position_state]
 
     @property
     def v(self) -> np.ndarray:
         """True velocity [m/s] (of the same side as :attr:`x`)."""
-        return self.state[:, int(self.meta.get("position_state", 0)) + 1]
+        return self.state[:, self.info.position_state + 1]
 
     @property
     def e(self) -> np.ndarray:
@@ -68,11 +72,26 @@ class Result:
 
     @property
     def duration(self) -> float:
-        return float(self.meta.get("duration", self.t[-1] if len(self.t) else 0.0))
+        """Simulated time [s] (``info.duration``)."""
+        return float(self.info.duration)
 
     @property
     def controller(self) -> str:
-        return str(self.meta.get("controller", ""))
+        """The controller's name (``info.controller``)."""
+        return self.info.controller
+
+    @property
+    def status(self) -> str:
+        """'ok' or the reason the run stopped (``info.status``)."""
+        return self.info.status
+
+    @property
+    def meta(self) -> dict:
+        """Deprecated (to be removed in the next release): a dict copy of :attr:`info`
+        (``info.to_dict()``); read the typed fields, e.g. ``res.info.u_max``."""
+        warnings.warn("Result.meta is deprecated: read the typed Result.info (e.g. res.info.u_max)",
+                      DeprecationWarning, stacklevel=2)
+        return self.info.to_dict()
 
     def metrics(self, window: tuple | None = None) -> dict:
         """Standard metrics (see :func:`linmotor.metrics.summary`), or over a window."""
@@ -90,7 +109,7 @@ class Result:
             "x": self.x, "v": self.v, "y": self.y, "v_meas": self.v_meas,
             "e": self.e, "u_cmd": self.u_cmd, "u": self.u,
         }
-        names = self.meta.get("state_names")   # with a flexible mode or a current loop
+        names = self.info.state_names   # with a flexible mode or a current loop
         for j in range(2, self.state.shape[1]):
             cols[names[j] if names else f"z{j - 1}"] = self.state[:, j]
         for k, val in self.signals.items():
@@ -98,12 +117,12 @@ class Result:
         return pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
 
     def save(self, path) -> Path:
-        """Write to ``path`` (.npz): arrays plus JSON metadata."""
+        """Write to ``path`` (.npz): arrays plus JSON metadata (``meta``: :meth:`RunInfo.to_dict`)."""
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(".npz")
         meta = {
-            "meta": self.meta, "windows": self.windows, "final_window": list(self.final_window),
+            "meta": self.info.to_dict(), "windows": self.windows, "final_window": list(self.final_window),
             "period": self.period, "status": self.status, "signal_names": list(self.signals),
         }
         arrays = {f"sig_{i}": v for i, v in enumerate(self.signals.values())}
@@ -124,9 +143,10 @@ class Result:
             sigs = {name: d[f"sig_{i}"] for i, name in enumerate(meta["signal_names"])}
             return cls(
                 t=d["t"], ref=d["ref"], state=d["state"], y=d["y"], v_meas=d["v_meas"],
-                u_cmd=d["u_cmd"], u=d["u"], signals=sigs, meta=meta["meta"],
+                u_cmd=d["u_cmd"], u=d["u"], signals=sigs,
+                info=RunInfo.from_dict(meta["meta"], status=meta["status"]),
                 windows={k: [tuple(w) for w in v] for k, v in meta["windows"].items()},
-                final_window=tuple(meta["final_window"]), period=meta["period"], status=meta["status"],
+                final_window=tuple(meta["final_window"]), period=meta["period"],
             )
 
     def plot(self, signals: tuple = (), ax=None):
@@ -139,7 +159,7 @@ class Result:
             ax = ax[:, 0]
         ax[0].plot(self.t, self.e * 1e6, lw=0.8)
         ax[0].set_ylabel("e [um]")
-        ax[0].set_title(self.meta.get("title", self.controller))
+        ax[0].set_title(self.info.label)
         ax[1].plot(self.t, self.u, lw=0.8, label="applied")
         ax[1].set_ylabel("u [V]")
         for a, name in zip(ax[2:], signals):

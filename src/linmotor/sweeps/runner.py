@@ -141,7 +141,7 @@ def execute(task: dict) -> dict:
             res, status, message = exc.result, "diverged", str(exc)
         rec = record(res, s.name)
         rec["status"] = "ok" if status == "ok" else message
-        loop = float(res.meta.get("sim_wall_s", 0.0))
+        loop = float(res.info.sim_wall_s)
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
         status, message = "failed", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
     row.update(status=status, message=message, record=rec, loop_s=loop,
