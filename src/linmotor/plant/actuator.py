@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+from ..components import register, spec
 
 
-
+@register("actuator", "actuator")
 @dataclass(frozen=True)
 class Actuator:
     """Amplifier input limit: the applied input is ``clip(u, -u_max, u_max)``.
@@ -19,7 +21,7 @@ class Actuator:
         saturated input are recorded in every result.
     """
 
-    u_max: float = math.inf
+    u_max: float = field(default=math.inf, metadata=spec("V", gt=0.0, inf=True))  # checked below
 
     def __post_init__(self):
         ok = isinstance(self.u_max, numbers.Real) and not isinstance(self.u_max, bool)  # numpy scalars too

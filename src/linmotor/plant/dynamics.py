@@ -25,12 +25,16 @@ rigid mover, computed exactly as before.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from .. import validate as V
+from ..components import check_fields, code, register, spec
+from ..layout import Layout
 
-# term codes of the compiled kernel (after the force terms' codes in forces.py)
-FLEXIBLE, AMPLIFIER = 5, 6
+# row codes of the compiled kernel (one table: linmotor.components.KERNEL_CODES)
+FLEXIBLE, AMPLIFIER = code("flexible"), code("amplifier")
+#: the kernel's parameters of each row: load-side mass, spring, damper, 1.0 when the encoder reads the load
+FLEXIBLE_PARAMS = Layout("FlexibleParams", "m2", "k", "c", "sensor")
+AMPLIFIER_PARAMS = Layout("AmplifierParams", "omega")
 
 SENSORS = ("motor", "load")
 
@@ -39,21 +43,19 @@ SENSORS = ("motor", "load")
 MAX_OMEGA_H = 1.0
 
 
+@register("flexible", "flexible")
 @dataclass(frozen=True)
 class FlexibleMode:
     """Two-mass mode: resonance ``frequency`` [Hz] > 0, ``damping`` ratio > 0, ``load_fraction``
     mu in (0, 1) of the total mass on the load side, ``sensor`` 'motor' or 'load'."""
 
-    frequency: float
-    damping: float = 0.02
-    load_fraction: float = 0.3
-    sensor: str = "motor"
+    frequency: float = field(metadata=spec("Hz", gt=0.0))
+    damping: float = field(default=0.02, metadata=spec(gt=0.0))
+    load_fraction: float = field(default=0.3, metadata=spec(gt=0.0, lt=1.0))
+    sensor: str = field(default="motor", metadata=spec(choices=SENSORS))
 
     def __post_init__(self):
-        V.positive("frequency", self.frequency)
-        V.positive("damping", self.damping)
-        V.in_range("load_fraction", self.load_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
-        V.choice("sensor", self.sensor, SENSORS)
+        check_fields(self)
 
     @property
     def omega(self) -> float:
@@ -87,14 +89,15 @@ class FlexibleMode:
                              f"2 pi frequency h <= {MAX_OMEGA_H:g} (raise sim.substeps)")
 
 
+@register("amplifier", "amplifier")
 @dataclass(frozen=True)
 class CurrentLoop:
     """First-order current-loop lag of closed-loop ``bandwidth`` [Hz] > 0 (-3 dB, -45 degrees there)."""
 
-    bandwidth: float
+    bandwidth: float = field(metadata=spec("Hz", gt=0.0))
 
     def __post_init__(self):
-        V.positive("bandwidth", self.bandwidth)
+        check_fields(self)
 
     @property
     def omega(self) -> float:

@@ -5,9 +5,13 @@ the plant subtracts them, ``M x'' = kf u - B x' - sum(F_term) + F_ext``, which i
 convention of both papers (DCARC eq (1): ``M x'' = u - F``; PADOB eq (1): ``- F_det - F_fric``).
 :class:`ExternalForce` is an applied force and is added.
 
-Each term knows how to encode itself for the compiled plant kernel
-(:mod:`linmotor.plant.kernel`) as a type code, a float parameter vector and a number of
-internal states (LuGre has one bristle state).
+Each term is registered (:mod:`linmotor.components`): its fields' units, ranges and which of them
+are forces are declared once, in the field metadata, and the scenario schema and builder are derived
+from that. Each term encodes itself for the compiled plant kernel (:mod:`linmotor.plant.kernel`) as
+a kernel code (from :data:`linmotor.components.KERNEL_CODES`), a float parameter vector laid out by
+the term's :class:`~linmotor.layout.Layout` and a number of internal states (LuGre has one bristle
+state). A new force law is a :class:`ForceLaw`: its own compiled force function, called by the
+kernel (see docs/architecture.md, "How to add a force term").
 """
 
 from __future__ import annotations
@@ -18,11 +22,25 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validate as V
+from ..components import LENGTH, MAX_HARMONIC, check_fields, code, register, spec
+from ..layout import Block, Layout
 
-# term type codes of the compiled kernel
-HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP = 0, 1, 2, 3, 4
+# term type codes of the compiled kernel (one table: linmotor.components.KERNEL_CODES)
+HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP = (code(n) for n in ("harmonic", "table", "smooth_friction", "lugre",
+                                                                      "karnopp"))
+#: a registered term's own force function (ForceLaw)
+LAW = code("law")
 #: the force-term codes the compiled kernel has a branch for
-FORCE_CODES = frozenset((HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP))
+FORCE_CODES = frozenset((HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP, LAW))
+
+# the kernel's parameter layout of each term (pf[o + H.w] ...; the data blocks start at their index)
+HARMONICS = Layout("CoggingHarmonicsParams", "w", "n", Block("ab"), header=False)  # ab: a_1, b_1, a_2, ...
+TABLE_PARAMS = Layout("CoggingTableParams", "x0", "period", "n", Block("data"), header=False)  # knots, coeffs
+SMOOTH = Layout("SmoothFrictionParams", "fc", "fs", "vs", "b", "v_eps")
+KARNOPP_PARAMS = Layout("KarnoppParams", "fc", "fs", "vs", "b", "dv", "tau_stick")
+LUGRE_PARAMS = Layout("LuGreParams", "sigma0", "sigma1", "sigma2", "fc", "fs", "vs")
+#: a ForceLaw's row: the address of its compiled force function, then its own layout's slots
+LAW_PARAMS = Layout("ForceLawParams", "address", Block("params"), header=False)
 
 
 class ForceTerm:
@@ -37,6 +55,63 @@ class ForceTerm:
         return np.zeros(self.n_states)
 
 
+#: the signature of a ForceLaw's force function: ``law(x, v, p) -> F`` with x [m], v [m/s] and
+#: ``p`` a pointer to the term's parameters (``p[L.k]`` with ``L`` its layout's ``at``)
+LAW_SIGNATURE = "float64(float64, float64, CPointer(float64))"
+_LAWS: dict = {}
+
+
+def law_address(fn) -> int:
+    """The address of ``fn`` compiled as a C function of :data:`LAW_SIGNATURE` (imports numba)."""
+    py = getattr(fn, "py_func", fn)
+    if py not in _LAWS:
+        import numba
+
+        try:
+            _LAWS[py] = numba.cfunc(LAW_SIGNATURE, cache=True)(py)
+        except Exception as exc:  # noqa: BLE001 - a user's function that does not compile is bad input
+            raise ValueError(f"force law {py.__qualname__!r} does not compile as f(x, v, p) -> float: "
+                             f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
+    return _LAWS[py].address
+
+
+class ForceLaw(ForceTerm):
+    """A resisting force term with its own compiled force function (a plugin's new force law).
+
+    A subclass is a frozen dataclass that declares
+
+    * ``layout``: a :class:`~linmotor.layout.Layout` of scalar slots, each the name of a field
+      (or override :meth:`params`);
+    * ``law``: a static method ``law(x, v, p) -> F`` [N], written in the subset of Python numba
+      compiles, reading its parameters as ``p[P.k]`` (``P = layout.at``).
+
+    The kernel subtracts ``F`` like any other resisting term (so ``F = k (x - x0)`` is a spring
+    pulling towards ``x0``). The function is compiled as a C function (:data:`LAW_SIGNATURE`) when
+    the plant is compiled, and the kernel calls it through its address: built-in terms are not
+    affected. A law has no internal states.
+    """
+
+    layout: Layout
+    law: Callable
+
+    def params(self) -> dict:
+        """The values of the layout's slots (by default the fields of the same names)."""
+        return {n: getattr(self, n) for n in self.layout.scalars}
+
+    def encode(self):
+        p = self.layout.pack(**self.params())
+        return LAW, LAW_PARAMS.pack(address=float(law_address(type(self).law)), params=p)
+
+    def force(self, x, v=None):
+        """Force [N] at positions ``x`` and velocities ``v`` (evaluated in Python, vectorized)."""
+        x = np.asarray(x, dtype=float)
+        v = np.zeros_like(x) if v is None else np.broadcast_to(np.asarray(v, dtype=float), x.shape)
+        law = getattr(type(self).law, "py_func", type(self).law)
+        p = self.layout.pack(**self.params())
+        return np.array([law(a, b, p) for a, b in zip(x.ravel(), v.ravel())]).reshape(x.shape)
+
+
+@register("force", "cogging_harmonics")
 @dataclass(frozen=True)
 class CoggingHarmonics(ForceTerm):
     """Cogging (detent) force as a harmonic series of the position.
@@ -55,10 +130,10 @@ class CoggingHarmonics(ForceTerm):
         Harmonic numbers h_i; 1, 2, ..., n by default.
     """
 
-    pitch: float
-    amplitudes: tuple
-    phases: tuple | None = None
-    harmonics: tuple | None = None
+    pitch: float = field(metadata=spec("m", gt=0.0, limit=dict(gt=0.0, le=LENGTH)))
+    amplitudes: tuple = field(metadata=spec("N", item=float, force=True))
+    phases: tuple | None = field(default=None, metadata=spec("rad", item=float))
+    harmonics: tuple | None = field(default=None, metadata=spec(item=int, item_limit=dict(ge=1, le=MAX_HARMONIC)))
 
     def __post_init__(self):
         V.positive("pitch", self.pitch)
@@ -95,9 +170,10 @@ class CoggingHarmonics(ForceTerm):
         for a, p, h in zip(self.amplitudes, self.phases, self.harmonics):
             ab[h - 1, 0] += a * np.cos(p)
             ab[h - 1, 1] += a * np.sin(p)
-        return HARMONIC, np.concatenate(([2 * np.pi / self.pitch, hmax], ab.ravel()))
+        return HARMONIC, HARMONICS.pack(w=2 * np.pi / self.pitch, n=hmax, ab=ab.ravel())
 
 
+@register("force", "cogging_table")
 @dataclass(frozen=True)
 class CoggingTable(ForceTerm):
     """Cogging force from a measured table, periodic in position and interpolated.
@@ -115,10 +191,10 @@ class CoggingTable(ForceTerm):
         Periodic cubic spline (smooth force, default) or linear interpolation.
     """
 
-    positions: tuple
-    forces: tuple
-    period: float | None = None
-    method: str = "cubic"
+    positions: tuple = field(metadata=spec("m", item=float))
+    forces: tuple = field(metadata=spec("N", item=float, force=True))
+    period: float | None = field(default=None, metadata=spec("m", gt=0.0))
+    method: str = field(default="cubic", metadata=spec(choices=("cubic", "linear")))
 
     def __post_init__(self):
         xp = V.finite_array("positions", self.positions)
@@ -178,7 +254,7 @@ class CoggingTable(ForceTerm):
         # kernel layout: [x0, period, n, knots(n+1), coeffs(n*4)]
         xs, _, per = self._knots
         n = len(xs) - 1
-        return TABLE, np.concatenate(([xs[0], per, n], xs, self._coefficients().ravel()))
+        return TABLE, TABLE_PARAMS.pack(x0=xs[0], period=per, n=n, data=np.concatenate((xs, self._coefficients().ravel())))
 
 
 def _stribeck(v, fc, fs, vs, b):
@@ -186,6 +262,7 @@ def _stribeck(v, fc, fs, vs, b):
     return fc + fs * np.exp(-((v / vs) ** 2)) + b * np.abs(v)
 
 
+@register("force", "friction")
 @dataclass(frozen=True)
 class Friction(ForceTerm):
     """Static friction with the Stribeck form of the PADOB paper.
@@ -225,24 +302,17 @@ class Friction(ForceTerm):
         Smoothing velocity of the 'smooth' model [m/s], > 0.
     """
 
-    fc: float
-    fs: float = 0.0
-    vs: float = 0.1
-    b: float = 0.0
-    model: str = "karnopp"
-    dv: float = 1e-5
-    tau_stick: float = 1e-4
-    v_eps: float = 1e-4
+    fc: float = field(metadata=spec("N", ge=0.0, force=True))
+    fs: float = field(default=0.0, metadata=spec("N", ge=0.0, force=True))
+    vs: float = field(default=0.1, metadata=spec("m/s", gt=0.0))
+    b: float = field(default=0.0, metadata=spec("N/(m/s)", ge=0.0, force=True))
+    model: str = field(default="karnopp", metadata=spec(choices=("karnopp", "smooth")))
+    dv: float = field(default=1e-5, metadata=spec("m/s", gt=0.0))
+    tau_stick: float = field(default=1e-4, metadata=spec("s", gt=0.0))
+    v_eps: float = field(default=1e-4, metadata=spec("m/s", gt=0.0))
 
     def __post_init__(self):
-        V.nonnegative("fc", self.fc)
-        V.nonnegative("fs", self.fs)
-        V.positive("vs", self.vs)
-        V.nonnegative("b", self.b)
-        V.choice("model", self.model, ("karnopp", "smooth"))
-        V.positive("dv", self.dv)
-        V.positive("tau_stick", self.tau_stick)
-        V.positive("v_eps", self.v_eps)
+        check_fields(self)
 
     def force(self, x, v):
         """Slip friction force [N] at velocities ``v`` (vectorized; sticking not modelled here)."""
@@ -253,10 +323,12 @@ class Friction(ForceTerm):
 
     def encode(self):
         if self.model == "smooth":
-            return SMOOTH_FRICTION, np.array([self.fc, self.fs, self.vs, self.b, self.v_eps])
-        return KARNOPP, np.array([self.fc, self.fs, self.vs, self.b, self.dv, self.tau_stick])
+            return SMOOTH_FRICTION, SMOOTH.pack(fc=self.fc, fs=self.fs, vs=self.vs, b=self.b, v_eps=self.v_eps)
+        return KARNOPP, KARNOPP_PARAMS.pack(fc=self.fc, fs=self.fs, vs=self.vs, b=self.b, dv=self.dv,
+                                            tau_stick=self.tau_stick)
 
 
+@register("force", "lugre")
 @dataclass(frozen=True)
 class LuGre(ForceTerm):
     """LuGre dynamic friction (Canudas de Wit et al., 1995), bristle state integrated with the plant.
@@ -276,24 +348,20 @@ class LuGre(ForceTerm):
         Coulomb level [N] > 0, Stribeck excess [N] >= 0, Stribeck velocity [m/s] > 0.
     """
 
-    sigma0: float
-    sigma1: float
-    sigma2: float
-    fc: float
-    fs: float = 0.0
-    vs: float = 0.01
+    sigma0: float = field(metadata=spec("N/m", gt=0.0, force=True))
+    sigma1: float = field(metadata=spec("N/(m/s)", ge=0.0, force=True))
+    sigma2: float = field(metadata=spec("N/(m/s)", ge=0.0, force=True))
+    fc: float = field(metadata=spec("N", gt=0.0, force=True))
+    fs: float = field(default=0.0, metadata=spec("N", ge=0.0, force=True))
+    vs: float = field(default=0.01, metadata=spec("m/s", gt=0.0))
     n_states = 1
 
     def __post_init__(self):
-        V.positive("sigma0", self.sigma0)
-        V.nonnegative("sigma1", self.sigma1)
-        V.nonnegative("sigma2", self.sigma2)
-        V.positive("fc", self.fc)
-        V.nonnegative("fs", self.fs)
-        V.positive("vs", self.vs)
+        check_fields(self)
 
     def encode(self):
-        return LUGRE, np.array([self.sigma0, self.sigma1, self.sigma2, self.fc, self.fs, self.vs])
+        return LUGRE, LUGRE_PARAMS.pack(sigma0=self.sigma0, sigma1=self.sigma1, sigma2=self.sigma2, fc=self.fc,
+                                        fs=self.fs, vs=self.vs)
 
 
 @dataclass(frozen=True)
@@ -314,6 +382,26 @@ class SineStep:
     def __call__(self, t):
         t = np.asarray(t, float)
         return self.amplitude * np.sin(2 * np.pi * self.frequency * t + self.phase) + self.step * (t >= self.step_time)
+
+
+def _external(bias=0.0, amplitude=0.0, frequency=0.0, phase=0.0, step=0.0, step_time=0.0) -> "ExternalForce":
+    if amplitude == 0.0 and step == 0.0:
+        return ExternalForce(bias=bias)
+    return ExternalForce(bias=bias, func=SineStep(amplitude=amplitude, frequency=frequency, phase=phase, step=step,
+                                                  step_time=step_time))
+
+
+@register("external", "external", factory=_external)
+@dataclass(frozen=True)
+class ExternalTable:
+    """A scenario's applied force: ``bias + amplitude sin(2 pi frequency t + phase) + step (t >= step_time)``."""
+
+    bias: float = field(default=0.0, metadata=spec("N", force=True))
+    amplitude: float = field(default=0.0, metadata=spec("N", force=True))
+    frequency: float = field(default=0.0, metadata=spec("Hz", ge=0.0, limit=dict(ge=0.0)))
+    phase: float = field(default=0.0, metadata=spec("rad"))
+    step: float = field(default=0.0, metadata=spec("N", force=True))
+    step_time: float = field(default=0.0, metadata=spec("s", limit=dict(ge=0.0)))
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,23 @@ from __future__ import annotations
 import numpy as np
 from ..jit import njit
 
-from .dynamics import AMPLIFIER, FLEXIBLE
-from .forces import HARMONIC, KARNOPP, LUGRE, SMOOTH_FRICTION, TABLE
+from . import law_call
+from .dynamics import AMPLIFIER, AMPLIFIER_PARAMS, FLEXIBLE, FLEXIBLE_PARAMS
+from .forces import (HARMONIC, HARMONICS, KARNOPP, KARNOPP_PARAMS, LAW, LAW_PARAMS, LUGRE, LUGRE_PARAMS, SMOOTH,
+                     SMOOTH_FRICTION, TABLE, TABLE_PARAMS)
 
 # header of pf
 M_TOTAL, KF, VISCOUS, HEADER = 0, 1, 2, 3
+
+# each term's parameter layout (declared beside the term; numba folds the indices to constants)
+H = HARMONICS.at
+T = TABLE_PARAMS.at
+SM = SMOOTH.at
+K = KARNOPP_PARAMS.at
+LG = LUGRE_PARAMS.at
+LW = LAW_PARAMS.at
+FX = FLEXIBLE_PARAMS.at
+AM = AMPLIFIER_PARAMS.at
 
 
 _JIT = dict(cache=True, error_model="numpy")
@@ -48,15 +60,16 @@ def _sincos_near(x, w, anc, j):
 
 @njit(inline="always", **_JIT)
 def _harmonics(x, pf, o, anc, j):
-    w = pf[o]
-    n = int(pf[o + 1])
+    w = pf[o + H.w]
+    n = int(pf[o + H.n])
+    ab = o + H.ab
     s1, c1 = _sincos_near(x, w, anc, j)
     s = s1
     c = c1
-    f = pf[o + 2] * s + pf[o + 3] * c
+    f = pf[ab] * s + pf[ab + 1] * c
     for h in range(1, n):
         s, c = s * c1 + c * s1, c * c1 - s * s1
-        f += pf[o + 2 + 2 * h] * s + pf[o + 3 + 2 * h] * c
+        f += pf[ab + 2 * h] * s + pf[ab + 1 + 2 * h] * c
     return f
 
 
@@ -65,7 +78,7 @@ def set_anchors(x, ti, pf, anc):
     """Anchor the harmonic terms' sin/cos at position x (once per sample interval)."""
     for j in range(ti.shape[0]):
         if ti[j, 0] == HARMONIC:
-            w = pf[ti[j, 1]]
+            w = pf[ti[j, 1] + H.w]
             anc[j, 0] = x
             anc[j, 1] = np.sin(w * x)
             anc[j, 2] = np.cos(w * x)
@@ -73,10 +86,10 @@ def set_anchors(x, ti, pf, anc):
 
 @njit(**_JIT)
 def _table(x, pf, o):
-    x0 = pf[o]
-    per = pf[o + 1]
-    n = int(pf[o + 2])
-    k0 = o + 3
+    x0 = pf[o + T.x0]
+    per = pf[o + T.period]
+    n = int(pf[o + T.n])
+    k0 = o + T.data  # knots (n + 1), then 4 coefficients per interval
     c0 = k0 + n + 1
     xr = x0 + (x - x0) % per
     lo = 0
@@ -94,18 +107,18 @@ def _table(x, pf, o):
 
 @njit(inline="always", **_JIT)
 def _stribeck(v, pf, o):
-    f = pf[o] + pf[o + 3] * abs(v)
-    if pf[o + 1] != 0.0:
-        r = v / pf[o + 2]
-        f += pf[o + 1] * np.exp(-r * r)
+    f = pf[o + K.fc] + pf[o + K.b] * abs(v)
+    if pf[o + K.fs] != 0.0:
+        r = v / pf[o + K.vs]
+        f += pf[o + K.fs] * np.exp(-r * r)
     return f
 
 
 @njit(inline="always", **_JIT)
 def bristle_rate(v, z, pf, o):
     """LuGre z' = v - |v| z / g(v), g(v) = (fc + fs exp(-(v/vs)^2)) / sigma0."""
-    r = v / pf[o + 5]
-    g = (pf[o + 3] + pf[o + 4] * np.exp(-r * r)) / pf[o]
+    r = v / pf[o + LG.vs]
+    g = (pf[o + LG.fc] + pf[o + LG.fs] * np.exp(-r * r)) / pf[o + LG.sigma0]
     return v - abs(v) * z / g
 
 
@@ -126,28 +139,30 @@ def net_force(x, v, f, s, ti, pf, anc):
         elif code == SMOOTH_FRICTION:
             # b |v| sgn(v) = b v is smooth already: only the Coulomb-Stribeck part is smoothed
             # (b |v| tanh(v / v_eps) would put a kink in dF/dv at v = 0 and cost RK4 its order)
-            fr = pf[o]
-            if pf[o + 1] != 0.0:
-                r = v / pf[o + 2]
-                fr += pf[o + 1] * np.exp(-r * r)
-            f -= fr * np.tanh(v / pf[o + 4]) + pf[o + 3] * v
+            fr = pf[o + SM.fc]
+            if pf[o + SM.fs] != 0.0:
+                r = v / pf[o + SM.vs]
+                fr += pf[o + SM.fs] * np.exp(-r * r)
+            f -= fr * np.tanh(v / pf[o + SM.v_eps]) + pf[o + SM.b] * v
         elif code == LUGRE:
             z = s[ti[j, 2]]
-            f -= pf[o] * z + pf[o + 1] * bristle_rate(v, z, pf, o) + pf[o + 2] * v
+            f -= pf[o + LG.sigma0] * z + pf[o + LG.sigma1] * bristle_rate(v, z, pf, o) + pf[o + LG.sigma2] * v
         elif code == FLEXIBLE or code == AMPLIFIER:
             continue  # dynamics rows (see rhs), not force terms
         elif code == KARNOPP:  # always last: it balances the net force of all other terms
-            if abs(v) > pf[o + 4]:
+            if abs(v) > pf[o + K.dv]:
                 fr = _stribeck(v, pf, o)
                 f -= fr if v > 0.0 else -fr
             else:
-                need = f + m * v / pf[o + 5]
-                fstat = pf[o] + pf[o + 1]
+                need = f + m * v / pf[o + K.tau_stick]
+                fstat = pf[o + K.fc] + pf[o + K.fs]
                 if need > fstat:
                     need = fstat
                 elif need < -fstat:
                     need = -fstat
                 f -= need
+        elif code == LAW:  # a registered term's own compiled force function (forces.ForceLaw)
+            f -= law_call.call(pf[o + LW.address], x, v, pf, o + LW.params)
         else:
             raise ValueError("unknown force-term code in the plant's term table (see Plant.compile)")
     return f
@@ -169,14 +184,14 @@ def rhs(s, u, fext, ti, pf, ds, anc):
     else:  # current loop: F' = w_c (kf u - F), the applied force F is a state
         i = ti[ia, 2]
         f = s[i] + fext - pf[VISCOUS] * v
-        ds[i] = pf[ti[ia, 1]] * (pf[KF] * u - s[i])
+        ds[i] = pf[ti[ia, 1] + AM.omega] * (pf[KF] * u - s[i])
     if il >= 0:  # two-mass mode: spring k and damper c from the load side [x_2, v_2] (pf: m_2, k, c)
         o = ti[il, 1]
         i = ti[il, 2]
-        fs = pf[o + 1] * (s[i] - s[0]) + pf[o + 2] * (s[i + 1] - v)
+        fs = pf[o + FX.k] * (s[i] - s[0]) + pf[o + FX.c] * (s[i + 1] - v)
         f += fs
         ds[i] = s[i + 1]
-        ds[i + 1] = -fs / pf[o]
+        ds[i + 1] = -fs / pf[o + FX.m2]
     f = net_force(s[0], v, f, s, ti, pf, anc)
     for j in range(ti.shape[0]):
         if ti[j, 0] == LUGRE:
@@ -254,7 +269,7 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
 def sensed_index(ti, pf):
     """Index in the state vector of the position the encoder reads (0: the motor side)."""
     for j in range(ti.shape[0]):
-        if ti[j, 0] == FLEXIBLE and pf[ti[j, 1] + 3] > 0.5:
+        if ti[j, 0] == FLEXIBLE and pf[ti[j, 1] + FX.sensor] > 0.5:
             return ti[j, 2]
     return 0
 

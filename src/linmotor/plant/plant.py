@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validate as V
-from .dynamics import AMPLIFIER, FLEXIBLE, CurrentLoop, FlexibleMode
+from .dynamics import AMPLIFIER, AMPLIFIER_PARAMS, FLEXIBLE, FLEXIBLE_PARAMS, CurrentLoop, FlexibleMode
 from .forces import FORCE_CODES, KARNOPP, CoggingHarmonics, CoggingTable, ExternalForce, ForceTerm
 from .kernel import HEADER
 from .motor import Motor
@@ -60,7 +60,7 @@ class Plant:
             if not isinstance(t, ForceTerm):
                 raise ValueError(
                     f"forces[{i}] = {t!r} is invalid: accepted is a force term "
-                    "(CoggingHarmonics, CoggingTable, Friction, LuGre)"
+                    "(CoggingHarmonics, CoggingTable, Friction, LuGre or a registered ForceLaw)"
                 )
         object.__setattr__(self, "forces", forces)
         if not isinstance(self.external, ExternalForce):
@@ -106,14 +106,15 @@ class Plant:
         if flex is not None:
             k, c = flex.spring_damper(m.total_mass)
             rows.append((FLEXIBLE, offset, state))
-            pf.append(np.array([flex.masses(m.total_mass)[1], k, c, 1.0 if flex.sensor == "load" else 0.0]))
-            offset += 4
+            pf.append(FLEXIBLE_PARAMS.pack(m2=flex.masses(m.total_mass)[1], k=k, c=c,
+                                           sensor=1.0 if flex.sensor == "load" else 0.0))
+            offset += FLEXIBLE_PARAMS.size
             sensed = state if flex.sensor == "load" else 0
             state += 2
         if self.amplifier is not None:
             rows.append((AMPLIFIER, offset, state))
-            pf.append(np.array([self.amplifier.omega]))
-            offset += 1
+            pf.append(AMPLIFIER_PARAMS.pack(omega=self.amplifier.omega))
+            offset += AMPLIFIER_PARAMS.size
             state += 1
         encoded = []
         for t in self.forces:

@@ -13,13 +13,15 @@ velocity at t_k - Ts/2 rather than at t_k.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from .. import validate as V
+from ..components import register, spec
 from ..kernels import quantize
 
 
+@register("encoder", "encoder")
 @dataclass(frozen=True)
 class Encoder:
     """Position sensor and velocity estimate of the digital controller.
@@ -39,11 +41,12 @@ class Encoder:
         Order of that low-pass, >= 1.
     """
 
-    resolution: float = 0.5e-6
-    noise_std: float = 0.0
-    seed: int = 0
-    velocity_cutoff: float | None = None
-    velocity_filter_order: int = 1
+    # checked below (the filter order's message names its upper bound)
+    resolution: float = field(default=0.5e-6, metadata=spec("m", ge=0.0))
+    noise_std: float = field(default=0.0, metadata=spec("m", ge=0.0))
+    seed: int = field(default=0, metadata=spec(integer=True, ge=0))
+    velocity_cutoff: float | None = field(default=None, metadata=spec("Hz", gt=0.0))
+    velocity_filter_order: int = field(default=1, metadata=spec(integer=True, ge=1, le=8))
 
     def __post_init__(self):
         V.nonnegative("resolution", self.resolution)

@@ -15,11 +15,12 @@ factor: with ``k = j B + i``, ``exp(A t_k) = exp(A (t_0 + j B h)) exp(A i h)``, 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from linmotor import validate
+from linmotor.components import register, spec
 from linmotor.reference.base import Reference, Window, as_times
 
 _CHUNK = 1 << 15  # times per batched matrix exponential
@@ -95,6 +96,13 @@ def _optional_finite(name: str, value):
     return None if value is None else validate.finite(name, value)
 
 
+def _init_filter(inner, beta):
+    if len(beta) != 3:
+        raise ValueError(f"beta = {beta!r} is invalid: accepted is 3 numbers")
+    return InitializationFilter(inner, beta=tuple(beta))
+
+
+@register("init_filter", "init_filter", factory=_init_filter)
 @dataclass(frozen=True)
 class InitializationFilter(Reference):
     """Third-order trajectory-initialization filter around an inner reference.
@@ -120,11 +128,14 @@ class InitializationFilter(Reference):
     ``y_d''`` jumps with ``y_r''``. Times must be >= 0 (the filter starts at t = 0).
     """
 
-    inner: Reference
-    beta: tuple = (150.0, 7500.0, 125000.0)
-    y0: float | None = None
-    v0: float | None = None
-    a0: float | None = None
+    inner: Reference = field(metadata=spec(scenario=False))
+    # the bound keeps the Hurwitz test b1 b2 > b3 from overflowing (poles up to ~1e5 rad/s give
+    # coefficients up to ~1e15)
+    beta: tuple = field(default=(150.0, 7500.0, 125000.0),
+                        metadata=spec(item=float, item_limit={"gt": 0.0, "le": 1e15}))
+    y0: float | None = field(default=None, metadata=spec("m", scenario=False))
+    v0: float | None = field(default=None, metadata=spec("m/s", scenario=False))
+    a0: float | None = field(default=None, metadata=spec("m/s^2", scenario=False))
 
     def __post_init__(self):
         if not isinstance(self.inner, Reference):

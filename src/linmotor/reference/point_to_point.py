@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from linmotor import validate
+from linmotor.components import ACCEL, LENGTH_LIMIT, MAX_REPEATS, SPEED, register, spec
 from linmotor.reference.base import Reference, Window, as_times
 
 
@@ -87,6 +88,7 @@ def _eval_table(table: np.ndarray, t: np.ndarray) -> np.ndarray:
     )
 
 
+@register("reference", "point_to_point")
 @dataclass(frozen=True)
 class PointToPoint(Reference):
     """Back-and-forth rest-to-rest moves between ``start`` and ``start + distance``.
@@ -134,14 +136,15 @@ class PointToPoint(Reference):
     ``start + distance``. ``period`` is None: the motion is not periodic in the PADOB sense.
     """
 
-    distance: float
-    v_max: float
-    a_max: float
-    j_max: float | None = None
-    start: float = 0.0
-    dwell: float = 0.0
-    repeats: int = 1
-    start_delay: float = 0.0
+    # checked in __post_init__ (distance != 0 has its own message); limit: a scenario's bounds
+    distance: float = field(metadata=spec("m", limit=LENGTH_LIMIT))
+    v_max: float = field(metadata=spec("m/s", gt=0.0, limit={"le": SPEED}))
+    a_max: float = field(metadata=spec("m/s^2", gt=0.0, limit={"le": ACCEL}))
+    j_max: float | None = field(default=None, metadata=spec("m/s^3", gt=0.0, limit={"le": 1e9}))
+    start: float = field(default=0.0, metadata=spec("m", limit=LENGTH_LIMIT))
+    dwell: float = field(default=0.0, metadata=spec("s", ge=0.0))
+    repeats: int = field(default=1, metadata=spec(integer=True, ge=1, limit={"le": MAX_REPEATS}))
+    start_delay: float = field(default=0.0, metadata=spec("s", ge=0.0))
     move_time: float = field(init=False, repr=False, compare=False)
     cycle_time: float = field(init=False, repr=False, compare=False)
     duration_total: float = field(init=False, repr=False, compare=False)

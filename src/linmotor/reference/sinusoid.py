@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from linmotor import validate
+from linmotor.components import LENGTH_LIMIT, register, spec
 from linmotor.reference.base import Reference, as_times
 
 
+#: a reference's angular frequency [rad/s] in a scenario: 1e6 rad/s is 160 kHz, far above any sample rate
+OMEGA_LIMIT = {"le": 1e6}
+
+
+@register("reference", "sinusoid")
 @dataclass(frozen=True)
 class Sinusoid(Reference):
     """A sinusoid with analytic velocity, acceleration and jerk.
@@ -42,10 +48,10 @@ class Sinusoid(Reference):
     >>> ref = Sinusoid.cosine(0.1, math.pi, offset=0.1)
     """
 
-    amplitude: float
-    omega: float
-    phase: float = 0.0
-    offset: float = 0.0
+    amplitude: float = field(metadata=spec("m", limit=LENGTH_LIMIT))
+    omega: float = field(metadata=spec("rad/s", gt=0.0, limit=OMEGA_LIMIT))
+    phase: float = field(default=0.0, metadata=spec("rad"))
+    offset: float = field(default=0.0, metadata=spec("m", limit=LENGTH_LIMIT))
 
     def __post_init__(self):
         object.__setattr__(self, "amplitude", validate.finite("amplitude", self.amplitude))
@@ -73,3 +79,14 @@ class Sinusoid(Reference):
         s, c = np.sin(theta), np.cos(theta)
         a, w = self.amplitude, self.omega
         return np.column_stack((self.offset + a * s, a * w * c, -a * w**2 * s, -a * w**3 * c))
+
+
+@register("reference", "cosine", factory=Sinusoid.cosine,
+          description="y = offset - amplitude cos(omega t) (the PADOB paper's reference)")
+@dataclass(frozen=True)
+class Cosine:
+    """The scenario's ``type = "cosine"``: ``Sinusoid.cosine(amplitude, omega, offset)``."""
+
+    amplitude: float = field(metadata=spec("m", limit=LENGTH_LIMIT))
+    omega: float = field(metadata=spec("rad/s", gt=0.0, limit=OMEGA_LIMIT))
+    offset: float = field(default=0.0, metadata=spec("m", limit=LENGTH_LIMIT))

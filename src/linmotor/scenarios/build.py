@@ -6,12 +6,9 @@ from contextlib import contextmanager
 
 
 
-from ..plant.actuator import Actuator
+from .. import components as C
 from ..control import registry
-from ..plant import (CoggingHarmonics, CoggingTable, CurrentLoop, ExternalForce, FlexibleMode, Friction, LuGre, Motor,
-                     Plant, SineStep)
-from ..reference import InitializationFilter, PointToPoint, Sinusoid
-from ..plant.sensors import Encoder
+from ..plant import Motor, Plant
 from ..sim import SimOptions
 from ..plant.stage import Stage
 from ..errors import ScenarioError
@@ -29,15 +26,38 @@ def at(source: str, path: str):
         raise ScenarioError(f"{source}: {path}: {exc}") from None
 
 
-def _external(cfg: S.ExternalCfg, scale: float) -> ExternalForce:
-    if cfg.amplitude == 0.0 and cfg.step == 0.0:
-        return ExternalForce(bias=cfg.bias * scale)
-    func = SineStep(amplitude=cfg.amplitude * scale, frequency=cfg.frequency, phase=cfg.phase,
-                    step=cfg.step * scale, step_time=cfg.step_time)
-    return ExternalForce(bias=cfg.bias * scale, func=func)
+def _values(cfg, skip=("type",)) -> dict:
+    """A validated table's values as the component's keywords (lists as tuples)."""
+    out = {}
+    for k in type(cfg).model_fields:
+        if k in skip:
+            continue
+        v = getattr(cfg, k)
+        out[k] = tuple(v) if isinstance(v, list) else v
+    return out
 
 
-def build_plant(cfg: S.PlantCfg, source: str) -> Plant:
+def _scaled(cls, values: dict, k: float) -> dict:
+    """``values`` with every field declared a force (``spec(force=True)``) multiplied by ``k``."""
+    out = dict(values)
+    for f, s in C.field_specs(cls):
+        if s.force and out.get(f.name) is not None:
+            v = out[f.name]
+            out[f.name] = tuple(a * k for a in v) if isinstance(v, tuple) else v * k
+    return out
+
+
+def build_component(entry: C.Entry, cfg, scale: float = 1.0, skip=("type",)):
+    """The component of a validated table: built with the values as written (so that an error
+    quotes the file), then, with ``scale != 1`` (a scenario in volts), with its forces scaled."""
+    values = _values(cfg, skip)
+    obj = entry.make(**values)
+    if scale != 1.0:
+        obj = entry.make(**_scaled(entry.cls, values, scale))
+    return obj
+
+
+def build_plant(cfg, source: str) -> Plant:
     m = cfg.motor
     with at(source, "plant.motor.kf"):
         from .. import validate
@@ -56,93 +76,69 @@ def build_plant(cfg: S.PlantCfg, source: str) -> Plant:
             viscous += Motor.viscous_from_emf(m.kf, m.ke, m.R)
         motor = Motor(mass=m.mass * scale, payload=m.payload, kf=m.kf, viscous=viscous)
     terms = []
+    forces = C.entries("force")
     for i, f in enumerate(cfg.forces):
         with at(source, f"plant.forces[{i}] ({f.type})"):
-            make = _force_maker(f)
-            make(1.0)  # checked with the values as written (before unit scaling), so errors quote the file
-            terms.append(make(scale))
+            terms.append(build_component(forces[f.type], f, scale))
     with at(source, "plant.external"):
-        ext = _external(cfg.external, scale)
-    flex = amp = None
-    if cfg.flexible is not None:
-        fc = cfg.flexible
-        with at(source, "plant.flexible"):
-            flex = FlexibleMode(frequency=fc.frequency, damping=fc.damping, load_fraction=fc.load_fraction,
-                                sensor=fc.sensor)
-    if cfg.amplifier is not None:
-        with at(source, "plant.amplifier"):
-            amp = CurrentLoop(bandwidth=cfg.amplifier.bandwidth)
+        ext = build_component(C.entry("external"), cfg.external, scale)
+    dyn = {}
+    for key in ("flexible", "amplifier"):
+        if getattr(cfg, key) is not None:
+            with at(source, f"plant.{key}"):
+                dyn[key] = build_component(C.entry(key), getattr(cfg, key))
     with at(source, "plant"):
-        return Plant(motor=motor, forces=tuple(terms), external=ext, x0=cfg.x0, v0=cfg.v0, flexible=flex,
-                     amplifier=amp)
-
-
-def _force_maker(f):
-    """``k -> force term`` with every force (not length) value of ``f`` multiplied by ``k``."""
-    if isinstance(f, S.CoggingHarmonicsCfg):
-        return lambda k: CoggingHarmonics(
-            pitch=f.pitch, amplitudes=tuple(a * k for a in f.amplitudes),
-            phases=None if f.phases is None else tuple(f.phases),
-            harmonics=None if f.harmonics is None else tuple(f.harmonics))
-    if isinstance(f, S.CoggingTableCfg):
-        return lambda k: CoggingTable(positions=tuple(f.positions), forces=tuple(x * k for x in f.forces),
-                                      period=f.period, method=f.method)
-    if isinstance(f, S.FrictionCfg):
-        return lambda k: Friction(fc=f.fc * k, fs=f.fs * k, vs=f.vs, b=f.b * k, model=f.model, dv=f.dv,
-                                  tau_stick=f.tau_stick, v_eps=f.v_eps)
-    return lambda k: LuGre(sigma0=f.sigma0 * k, sigma1=f.sigma1 * k, sigma2=f.sigma2 * k, fc=f.fc * k,
-                           fs=f.fs * k, vs=f.vs)
+        return Plant(motor=motor, forces=tuple(terms), external=ext, x0=cfg.x0, v0=cfg.v0, **dyn)
 
 
 def build_reference(cfg, source: str):
     with at(source, f"reference ({cfg.type})"):
-        if isinstance(cfg, S.SinusoidCfg):
-            ref = Sinusoid(amplitude=cfg.amplitude, omega=cfg.omega, phase=cfg.phase, offset=cfg.offset)
-        elif isinstance(cfg, S.CosineCfg):
-            ref = Sinusoid.cosine(cfg.amplitude, cfg.omega, cfg.offset)
-        else:
-            ref = PointToPoint(distance=cfg.distance, v_max=cfg.v_max, a_max=cfg.a_max, j_max=cfg.j_max,
-                               start=cfg.start, dwell=cfg.dwell, repeats=cfg.repeats, start_delay=cfg.start_delay)
+        ref = build_component(C.entry("reference", cfg.type), cfg, skip=("type", "init_filter"))
     if cfg.init_filter is not None:
         with at(source, "reference.init_filter"):
-            if len(cfg.init_filter.beta) != 3:
-                raise ValueError(f"beta = {cfg.init_filter.beta!r} is invalid: accepted is 3 numbers")
-            ref = InitializationFilter(ref, beta=tuple(cfg.init_filter.beta))
+            ref = C.entry("init_filter").make(inner=ref, **_values(cfg.init_filter))
     return ref
 
 
-def build_stage(cfg: S.ScenarioCfg, source: str) -> Stage:
+def build_stage(cfg, source: str) -> Stage:
     plant = build_plant(cfg.plant, source)
-    e = cfg.encoder
     with at(source, "encoder"):
-        enc = Encoder(resolution=e.resolution, noise_std=e.noise_std, seed=e.seed,
-                      velocity_cutoff=e.velocity_cutoff, velocity_filter_order=e.velocity_filter_order)
+        enc = build_component(C.entry("encoder"), cfg.encoder)
     with at(source, "actuator"):
-        act = Actuator(u_max=cfg.actuator.u_max)
+        act = build_component(C.entry("actuator"), cfg.actuator)
     return Stage(plant=plant, encoder=enc, actuator=act)
 
 
-def build_options(cfg: S.ScenarioCfg, source: str) -> SimOptions:
-    s = cfg.sim
+def build_options(cfg, source: str) -> SimOptions:
     with at(source, "sim"):
-        opt = SimOptions(Ts=s.Ts, substeps=s.substeps, delay=s.delay, travel=s.travel)
+        opt = build_component(C.entry("sim"), cfg.sim)
     for key in ("flexible", "amplifier"):  # the plant's fastest dynamics against Ts and the RK4 step
         d = getattr(cfg.plant, key)
         if d is not None:
-            obj = FlexibleMode(**d.model_dump()) if key == "flexible" else CurrentLoop(**d.model_dump())
+            obj = build_component(C.entry(key), d)
             with at(source, f"plant.{key}"):
                 obj.check_sampling(opt.Ts, opt.Ts / opt.substeps)
     return opt
 
 
-def load_plugins(cfg: S.ScenarioCfg, source: str, here: str | None) -> None:
+def load_plugins(cfg, source: str, here: str | None) -> None:
     """Import the scenario's ``plugins`` (looked for in ``here``, the file's directory, first)."""
-    for i, mod in enumerate(cfg.plugins):
+    import_plugins(cfg.plugins, source, here)
+
+
+def import_plugins(plugins, source: str, here: str | None) -> None:
+    """Import the modules of a scenario's ``plugins`` list before the file is validated, so that the
+    components they register are in the schema; a malformed list is left to the validation."""
+    import re
+
+    if not isinstance(plugins, list) or not all(isinstance(m, str) and re.match(S.PLUGIN, m) for m in plugins):
+        return
+    for i, mod in enumerate(plugins):
         with at(source, f"plugins[{i}]"):
             registry.load_plugin(mod, here)
 
 
-def build_controllers(cfg: S.ScenarioCfg, source: str) -> tuple:
+def build_controllers(cfg, source: str) -> tuple:
     out = []
     seen = set()
     for i, c in enumerate(cfg.controllers):

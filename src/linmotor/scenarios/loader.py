@@ -20,7 +20,8 @@ from ..sim import Result, SimOptions, check, simulate
 from ..plant.stage import Stage
 from . import schema as S
 from .builtin import _builtin_dir, builtin_names
-from .build import ScenarioError, build_controllers, build_options, build_reference, build_stage, load_plugins
+from .build import (ScenarioError, build_controllers, build_options, build_reference, build_stage, import_plugins,
+                    load_plugins)
 
 __all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "to_toml"]
 
@@ -179,8 +180,9 @@ def _set(data: dict, resolved: dict, path: str, value, source: str):
 def _loc(loc) -> str:
     """A pydantic error location as a key path: plant.forces[0].fc."""
     out = ""
+    tags = S.union_tags()
     for x in loc:
-        if isinstance(x, str) and x in _UNION_TAGS:
+        if isinstance(x, str) and x in tags:
             continue
         out += f"[{x}]" if isinstance(x, int) else (f".{x}" if out else str(x))
     return out or "(top level)"
@@ -207,15 +209,15 @@ def _validate(data: dict, source: str) -> S.ScenarioCfg:
         raise ScenarioError(f"{source}: {loc}: {msg}{what}{more}") from None
 
 
-_UNION_TAGS = {"cogging_harmonics", "cogging_table", "friction", "lugre", "sinusoid", "cosine", "point_to_point"}
-
-
 def load_config(spec: str, overrides: dict | None = None) -> tuple[S.ScenarioCfg, str]:
     """Validated configuration of a file or built-in name with ``{key.path: value}`` overrides.
 
     Override values may be Python values or strings (parsed as TOML values).
     """
     data, source = _read(spec)
+    # the plugins first: the components they register are part of the schema
+    here = str(Path(spec).resolve().parent) if spec != "-" and Path(spec).is_file() else None
+    import_plugins(data.get("plugins"), source, here)
     if overrides:
         for path, value in overrides.items():  # each override sees the ones before it
             resolved = _validate(data, source).model_dump(mode="python")

@@ -1,22 +1,27 @@
-"""The scenario file schema (TOML), validated with pydantic.
+"""The scenario file schema (TOML), validated with pydantic, generated from the registered components.
 
 Every table forbids unknown keys (a typo is an error) and every field is typed strictly
-(a string where a number belongs is an error). Values are range-checked when the objects
-are built (:mod:`linmotor.scenarios.build`). See docs/scenarios.md for the full layout.
+(a string where a number belongs is an error). The force terms (``[[plant.forces]]``), the
+references (``[reference]``) and the fixed tables (``[encoder]``, ``[actuator]``, ``[sim]``,
+``[plant.flexible]``, ``[plant.amplifier]``, ``[plant.external]``, ``[reference.init_filter]``)
+are generated from the components' field declarations (:mod:`linmotor.components`): the keys are
+the fields, the defaults theirs, ``choices`` become the accepted strings and each field's ``limit``
+the bounds a file may not exceed. Values are range-checked when the objects are built
+(:mod:`linmotor.scenarios.build`), by the components themselves. The models are generated again
+when a plugin registers a component (:func:`models`); ``ScenarioCfg``, ``PlantCfg``, ``ForceCfg``
+and ``ReferenceCfg`` are the current ones. See docs/scenarios.md for the full layout.
 """
 
-from __future__ import annotations
+# no `from __future__ import annotations`: the generated models' annotations are evaluated here
+import dataclasses
+import types as _types
+from typing import Annotated, Any, Literal, Optional, Union
 
-from typing import Annotated, Any, Literal, Union
+from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
-
-# defaults come from the objects the configuration builds, so they cannot drift apart
-from ..plant.actuator import Actuator
-from ..plant import CoggingTable, FlexibleMode, Friction, LuGre, Motor
-from ..reference import InitializationFilter, PointToPoint, Sinusoid
-from ..plant.sensors import Encoder
-from ..sim.options import SimOptions
+from .. import components as C
+from ..components import ACCEL, LENGTH, MAX_HARMONIC, MAX_REPEATS, SPEED  # noqa: F401 - the scenario bounds
+from ..plant import Motor
 
 
 class _Strict(BaseModel):
@@ -25,15 +30,6 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
-#: positions and lengths [m]: a stage travels metres; beyond 1 km a value is a typo (and a
-#: double would still resolve 1e-13 m there, so the bound is not a numerical one)
-LENGTH = 1e3
-#: speeds [m/s] and accelerations [m/s^2] beyond these are not a linear-motor stage's
-SPEED, ACCEL = 1e3, 1e6
-#: the largest cogging harmonic number: a magnet pitch has a few harmonics of any size
-MAX_HARMONIC = 1000
-#: the most repeats of a point-to-point move (the move table is built for every repeat)
-MAX_REPEATS = 100_000
 #: the window names the references make themselves
 BUILTIN_WINDOWS = ("constant_speed",)
 
@@ -43,6 +39,59 @@ NAME = r"^[^\x00-\x1f\x7f]*[^\s\x00-\x1f\x7f][^\x00-\x1f\x7f]*$"
 PosLength = Annotated[float, Field(gt=0.0, le=LENGTH)]
 #: a reference's angular frequency [rad/s]: 1e6 rad/s is 160 kHz, far above any sample rate here
 Omega = Annotated[float, Field(le=1e6)]
+#: a module name of the scenario's ``plugins`` key
+PLUGIN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$"
+
+_BASE = {"float": float, "int": int, "str": str, "tuple": list, "list": list}
+
+
+def _annotation(cls, f: dataclasses.Field, s: C.Spec):
+    """The pydantic type of a dataclass field from its annotation (a string) and its spec."""
+    ann = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+    parts = [p.strip() for p in ann.split("|")]
+    optional = "None" in parts
+    base = [p for p in parts if p != "None"]
+    if len(base) != 1 or base[0] not in _BASE:
+        raise ValueError(f"{cls.__qualname__}.{f.name}: annotation {ann!r} is not a scenario type; accepted are "
+                         "float, int, str, tuple (with spec(item=...)) and X | None")
+    kind = base[0]
+    extra = {"allow_inf_nan": True} if s.inf else {}
+    if s.choices is not None:
+        t = Literal[tuple(s.choices)]
+    elif kind in ("tuple", "list"):
+        item = s.item or float
+        t = list[Annotated[item, Field(**s.item_limit)]] if s.item_limit else list[item]
+    elif s.integer or kind == "int":
+        t = int
+    else:
+        t = _BASE[kind]
+    lim = dict(s.limit or {}, **extra)
+    if lim and s.choices is None and kind not in ("tuple", "list"):
+        t = Annotated[t, Field(**lim)]
+    return Optional[t] if optional else t
+
+
+def table(cls, name: str, tag: str | None = None, extra: dict | None = None) -> type:
+    """The strict pydantic model of a registered dataclass's scenario fields (``type`` first with a tag)."""
+    fields: dict[str, Any] = {}
+    if tag is not None:
+        fields["type"] = (Literal[tag], ...)
+    for f, s in C.field_specs(cls):
+        if not s.scenario:
+            continue
+        if f.default is not dataclasses.MISSING:
+            d = list(f.default) if isinstance(f.default, tuple) else f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            d = f.default_factory()
+        else:
+            d = ...
+        fields[f.name] = (_annotation(cls, f, s), d)
+    fields.update(extra or {})
+    return create_model(name, __base__=_Strict, __doc__=cls.__doc__, **fields)
+
+
+def _camel(tag: str) -> str:
+    return "".join(p.capitalize() for p in tag.split("_"))
 
 
 class MotorCfg(_Strict):
@@ -52,161 +101,15 @@ class MotorCfg(_Strict):
     viscous: float = Motor.viscous
     payload: float = Motor.payload  # kg, always SI
     kf: float = Motor.kf            # N/V
-    ke: float | None = None       # V/(m/s): with R, adds B = kf*ke/R
-    R: float | None = None        # ohm
-
-
-class CoggingHarmonicsCfg(_Strict):
-    type: Literal["cogging_harmonics"]
-    pitch: PosLength
-    amplitudes: list[float]
-    phases: list[float] | None = None
-    harmonics: list[Annotated[int, Field(ge=1, le=MAX_HARMONIC)]] | None = None
-
-
-class CoggingTableCfg(_Strict):
-    type: Literal["cogging_table"]
-    positions: list[float]
-    forces: list[float]
-    period: float | None = None
-    method: Literal["cubic", "linear"] = CoggingTable.method
-
-
-class FrictionCfg(_Strict):
-    type: Literal["friction"]
-    fc: float
-    fs: float = Friction.fs
-    vs: float = Friction.vs
-    b: float = Friction.b
-    model: Literal["karnopp", "smooth"] = Friction.model
-    dv: float = Friction.dv
-    tau_stick: float = Friction.tau_stick
-    v_eps: float = Friction.v_eps
-
-
-class LuGreCfg(_Strict):
-    type: Literal["lugre"]
-    sigma0: float
-    sigma1: float
-    sigma2: float
-    fc: float
-    fs: float = LuGre.fs
-    vs: float = LuGre.vs
-
-
-ForceCfg = Annotated[
-    Union[CoggingHarmonicsCfg, CoggingTableCfg, FrictionCfg, LuGreCfg], Field(discriminator="type")
-]
-
-
-class ExternalCfg(_Strict):
-    """Applied force: bias + amplitude*sin(2 pi frequency t + phase) (+ a step)."""
-
-    bias: float = 0.0
-    amplitude: float = 0.0
-    frequency: Annotated[float, Field(ge=0.0)] = 0.0
-    phase: float = 0.0
-    step: float = 0.0
-    step_time: Annotated[float, Field(ge=0.0)] = 0.0
-
-
-class FlexibleCfg(_Strict):
-    """Two-mass mode: resonance [Hz], damping ratio, load-side fraction of the mass, encoder side."""
-
-    frequency: float
-    damping: float = FlexibleMode.damping
-    load_fraction: float = FlexibleMode.load_fraction
-    sensor: Literal["motor", "load"] = FlexibleMode.sensor
-
-
-class AmplifierCfg(_Strict):
-    """Current loop: first-order lag of this bandwidth [Hz] from commanded to applied force."""
-
-    bandwidth: float
-
-
-class PlantCfg(_Strict):
-    """``units = "N"``: forces in N, mass in kg, viscous in N/(m/s). ``units = "V"``: the
-    DCARC paper's normalized units (forces in V, mass in V/(m/s^2), viscous in V/(m/s)),
-    converted to SI with ``motor.kf``."""
-
-    units: Literal["N", "V"] = "N"
-    motor: MotorCfg
-    forces: list[ForceCfg] = []
-    external: ExternalCfg = ExternalCfg()
-    x0: Length = 0.0
-    v0: Annotated[float, Field(ge=-SPEED, le=SPEED)] = 0.0
-    flexible: FlexibleCfg | None = None
-    amplifier: AmplifierCfg | None = None
-
-
-class EncoderCfg(_Strict):
-    resolution: float = Encoder.resolution
-    noise_std: float = Encoder.noise_std
-    seed: int = Encoder.seed
-    velocity_cutoff: float | None = Encoder.velocity_cutoff
-    velocity_filter_order: int = Encoder.velocity_filter_order
-
-
-class ActuatorCfg(_Strict):
-    u_max: Annotated[float, Field(allow_inf_nan=True)] = Actuator.u_max  # inf: no saturation
-
-
-class SimCfg(_Strict):
-    Ts: float = SimOptions.Ts
-    substeps: int = SimOptions.substeps
-    delay: int = SimOptions.delay
-    travel: Annotated[float, Field(gt=0.0, le=1e6)] = SimOptions.travel
-
-
-class InitFilterCfg(_Strict):
-    # the characteristic polynomial's coefficients: bounded so that the Hurwitz test b1 b2 > b3
-    # cannot overflow (poles up to ~1e5 rad/s give coefficients up to ~1e15)
-    beta: list[Annotated[float, Field(gt=0.0, le=1e15)]] = list(InitializationFilter.beta)
-
-
-class SinusoidCfg(_Strict):
-    """y = offset + amplitude sin(omega t + phase)."""
-
-    type: Literal["sinusoid"]
-    amplitude: Length
-    omega: Omega
-    phase: float = Sinusoid.phase
-    offset: Length = Sinusoid.offset
-    init_filter: InitFilterCfg | None = None
-
-
-class CosineCfg(_Strict):
-    """y = offset - amplitude cos(omega t) (the PADOB paper's reference)."""
-
-    type: Literal["cosine"]
-    amplitude: Length
-    omega: Omega
-    offset: Length = Sinusoid.offset
-    init_filter: InitFilterCfg | None = None
-
-
-class PointToPointCfg(_Strict):
-    type: Literal["point_to_point"]
-    distance: Length
-    v_max: Annotated[float, Field(le=SPEED)]
-    a_max: Annotated[float, Field(le=ACCEL)]
-    j_max: Annotated[float, Field(le=1e9)] | None = PointToPoint.j_max
-    start: Length = PointToPoint.start
-    dwell: float = PointToPoint.dwell
-    repeats: Annotated[int, Field(le=MAX_REPEATS)] = PointToPoint.repeats
-    start_delay: float = PointToPoint.start_delay
-    init_filter: InitFilterCfg | None = None
-
-
-ReferenceCfg = Annotated[Union[SinusoidCfg, CosineCfg, PointToPointCfg], Field(discriminator="type")]
+    ke: Optional[float] = None       # V/(m/s): with R, adds B = kf*ke/R
+    R: Optional[float] = None        # ohm
 
 
 class ControllerCfg(_Strict):
     """One controller: a preset name (see ``linmotor list``) and parameter overrides."""
 
     name: Annotated[str, Field(min_length=1, max_length=100, pattern=NAME)]
-    preset: str | None = None     # defaults to name
+    preset: Optional[str] = None     # defaults to name
     params: dict[str, Any] = {}
 
 
@@ -223,26 +126,97 @@ class WindowCfg(_Strict):
         return v
 
 
-class ScenarioCfg(_Strict):
-    # modules that register controller presets (code that is not installed as a plugin)
-    plugins: list[Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")]] = []
-    name: Annotated[str, Field(min_length=1, max_length=200, pattern=NAME)]
-    description: str = ""
-    paper: Literal["dcarc", "padob"] | None = None
-    duration: float
-    sim: SimCfg = SimCfg()
-    plant: PlantCfg
-    encoder: EncoderCfg = EncoderCfg()
-    actuator: ActuatorCfg = ActuatorCfg()
-    reference: ReferenceCfg
-    controllers: list[ControllerCfg] = Field(min_length=1)
-    windows: list[WindowCfg] = []
+def _union(models: list):
+    if len(models) == 1:
+        return models[0]
+    return Annotated[Union[tuple(models)], Field(discriminator="type")]
 
-    @field_validator("windows")
-    @classmethod
-    def _unique_windows(cls, v: list) -> list:
-        names = [w.name for w in v]
-        dup = sorted({n for n in names if names.count(n) > 1})
-        if dup:
-            raise ValueError(f"window name {dup[0]!r} appears twice; accepted are distinct names")
-        return v
+
+def _generate() -> _types.SimpleNamespace:
+    """Every model of the scenario file, from the components registered now."""
+    ns = _types.SimpleNamespace(MotorCfg=MotorCfg, ControllerCfg=ControllerCfg, WindowCfg=WindowCfg)
+    fixed = {k: C.entry(k) for k in C.FIXED_KINDS}
+    for k, e in fixed.items():
+        if k != "init_filter":
+            setattr(ns, _camel(k) + "Cfg", table(e.cls, _camel(k) + "Cfg"))
+    ns.InitFilterCfg = table(fixed["init_filter"].cls, "InitFilterCfg")
+    ns.forces = {}
+    for tag, e in C.entries("force").items():
+        ns.forces[tag] = table(e.cls, _camel(tag) + "Cfg", tag)
+    ns.references = {}
+    for tag, e in C.entries("reference").items():
+        ns.references[tag] = table(e.cls, _camel(tag) + "Cfg", tag,
+                                   {"init_filter": (Optional[ns.InitFilterCfg], None)})
+    ns.ForceCfg = _union(list(ns.forces.values()))
+    ns.ReferenceCfg = _union(list(ns.references.values()))
+    ns.tags = frozenset(ns.forces) | frozenset(ns.references)
+
+    PlantCfg = create_model(
+        "PlantCfg", __base__=_Strict,
+        __doc__="""``units = "N"``: forces in N, mass in kg, viscous in N/(m/s). ``units = "V"``: the
+    DCARC paper's normalized units (forces in V, mass in V/(m/s^2), viscous in V/(m/s)),
+    converted to SI with ``motor.kf``.""",
+        units=(Literal["N", "V"], "N"),
+        motor=(MotorCfg, ...),
+        forces=(list[ns.ForceCfg], []),
+        external=(ns.ExternalCfg, ns.ExternalCfg()),
+        x0=(Length, 0.0),
+        v0=(Annotated[float, Field(ge=-SPEED, le=SPEED)], 0.0),
+        flexible=(Optional[ns.FlexibleCfg], None),
+        amplifier=(Optional[ns.AmplifierCfg], None),
+    )
+    ns.PlantCfg = PlantCfg
+
+    class ScenarioCfg(_Strict):
+        # modules that register controller presets or components (code that is not installed as a plugin)
+        plugins: list[Annotated[str, Field(pattern=PLUGIN)]] = []
+        name: Annotated[str, Field(min_length=1, max_length=200, pattern=NAME)]
+        description: str = ""
+        paper: Optional[Literal["dcarc", "padob"]] = None
+        duration: float
+        sim: ns.SimCfg = ns.SimCfg()
+        plant: PlantCfg
+        encoder: ns.EncoderCfg = ns.EncoderCfg()
+        actuator: ns.ActuatorCfg = ns.ActuatorCfg()
+        reference: ns.ReferenceCfg
+        controllers: list[ControllerCfg] = Field(min_length=1)
+        windows: list[WindowCfg] = []
+
+        @field_validator("windows")
+        @classmethod
+        def _unique_windows(cls, v: list) -> list:
+            names = [w.name for w in v]
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise ValueError(f"window name {dup[0]!r} appears twice; accepted are distinct names")
+            return v
+
+    ns.ScenarioCfg = ScenarioCfg
+    return ns
+
+
+_current: tuple[int, _types.SimpleNamespace] | None = None
+
+
+def models() -> _types.SimpleNamespace:
+    """The scenario models of the components registered now (generated again after a registration)."""
+    global _current
+    C.load_entry_points()
+    if _current is None or _current[0] != C.version():
+        _current = (C.version(), _generate())
+    return _current[1]
+
+
+def union_tags() -> frozenset:
+    """The type tags of the force terms and references (pydantic puts them in an error's location)."""
+    return models().tags
+
+
+_GENERATED = ("ScenarioCfg", "PlantCfg", "ForceCfg", "ReferenceCfg", "EncoderCfg", "ActuatorCfg", "SimCfg",
+              "FlexibleCfg", "AmplifierCfg", "ExternalCfg", "InitFilterCfg")
+
+
+def __getattr__(name: str):
+    if name in _GENERATED:
+        return getattr(models(), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import validate as V
+from ..components import register, spec
 
 
+@register("sim", "sim")
 @dataclass(frozen=True)
 class SimOptions:
     """How the digital loop is simulated.
@@ -27,13 +29,14 @@ class SimOptions:
         Tolerances of the solve_ivp backend.
     """
 
-    Ts: float = 2e-4
-    substeps: int = 10
-    delay: int = 0
-    travel: float = 10.0
-    backend: str = "compiled"
-    rtol: float = 1e-11
-    atol: float = 1e-14
+    # checked below; a scenario's [sim] table has the first four
+    Ts: float = field(default=2e-4, metadata=spec("s", gt=0.0))
+    substeps: int = field(default=10, metadata=spec(integer=True, ge=1))
+    delay: int = field(default=0, metadata=spec(integer=True, ge=0, le=1))
+    travel: float = field(default=10.0, metadata=spec("m", gt=0.0, limit=dict(gt=0.0, le=1e6)))
+    backend: str = field(default="compiled", metadata=spec(choices=("compiled", "python", "solve_ivp"), scenario=False))
+    rtol: float = field(default=1e-11, metadata=spec(gt=0.0, scenario=False))
+    atol: float = field(default=1e-14, metadata=spec(gt=0.0, scenario=False))
 
     def __post_init__(self):
         V.positive("Ts", self.Ts)

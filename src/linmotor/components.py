@@ -1,0 +1,273 @@
+"""One declaration per world-side component: the registry the scenario schema and builders read.
+
+A component is a frozen dataclass whose fields carry their description in the field's
+metadata, written once with :func:`spec`::
+
+    @register("force", "friction")
+    @dataclass(frozen=True)
+    class Friction(ForceTerm):
+        fc: float = field(metadata=spec("N", ge=0.0, force=True))
+        vs: float = field(default=0.1, metadata=spec("m/s", gt=0.0))
+
+From that one declaration:
+
+* :func:`check_fields` (called by the dataclass's ``__post_init__``) checks every declared range
+  with :mod:`linmotor.validate`, so a library user gets the same ValueError as a scenario file;
+* :mod:`linmotor.scenarios.schema` generates the scenario table of the component (pydantic,
+  strict, unknown keys forbidden), with ``choices`` as accepted strings and ``limit`` as the
+  bounds a scenario file may not exceed (the sanity bounds such as 1 km for a length);
+* :mod:`linmotor.scenarios.build` builds it generically, ``cls(**values)``, first with the values
+  as written (so an error quotes the file) and then, for a scenario in ``units = "V"``, with every
+  field declared ``force=True`` multiplied by the motor's ``kf``.
+
+Kinds: ``"force"`` and ``"reference"`` are open (any number of type tags, the scenario's
+``type = "..."`` picks one; plugins add more, see :data:`ENTRY_POINTS`); the others are the fixed
+tables of a scenario (``"encoder"``, ``"actuator"``, ``"sim"``, ``"flexible"``, ``"amplifier"``,
+``"external"``, ``"init_filter"``), one class each.
+
+The compiled plant kernel tells its branches apart by an integer code; :data:`KERNEL_CODES` is
+the one table of those codes (a force term's ``encode`` returns ``code("karnopp")`` etc.).
+
+This module imports neither numba nor pydantic: plant modules import it at start-up.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from . import validate as V
+
+__all__ = ["ENTRY_POINTS", "KERNEL_CODES", "Entry", "Spec", "check_fields", "code", "entries", "entry",
+           "field_specs", "load_entry_points", "register", "spec", "version"]
+
+#: the compiled kernel's branch codes: force terms, the dynamics rows and ``law`` (a registered
+#: force term's own compiled force function, :class:`linmotor.plant.forces.ForceLaw`)
+KERNEL_CODES = {"harmonic": 0, "table": 1, "smooth_friction": 2, "lugre": 3, "karnopp": 4,
+                "flexible": 5, "amplifier": 6, "law": 7}
+
+#: entry-point groups of installed plugins: each entry names a module whose import registers
+#: components (with :func:`register`), or a function that does
+ENTRY_POINTS = {"force": "linmotor.forces", "reference": "linmotor.references"}
+
+#: the kinds with many type tags (a scenario's ``type`` key) and the fixed tables
+OPEN_KINDS = ("force", "reference")
+FIXED_KINDS = ("encoder", "actuator", "sim", "flexible", "amplifier", "external", "init_filter")
+
+
+#: positions and lengths [m] a scenario may give: a stage travels metres; beyond 1 km a value is a
+#: typo (and a double would still resolve 1e-13 m there, so the bound is not a numerical one)
+LENGTH = 1e3
+#: speeds [m/s] and accelerations [m/s^2] beyond these are not a linear-motor stage's
+SPEED, ACCEL = 1e3, 1e6
+#: the largest cogging harmonic number: a magnet pitch has a few harmonics of any size
+MAX_HARMONIC = 1000
+#: the most repeats of a point-to-point move (the move table is built for every repeat)
+MAX_REPEATS = 100_000
+#: the scenario limit of a length field: spec("m", limit=LENGTH_LIMIT)
+LENGTH_LIMIT = {"ge": -LENGTH, "le": LENGTH}
+
+
+def code(name: str) -> int:
+    """The kernel code of a branch (see :data:`KERNEL_CODES`)."""
+    return KERNEL_CODES[name]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What one field is: unit, accepted range, whether it is a force, how a scenario writes it."""
+
+    unit: str | None = None
+    ge: float | None = None
+    gt: float | None = None
+    le: float | None = None
+    lt: float | None = None
+    #: a force [N] (or a force per unit: N/m, N/(m/s)): multiplied by kf in a scenario in volts
+    force: bool = False
+    #: accepted strings
+    choices: tuple | None = None
+    #: an integer (checked with validate.integer, minimum ``ge``)
+    integer: bool = False
+    #: element type of a sequence field (float or int)
+    item: type | None = None
+    #: bounds of the scenario schema only (pydantic Field keywords: ge, le, gt, lt)
+    limit: dict | None = None
+    #: bounds of each element of a sequence in the scenario schema
+    item_limit: dict | None = None
+    #: inf (and the schema's inf) accepted
+    inf: bool = False
+    #: a key of the scenario table (False: a library-only field)
+    scenario: bool = True
+    #: checked by check_fields (False: the class checks it itself)
+    check: bool = True
+    doc: str = ""
+
+
+def spec(unit: str | None = None, **kw) -> dict:
+    """Field metadata: ``field(default=..., metadata=spec("N", ge=0.0, force=True))``."""
+    return {"linmotor": Spec(unit=unit, **kw)}
+
+
+def field_specs(cls) -> list[tuple[dataclasses.Field, Spec]]:
+    """The init fields of a dataclass with their :class:`Spec` (a field without metadata: a plain Spec)."""
+    return [(f, f.metadata.get("linmotor", Spec())) for f in dataclasses.fields(cls) if f.init]
+
+
+def _accepted(s: Spec) -> str:
+    parts = []
+    if s.ge is not None:
+        parts.append(f">= {s.ge:g}")
+    if s.gt is not None:
+        parts.append(f"> {s.gt:g}")
+    if s.le is not None:
+        parts.append(f"<= {s.le:g}")
+    if s.lt is not None:
+        parts.append(f"< {s.lt:g}")
+    return " and ".join(parts)
+
+
+def check_value(name: str, value, s: Spec):
+    """``value`` of field ``name`` checked against its spec: the checked value, or ValueError."""
+    if s.choices is not None:
+        return V.choice(name, value, s.choices)
+    if s.integer:
+        return V.integer(name, value, minimum=int(s.ge) if s.ge is not None else 0)
+    if s.item is not None:
+        return tuple(s.item(a) for a in V.finite_array(name, value))
+    if s.inf:
+        if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float)) or math.isnan(value):
+            V.finite(name, value)  # the standard message for a non-number
+        v = float(value)
+    else:
+        v = V.finite(name, value)
+    lo = s.gt if s.gt is not None else s.ge
+    hi = s.lt if s.lt is not None else s.le
+    if lo is not None and hi is not None:
+        return V.in_range(name, v, lo, hi, lo_open=s.gt is not None, hi_open=s.lt is not None)
+    if s.gt == 0.0 and hi is None:
+        return V.positive(name, value)
+    if s.ge == 0.0 and hi is None:
+        return V.nonnegative(name, value)
+    ok = ((s.ge is None or v >= s.ge) and (s.gt is None or v > s.gt) and (s.le is None or v <= s.le)
+          and (s.lt is None or v < s.lt))
+    if not ok:
+        raise ValueError(f"{name} = {value!r} is invalid: accepted is a finite number {_accepted(s)}")
+    return v
+
+
+def check_fields(obj) -> None:
+    """Check every field of the frozen dataclass ``obj`` that its spec checks (in field order)."""
+    for f, s in field_specs(type(obj)):
+        if not s.check or f.metadata.get("linmotor") is None:
+            continue
+        value = getattr(obj, f.name)
+        if value is None and f.default is None:
+            continue  # an optional field left out
+        out = check_value(f.name, value, s)
+        if s.integer or s.item is not None:
+            object.__setattr__(obj, f.name, out)
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A registered component: its kind, type tag, class and how it is built from its fields."""
+
+    kind: str
+    tag: str
+    cls: type
+    #: ``factory(**fields) -> object``; the class itself by default
+    factory: Callable | None = None
+    description: str = ""
+
+    def make(self, **values):
+        return (self.factory or self.cls)(**values)
+
+
+_REGISTRY: dict[str, dict[str, Entry]] = {k: {} for k in OPEN_KINDS + FIXED_KINDS}
+_version = 0
+
+
+def register(kind: str, tag: str, *, factory: Callable | None = None, description: str = ""):
+    """Class decorator: register a frozen dataclass as component ``tag`` of ``kind``.
+
+    ``factory(**fields)`` builds the object a scenario gets (default: the class). A force term
+    must be a :class:`linmotor.plant.forces.ForceTerm`; a reference a
+    :class:`linmotor.reference.Reference` (or have a factory that returns one).
+    """
+    if kind not in _REGISTRY:
+        raise ValueError(f"kind = {kind!r} is invalid: accepted is one of {', '.join(_REGISTRY)}")
+    if not (isinstance(tag, str) and tag.isidentifier() and tag == tag.lower()):
+        raise ValueError(f"type tag {tag!r} is invalid: accepted is a lower-case identifier (cogging_table)")
+
+    def deco(cls):
+        global _version
+        if not dataclasses.is_dataclass(cls):
+            raise ValueError(f"{cls.__name__}: accepted is a dataclass (a component is declared by its fields)")
+        if kind == "force":
+            from .plant.forces import ForceTerm
+
+            if not issubclass(cls, ForceTerm):
+                raise ValueError(f"{cls.__name__}: a force term is a subclass of linmotor.plant.ForceTerm")
+        old = _REGISTRY[kind].get(tag)
+        if old is not None and (old.cls.__module__, old.cls.__qualname__) != (cls.__module__, cls.__qualname__):
+            raise ValueError(f"{kind} type {tag!r} is registered twice ({old.cls.__qualname__} and "
+                             f"{cls.__qualname__})")
+        if kind in FIXED_KINDS and _REGISTRY[kind] and old is None:
+            raise ValueError(f"the {kind} table is registered already ({next(iter(_REGISTRY[kind]))})")
+        doc = description or (cls.__doc__ or "").strip().split("\n")[0]
+        _REGISTRY[kind][tag] = Entry(kind, tag, cls, factory, doc)
+        _version += 1
+        return cls
+
+    return deco
+
+
+def version() -> int:
+    """Increases with every registration (the schema is generated again when it changes)."""
+    return _version
+
+
+_BUILTIN = ("linmotor.plant.forces", "linmotor.plant.dynamics", "linmotor.plant.sensors", "linmotor.plant.actuator",
+            "linmotor.sim.options", "linmotor.reference")
+_entry_points_loaded = False
+
+
+def load_entry_points() -> None:
+    """Import the built-in component modules and, once, the installed plugins (:data:`ENTRY_POINTS`)."""
+    global _entry_points_loaded
+    import importlib
+
+    for mod in _BUILTIN:
+        importlib.import_module(mod)
+    if _entry_points_loaded:
+        return
+    _entry_points_loaded = True
+    from importlib.metadata import entry_points
+
+    for kind, group in ENTRY_POINTS.items():
+        for ep in entry_points(group=group):
+            try:
+                obj = ep.load()
+            except Exception as exc:  # noqa: BLE001 - a broken plugin must not hide the built-ins
+                raise ValueError(f"{kind} plugin {ep.name!r} ({ep.value}) cannot be loaded: "
+                                 f"{type(exc).__name__}: {exc}") from None
+            if callable(obj) and not isinstance(obj, type):
+                obj()
+
+
+def entries(kind: str) -> dict[str, Entry]:
+    """The registered components of ``kind`` by type tag (built-ins and loaded plugins)."""
+    load_entry_points()
+    return dict(_REGISTRY[kind])
+
+
+def entry(kind: str, tag: str | None = None) -> Entry:
+    """One registered component (a fixed table: the only one of its kind)."""
+    es = entries(kind)
+    if tag is None:
+        return next(iter(es.values()))
+    if tag not in es:
+        raise ValueError(f"{kind} type = {tag!r} is invalid: accepted is one of {', '.join(sorted(es))}")
+    return es[tag]
