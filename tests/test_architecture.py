@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -21,3 +22,46 @@ def test_the_controller_example_runs(tmp_path):
                        capture_output=True, text=True, cwd=ROOT, timeout=180)
     assert p.returncode == 0, p.stderr
     assert '"controller": "PDV"' in p.stdout
+
+
+def _example(section: str) -> str:
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    return re.search(rf"## {section}.*?```python\n(.*?)```", text, re.S).group(1)
+
+
+def _run(tmp_path, name, body, *args):
+    (tmp_path / f"{name}.toml").write_text(body)
+    return subprocess.run([sys.executable, "-m", "linmotor", *args, str(tmp_path / f"{name}.toml")],
+                          capture_output=True, text=True, cwd=ROOT, timeout=180)
+
+
+SCENARIO = ('plugins = ["{mod}"]\nname = "arch"\nduration = 0.2\n[plant]\nunits = "V"\n'
+            'motor = {{ mass = 0.1, viscous = 0.2, kf = 69.0 }}\nforces = [{force}]\n[reference]\n{ref}\n'
+            '[[controllers]]\nname = "PID"\n')
+SINE = 'type = "sinusoid"\namplitude = 0.01\nomega = 5.0'
+
+
+def test_the_force_term_example_runs(tmp_path):
+    (tmp_path / "my_spring.py").write_text(_example("How to add a force term"))
+    e = {}
+    for label, force in (("free", ""), ("sprung", '{ type = "spring", k = 2000.0, x0 = -0.05 }')):
+        p = _run(tmp_path, label, SCENARIO.format(mod="my_spring", force=force, ref=SINE), "run", "--json", "-")
+        assert p.returncode == 0, p.stderr
+        e[label] = json.loads(p.stdout)[0]["e_max_um"]
+    assert e["sprung"] > 2 * e["free"]  # the spring pulls the mover off the reference
+    p = _run(tmp_path, "bad", SCENARIO.format(mod="my_spring", force='{ type = "spring", k = -1.0 }', ref=SINE),
+             "validate")
+    assert p.returncode == 2 and "plant.forces[0] (spring): k = -1.0 is invalid" in p.stderr
+
+
+def test_the_reference_example_runs(tmp_path):
+    (tmp_path / "my_ramp.py").write_text(_example("How to add a reference"))
+    body = SCENARIO.format(mod="my_ramp", force="", ref='type = "ramp"\nspeed = 0.01')
+    p = _run(tmp_path, "ramp", body, "show")
+    assert p.returncode == 0 and 'type = "ramp"' in p.stdout and "start = 0.0" in p.stdout, p.stderr
+    p = _run(tmp_path, "ramp", body, "run", "--json", "-")
+    assert p.returncode == 0, p.stderr
+    rec = json.loads(p.stdout)[0]
+    assert rec["controller"] == "PID" and 0 < rec["e_max_um"] < 1e3
+    p = _run(tmp_path, "bad", body.replace("speed = 0.01", "speed = 0.0"), "validate")
+    assert p.returncode == 2 and "reference (ramp): speed = 0.0 is invalid" in p.stderr

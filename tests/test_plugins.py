@@ -1,5 +1,5 @@
-"""A user's controller, from an installed plugin (entry points) or a scenario's `plugins` key, is
-usable by name in a scenario file and on the command line, like a built-in one."""
+"""A user's controller or force term, from an installed plugin (entry points) or a scenario's
+`plugins` key, is usable by name in a scenario file and on the command line, like a built-in one."""
 
 from __future__ import annotations
 
@@ -60,6 +60,50 @@ name = "PID"
 '''
 
 
+FORCE_PLUGIN = '''
+"""A spring pulling the mover towards x0, F = k (x - x0): a user's own force law."""
+from dataclasses import dataclass, field
+
+from linmotor.components import check_fields, register, spec
+from linmotor.layout import Layout
+from linmotor.plant.forces import ForceLaw
+
+SPRING = Layout("SpringParams", "k", "x0")
+P = SPRING.at
+
+
+@register("force", "{tag}")
+@dataclass(frozen=True)
+class Spring(ForceLaw):
+    k: float = field(metadata=spec("N/m", ge=0.0, force=True))
+    x0: float = field(default=0.0, metadata=spec("m"))
+    layout = SPRING
+
+    def __post_init__(self):
+        check_fields(self)
+
+    @staticmethod
+    def law(x, v, p):
+        return p[P.k] * (x - p[P.x0])
+'''
+
+FORCE_SCENARIO = '''
+{plugins}
+name = "sprung"
+duration = 0.2
+[plant]
+units = "V"
+motor = {{ mass = 0.1, viscous = 0.2, kf = 69.0 }}
+forces = [{force}]
+[reference]
+type = "sinusoid"
+amplitude = 0.01
+omega = 5.0
+[[controllers]]
+name = "PID"
+'''
+
+
 def linmotor(*args, cwd, pythonpath=None):
     env = {**os.environ}
     if pythonpath:
@@ -110,3 +154,75 @@ def test_without_the_plugin_the_name_is_unknown(tmp_path):
     (tmp_path / "s.toml").write_text(SCENARIO.format(plugins="", name="PDV"))
     p = linmotor("validate", "s.toml", cwd=tmp_path)
     assert p.returncode == 2 and "'PDV' is invalid" in p.stderr and "PID" in p.stderr
+
+
+def e_max(p) -> float:
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout)[0]["e_max_um"]
+
+
+def test_an_installed_plugin_force_term_runs_from_a_scenario_file(tmp_path):
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "pdv_plugin.py").write_text(PLUGIN.replace("{name}", "PDV"))
+    (site / "spring_plugin.py").write_text(FORCE_PLUGIN.replace("{tag}", "spring"))
+    dist = site / "pdv_plugin-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: pdv-plugin\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[linmotor.controllers]\npdv = pdv_plugin\n\n"
+                                           "[linmotor.forces]\nspring = spring_plugin\n")
+    runs = {}
+    for label, force in (("none", ""), ("k0", '{ type = "spring", k = 0.0 }'),
+                         ("stiff", '{ type = "spring", k = 2000.0, x0 = -0.05 }')):
+        (tmp_path / f"{label}.toml").write_text(FORCE_SCENARIO.format(plugins="", force=force))
+        runs[label] = e_max(linmotor("run", f"{label}.toml", "--controller", "PID", "--json", "-", cwd=tmp_path,
+                                     pythonpath=site))
+    # a zero spring is no force at all (the same result to the last bit); a stiff one pulls the mover off
+    assert runs["k0"] == runs["none"]
+    assert runs["stiff"] > 2 * runs["none"]
+    p = linmotor("show", "stiff.toml", cwd=tmp_path, pythonpath=site)
+    assert p.returncode == 0 and 'type = "spring"' in p.stdout and "x0 = -0.05" in p.stdout, p.stderr
+    # the plugin's own range check, with the file, key path and value
+    (tmp_path / "bad.toml").write_text(FORCE_SCENARIO.format(plugins="", force='{ type = "spring", k = -1.0 }'))
+    p = linmotor("validate", "bad.toml", cwd=tmp_path, pythonpath=site)
+    assert p.returncode == 2 and "plant.forces[0] (spring)" in p.stderr and "k = -1.0 is invalid" in p.stderr
+    assert p.stderr.count("\n") == 1
+    # without the distribution the type is unknown, and the accepted ones are named
+    p = linmotor("validate", "stiff.toml", cwd=tmp_path)
+    assert p.returncode == 2 and "'spring'" in p.stderr and "friction" in p.stderr, p.stderr
+
+
+def test_a_scenario_plugins_key_loads_a_force_term_beside_the_file(tmp_path):
+    (tmp_path / "my_spring.py").write_text(FORCE_PLUGIN.replace("{tag}", "my_spring"))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    f = tmp_path / "s.toml"
+    f.write_text(FORCE_SCENARIO.format(plugins='plugins = ["my_spring"]',
+                                       force='{ type = "my_spring", k = 2000.0, x0 = -0.05 }'))
+    p = linmotor("validate", f, cwd=elsewhere)
+    assert p.returncode == 0, p.stderr
+    stiff = e_max(linmotor("run", f, "--json", "-", cwd=elsewhere))
+    f.write_text(FORCE_SCENARIO.format(plugins='plugins = ["my_spring"]', force=""))
+    assert stiff > 2 * e_max(linmotor("run", f, "--json", "-", cwd=elsewhere))
+
+
+def test_a_force_law_is_the_compiled_kernel_s_force(tmp_path, monkeypatch):
+    """The kernel subtracts the law's force, with the parameters the term packs."""
+    import importlib
+
+    import numpy as np
+
+    from linmotor.plant import Motor, Plant
+    from linmotor.plant.kernel import rhs_py
+
+    (tmp_path / "spring_inproc.py").write_text(FORCE_PLUGIN.replace("{tag}", "spring_inproc"))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    mod = importlib.import_module("spring_inproc")
+    term = mod.Spring(k=300.0, x0=0.01)
+    plant = Plant(motor=Motor(mass=2.0), forces=(term,))
+    cp = plant.compile()
+    rhs = rhs_py(cp.ti, cp.pf)
+    for x in (-0.2, 0.01, 0.3):
+        ds = rhs(0.0, np.array([x, 0.5]), 1.0, 0.25)  # u = 1 V (kf = 1), external 0.25 N
+        assert ds[1] == (1.0 + 0.25 - 300.0 * (x - 0.01)) / 2.0
+    assert float(term.force(np.array([0.3]))[0]) == 300.0 * (0.3 - 0.01)
