@@ -87,7 +87,14 @@ def table(cls, name: str, tag: str | None = None, extra: dict | None = None) -> 
             d = ...
         fields[f.name] = (_annotation(cls, f, s), d)
     fields.update(extra or {})
-    return create_model(name, __base__=_Strict, __doc__=cls.__doc__, **fields)
+    return _named(create_model(name, __base__=_Strict, __doc__=cls.__doc__, __module__=__name__, **fields))
+
+
+def _named(model: type) -> type:
+    # a top-level name of this module (module __getattr__ finds it): configurations pickle
+    model.__qualname__ = model.__name__
+    model.__module__ = __name__
+    return model
 
 
 def _camel(tag: str) -> str:
@@ -165,7 +172,7 @@ def _generate() -> _types.SimpleNamespace:
         flexible=(Optional[ns.FlexibleCfg], None),
         amplifier=(Optional[ns.AmplifierCfg], None),
     )
-    ns.PlantCfg = PlantCfg
+    ns.PlantCfg = _named(PlantCfg)
 
     class ScenarioCfg(_Strict):
         # modules that register controller presets or components (code that is not installed as a plugin)
@@ -191,7 +198,9 @@ def _generate() -> _types.SimpleNamespace:
                 raise ValueError(f"window name {dup[0]!r} appears twice; accepted are distinct names")
             return v
 
-    ns.ScenarioCfg = ScenarioCfg
+    ns.ScenarioCfg = _named(ScenarioCfg)
+    ns.by_name = {m.__name__: m for m in vars(ns).values() if isinstance(m, type) and issubclass(m, BaseModel)}
+    ns.by_name.update({m.__name__: m for m in [*ns.forces.values(), *ns.references.values()]})
     return ns
 
 
@@ -219,4 +228,8 @@ _GENERATED = ("ScenarioCfg", "PlantCfg", "ForceCfg", "ReferenceCfg", "EncoderCfg
 def __getattr__(name: str):
     if name in _GENERATED:
         return getattr(models(), name)
+    if name.endswith("Cfg") and not name.startswith("_"):
+        m = models().by_name.get(name)
+        if m is not None:
+            return m
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
