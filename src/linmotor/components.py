@@ -133,7 +133,11 @@ def check_value(name: str, value, s: Spec):
     if s.choices is not None:
         return V.choice(name, value, s.choices)
     if s.integer:
-        return V.integer(name, value, minimum=int(s.ge) if s.ge is not None else 0)
+        lo = int(s.ge) if s.ge is not None else 0
+        v = V.integer(name, value, minimum=lo)
+        if s.le is not None and v > s.le:
+            raise ValueError(f"{name} = {v!r} is invalid: accepted is an integer from {lo} to {int(s.le)}")
+        return v
     if s.item is not None:
         return tuple(s.item(a) for a in V.finite_array(name, value))
     if s.inf:

@@ -16,8 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from .. import validate as V
-from ..components import register, spec
+from ..components import check_fields, register, spec
 from ..kernels import quantize
 
 
@@ -41,26 +40,16 @@ class Encoder:
         Order of that low-pass, >= 1.
     """
 
-    # checked below (the filter order's message names its upper bound)
     resolution: float = field(default=0.5e-6, metadata=spec("m", ge=0.0))
     noise_std: float = field(default=0.0, metadata=spec("m", ge=0.0))
     seed: int = field(default=0, metadata=spec(integer=True, ge=0))
     velocity_cutoff: float | None = field(default=None, metadata=spec("Hz", gt=0.0))
+    # above 8 the Butterworth (b, a) coefficients lose their digits
     velocity_filter_order: int = field(default=1, metadata=spec(integer=True, ge=1, le=8))
 
     def __post_init__(self):
-        V.nonnegative("resolution", self.resolution)
-        V.nonnegative("noise_std", self.noise_std)
-        # store the checked ints: numpy's default_rng rejects a float seed such as 1.0
-        object.__setattr__(self, "seed", V.integer("seed", self.seed, minimum=0))
-        if self.velocity_cutoff is not None:
-            V.positive("velocity_cutoff", self.velocity_cutoff)
-        object.__setattr__(
-            self, "velocity_filter_order", V.integer("velocity_filter_order", self.velocity_filter_order, minimum=1)
-        )
-        if self.velocity_filter_order > 8:  # Butterworth (b, a) coefficients lose their digits above
-            raise ValueError(f"velocity_filter_order = {self.velocity_filter_order!r} is invalid: accepted is "
-                             "an integer from 1 to 8")
+        # stores the checked ints: numpy's default_rng rejects a float seed such as 1.0
+        check_fields(self)
 
     def noise(self, n: int) -> np.ndarray:
         """The noise sequence [m] for ``n`` samples (a length-1 zero array when noiseless)."""
