@@ -153,3 +153,30 @@ def test_the_compiled_kernel_raises_on_an_unknown_code():
     s = np.array([0.0, 0.1])
     with pytest.raises(ValueError, match="unknown force-term code"):
         rk4_interval(s, 0.0, np.zeros(1), 0, 1, 1e-4, ti, cp.pf, np.zeros((5, 2)), np.zeros((1, 3)))
+
+
+def test_a_force_law_declares_a_layout_and_a_static_law():
+    from linmotor.layout import Layout
+    from linmotor.plant.forces import ForceLaw
+
+    @dataclasses.dataclass(frozen=True)
+    class NoLayout(ForceLaw):
+        k: float = 1.0
+
+        @staticmethod
+        def law(x, v, p):
+            return p[0] * x
+
+    with pytest.raises(ValueError, match="NoLayout.layout = None is invalid"):
+        C.register("force", "no_layout")(NoLayout)
+
+    @dataclasses.dataclass(frozen=True)
+    class NotStatic(ForceLaw):
+        k: float = 1.0
+        layout = Layout("NotStaticParams", "k")
+
+        def law(self, x, v, p):
+            return p[0] * x
+
+    with pytest.raises(ValueError, match="NotStatic.law is invalid: accepted is a @staticmethod"):
+        C.register("force", "not_static")(NotStatic)

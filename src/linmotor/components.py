@@ -174,6 +174,22 @@ def check_fields(obj) -> None:
             object.__setattr__(obj, f.name, out)
 
 
+def _check_law(cls) -> None:
+    """A ForceLaw declares a layout of scalar slots and a static ``law(x, v, p)``."""
+    from .layout import Layout
+    from .plant.forces import ForceLaw
+
+    if not issubclass(cls, ForceLaw):
+        return
+    lay = getattr(cls, "layout", None)
+    if not isinstance(lay, Layout) or lay.blocks:
+        raise ValueError(f"{cls.__name__}.layout = {lay!r} is invalid: accepted is a linmotor.layout.Layout of "
+                         "scalar slots")
+    law = cls.__dict__.get("law")
+    if not isinstance(law, staticmethod) and not callable(getattr(law, "py_func", None)):
+        raise ValueError(f"{cls.__name__}.law is invalid: accepted is a @staticmethod law(x, v, p) -> float")
+
+
 @dataclass(frozen=True)
 class Entry:
     """A registered component: its kind, type tag, class and how it is built from its fields."""
@@ -214,6 +230,7 @@ def register(kind: str, tag: str, *, factory: Callable | None = None, descriptio
 
             if not issubclass(cls, ForceTerm):
                 raise ValueError(f"{cls.__name__}: a force term is a subclass of linmotor.plant.ForceTerm")
+            _check_law(cls)
         old = _REGISTRY[kind].get(tag)
         if old is not None and (old.cls.__module__, old.cls.__qualname__) != (cls.__module__, cls.__qualname__):
             raise ValueError(f"{kind} type {tag!r} is registered twice ({old.cls.__qualname__} and "

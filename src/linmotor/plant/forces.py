@@ -72,7 +72,10 @@ def law_address(fn) -> int:
         except Exception as exc:  # noqa: BLE001 - a user's function that does not compile is bad input
             raise ValueError(f"force law {py.__qualname__!r} does not compile as f(x, v, p) -> float: "
                              f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
-    return _LAWS[py].address
+    address = _LAWS[py].address
+    if float(address) != address:  # the kernel reads it from the float parameter vector
+        raise ValueError(f"force law {py.__qualname__!r}: address {address:#x} is not exact as a float")
+    return address
 
 
 class ForceLaw(ForceTerm):
