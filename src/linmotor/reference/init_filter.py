@@ -98,7 +98,7 @@ def _optional_finite(name: str, value):
 
 def _init_filter(inner, beta):
     if len(beta) != 3:
-        raise ValueError(f"beta = {beta!r} is invalid: accepted is 3 numbers")
+        raise ValueError(f"beta = {list(beta)!r} is invalid: accepted is 3 numbers")
     return InitializationFilter(inner, beta=tuple(beta))
 
 
