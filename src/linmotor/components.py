@@ -149,7 +149,7 @@ def check_value(name: str, value, s: Spec):
     lo = s.gt if s.gt is not None else s.ge
     hi = s.lt if s.lt is not None else s.le
     if lo is not None and hi is not None:
-        return V.in_range(name, v, lo, hi, lo_open=s.gt is not None, hi_open=s.lt is not None)
+        return V.in_range(name, value, lo, hi, lo_open=s.gt is not None, hi_open=s.lt is not None)
     if s.gt == 0.0 and hi is None:
         return V.positive(name, value)
     if s.ge == 0.0 and hi is None:
