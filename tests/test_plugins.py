@@ -226,3 +226,16 @@ def test_a_force_law_is_the_compiled_kernel_s_force(tmp_path, monkeypatch):
         ds = rhs(0.0, np.array([x, 0.5]), 1.0, 0.25)  # u = 1 V (kf = 1), external 0.25 N
         assert ds[1] == (1.0 + 0.25 - 300.0 * (x - 0.01)) / 2.0
     assert float(term.force(np.array([0.3]))[0]) == 300.0 * (0.3 - 0.01)
+
+
+def test_a_broken_installed_force_plugin_is_one_line_naming_it(tmp_path):
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "bad_forces.py").write_text('raise RuntimeError("broken on purpose")\n')
+    dist = site / "bad_forces-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: bad-forces\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[linmotor.forces]\nbad = bad_forces\n")
+    p = linmotor("validate", "demo", cwd=tmp_path, pythonpath=site)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+    assert "force plugin 'bad' (bad_forces) cannot be loaded: RuntimeError: broken on purpose" in p.stderr

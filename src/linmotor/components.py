@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 from . import validate as V
 
-__all__ = ["ENTRY_POINTS", "KERNEL_CODES", "Entry", "Spec", "check_fields", "code", "entries", "entry",
+__all__ = ["ENTRY_POINTS", "KERNEL_CODES", "Entry", "Spec", "check_fields", "code", "entries", "entry", "load_group",
            "field_specs", "load_entry_points", "register", "spec", "version"]
 
 #: the compiled kernel's branch codes: force terms, the dynamics rows and ``law`` (a registered
@@ -265,17 +265,23 @@ def load_entry_points() -> None:
     if _entry_points_loaded:
         return
     _entry_points_loaded = True
+    for kind, group in ENTRY_POINTS.items():
+        load_group(group, kind)
+
+
+def load_group(group: str, what: str) -> None:
+    """Load every installed entry point of ``group``: import its module, or call the function it
+    names. ValueError naming the plugin (``what``: controller, force, ...) if one fails."""
     from importlib.metadata import entry_points
 
-    for kind, group in ENTRY_POINTS.items():
-        for ep in entry_points(group=group):
-            try:
-                obj = ep.load()
-            except Exception as exc:  # noqa: BLE001 - a broken plugin must not hide the built-ins
-                raise ValueError(f"{kind} plugin {ep.name!r} ({ep.value}) cannot be loaded: "
-                                 f"{type(exc).__name__}: {exc}") from None
-            if callable(obj) and not isinstance(obj, type):
-                obj()
+    for ep in entry_points(group=group):
+        try:
+            obj = ep.load()
+        except Exception as exc:  # noqa: BLE001 - a broken plugin must not hide the built-ins
+            raise ValueError(f"{what} plugin {ep.name!r} ({ep.value}) cannot be loaded: "
+                             f"{type(exc).__name__}: {exc}") from None
+        if callable(obj) and not isinstance(obj, type):
+            obj()
 
 
 def entries(kind: str) -> dict[str, Entry]:

@@ -63,16 +63,9 @@ def _load() -> None:
         _loaded = True
         for mod in _BUILTIN_MODULES:
             importlib.import_module(mod)
-        from importlib.metadata import entry_points
+        from ..components import load_group
 
-        for ep in entry_points(group=ENTRY_POINTS):
-            try:
-                obj = ep.load()
-            except Exception as exc:  # noqa: BLE001 - a broken plugin must not hide the built-ins
-                raise ValueError(f"controller plugin {ep.name!r} ({ep.value}) cannot be loaded: "
-                                 f"{type(exc).__name__}: {exc}") from None
-            if callable(obj) and not isinstance(obj, type):
-                obj()
+        load_group(ENTRY_POINTS, "controller")
 
 
 def load_plugin(module: str, search: str | None = None) -> None:

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import validate as V
+from ..components import check_fields, spec
 
 
 @dataclass(frozen=True)
@@ -29,16 +30,13 @@ class Motor:
         back-EMF adds ``kf * ke / R``; see :meth:`viscous_from_emf`.
     """
 
-    mass: float
-    payload: float = 0.0
-    kf: float = 1.0
-    viscous: float = 0.0
+    mass: float = field(metadata=spec("kg", gt=0.0))
+    payload: float = field(default=0.0, metadata=spec("kg", ge=0.0))
+    kf: float = field(default=1.0, metadata=spec("N/V", gt=0.0))
+    viscous: float = field(default=0.0, metadata=spec("N/(m/s)", ge=0.0))
 
     def __post_init__(self):
-        V.positive("mass", self.mass)
-        V.nonnegative("payload", self.payload)
-        V.positive("kf", self.kf)
-        V.nonnegative("viscous", self.viscous)
+        check_fields(self)
 
     @property
     def total_mass(self) -> float:

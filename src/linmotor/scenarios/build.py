@@ -131,6 +131,8 @@ def import_plugins(plugins, source: str, here: str | None) -> None:
     components they register are in the schema; a malformed list is left to the validation."""
     import re
 
+    with at(source, "installed plugins"):
+        C.load_entry_points()
     if not isinstance(plugins, list) or not all(isinstance(m, str) and re.match(S.PLUGIN, m) for m in plugins):
         return
     for i, mod in enumerate(plugins):
