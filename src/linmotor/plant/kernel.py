@@ -1,7 +1,11 @@
 """Compiled plant: the right-hand side of the equation of motion and the RK4 interval.
 
 The plant is encoded as a float vector ``pf`` and an integer term table ``ti`` (rows of
-``(type code, offset into pf, state index)``) by :meth:`linmotor.plant.Plant.compile`.
+``(type code, offset into pf, state index)``) by :meth:`linmotor.plant.Plant.compile`. The codes are
+:data:`linmotor.components.KERNEL_CODES`; a row's parameters start at its offset, laid out by the
+term's :class:`~linmotor.layout.Layout` (``pf[o + K.fc]``; declared in forces.py and dynamics.py). A
+:class:`~linmotor.plant.forces.ForceLaw` row calls the law's own compiled function (law_call.py);
+an unknown code raises.
 State vector: ``s = [x, v, z_1, ...]`` (position [m], velocity [m/s], LuGre bristle states [m]),
 then, with a flexible mode, ``[x_2, v_2]`` of the load side and, with a current loop, the applied
 force ``F`` [N] (:mod:`linmotor.plant.dynamics`). ``x, v`` are the motor side's; the header's
