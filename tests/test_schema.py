@@ -180,3 +180,27 @@ def test_a_force_law_declares_a_layout_and_a_static_law():
 
     with pytest.raises(ValueError, match="NotStatic.law is invalid: accepted is a @staticmethod"):
         C.register("force", "not_static")(NotStatic)
+
+
+@pytest.mark.parametrize("s, value, expect", [
+    (C.Spec(gt=0.0), 0.0, "x = 0.0 is invalid: accepted is a finite number > 0"),
+    (C.Spec(ge=0.0), -1, "x = -1 is invalid: accepted is a finite number >= 0"),
+    (C.Spec(gt=0.0, lt=1.0), 1.0, "x = 1.0 is invalid: accepted is a finite number in (0, 1)"),
+    (C.Spec(ge=2.0), 1.0, "x = 1.0 is invalid: accepted is a finite number >= 2"),
+    (C.Spec(gt=0.0, inf=True), -1.0, "x = -1.0 is invalid: accepted is a number > 0 (inf included)"),
+    (C.Spec(gt=0.0, inf=True), math.nan, "x = nan is invalid: accepted is a finite real number"),
+    (C.Spec(integer=True, ge=1, le=8), 9, "x = 9 is invalid: accepted is an integer from 1 to 8"),
+    (C.Spec(integer=True, ge=1), 1.5, "x = 1.5 is invalid: accepted is an integer >= 1"),
+    (C.Spec(item=int), [1, 2.5], "x = [1, 2.5] is invalid: accepted is a list of integers"),
+    (C.Spec(choices=("a", "b")), "c", "x = 'c' is invalid: accepted is one of 'a', 'b'"),
+])
+def test_one_check_per_spec(s, value, expect):
+    with pytest.raises(ValueError) as exc:
+        C.check_value("x", value, s)
+    assert str(exc.value) == expect
+
+
+def test_a_spec_check_returns_the_checked_value():
+    assert C.check_value("x", math.inf, C.Spec(gt=0.0, inf=True)) == math.inf
+    assert C.check_value("x", 3.0, C.Spec(integer=True, ge=1)) == 3
+    assert C.check_value("x", [1.0, 2.0], C.Spec(item=int)) == (1, 2)

@@ -139,13 +139,19 @@ def check_value(name: str, value, s: Spec):
             raise ValueError(f"{name} = {v!r} is invalid: accepted is an integer from {lo} to {int(s.le)}")
         return v
     if s.item is not None:
-        return tuple(s.item(a) for a in V.finite_array(name, value))
+        a = V.finite_array(name, value)
+        if s.item is int and not all(float(x).is_integer() for x in a):
+            raise ValueError(f"{name} = {value!r} is invalid: accepted is a list of integers")
+        return tuple(s.item(x) for x in a)
     if s.inf:
         if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float)) or math.isnan(value):
             V.finite(name, value)  # the standard message for a non-number
         v = float(value)
-    else:
-        v = V.finite(name, value)
+        if not ((s.ge is None or v >= s.ge) and (s.gt is None or v > s.gt) and (s.le is None or v <= s.le)
+                and (s.lt is None or v < s.lt)):
+            raise ValueError(f"{name} = {value!r} is invalid: accepted is a number {_accepted(s)} (inf included)")
+        return v
+    v = V.finite(name, value)
     lo = s.gt if s.gt is not None else s.ge
     hi = s.lt if s.lt is not None else s.le
     if lo is not None and hi is not None:
