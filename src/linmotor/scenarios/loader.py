@@ -205,8 +205,9 @@ def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str,
 def _from_base(origin: dict, loc, source: str) -> str:
     """`` (set in BASE, which SOURCE extends)`` when the key path of a pydantic error was set by a base."""
     path = []
+    tags = S.union_tags()
     for x in loc:
-        if not isinstance(x, str) or x in _UNION_TAGS:
+        if not isinstance(x, str) or x in tags:
             break
         path.append(x)
     while path:
