@@ -43,6 +43,7 @@ import numpy as np
 from ..jit import njit
 
 from .. import validate as V
+from ..reference.base import RF
 from ..layout import Block, Layout, block
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
@@ -153,17 +154,17 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
         for i in range(n):
             theta[i] = theta0[i]
 
-    e = y - ref[0]
+    e = y - ref[RF.pos]
     if p[P.error_difference] > 0.5 and started:
         de = (e - s[S.e_prev]) / Ts          # differencing the tracking error itself
     else:
-        de = v - ref[1]                      # raw: backward difference of y against y_d'(t_k)
+        de = v - ref[RF.vel]                      # raw: backward difference of y against y_d'(t_k)
     pk = de + k1 * e                         # eq (12)
 
     if p[P.regressor_desired] > 0.5:
-        regressor_desired(ref[0], ref[1], ref[2], ref[3], p, phi, dphi)
+        regressor_desired(ref[RF.pos], ref[RF.vel], ref[RF.acc], ref[RF.jerk], p, phi, dphi)
     else:
-        regressor_state(y, ref[1] + de, ref[2], de, p, phi)
+        regressor_state(y, ref[RF.vel] + de, ref[RF.acc], de, p, phi)
         for i in range(n):
             dphi[i] = 0.0
 

@@ -46,6 +46,7 @@ from ..jit import njit
 
 from .. import validate as V
 from ..kernels import iir_step
+from ..reference.base import RF
 from ..layout import Block, Layout, block
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
@@ -237,11 +238,11 @@ def dob_step(k, t, y, v, ref, u_prev, p, s, sig):
     Mn = p[P.Mn]
     lam = p[P.lam]
     tau_hat = dob_block(y, u_prev, block(p, P.dob), block(s, S.dob))
-    e = y - ref[0]
-    de = v - (ref[1] - p[P.half_sample] * Ts * ref[2])  # half_sample = 1/2: xd' at t_k - Ts/2, where v is
+    e = y - ref[RF.pos]
+    de = v - (ref[RF.vel] - p[P.half_sample] * Ts * ref[RF.acc])  # half_sample = 1/2: xd' at t_k - Ts/2, where v is
     Sk = de + lam * e                                   # S of eq (14)
     s[S.int_S] += Ts * Sk
-    u = Mn * ref[2] + p[P.Bn] * ref[1] - p[P.K0] * Sk - Mn * lam * de - p[P.KI] * s[S.int_S] + tau_hat
+    u = Mn * ref[RF.acc] + p[P.Bn] * ref[RF.vel] - p[P.K0] * Sk - Mn * lam * de - p[P.KI] * s[S.int_S] + tau_hat
     sig[G.tau_hat] = tau_hat
     sig[G.S] = Sk
     sig[G.int_S] = s[S.int_S]

@@ -42,6 +42,7 @@ import numpy as np
 from ..jit import njit
 
 from .. import validate as V
+from ..reference.base import RF
 from ..layout import Block, Layout, block
 from .base import CompiledController, ControlContext
 from .dob import DOBLaw, dob_block
@@ -96,8 +97,8 @@ def padob_step(k, t, y, v, ref, u_prev, p, s, sig):
     # Property 1: total passed trajectory from the measured position
     s[S.x_s] += abs(y - s[S.y_prev])
     s[S.y_prev] = y
-    e = y - ref[0]
-    de = v - (ref[1] - p[P.half_sample] * Ts * ref[2])
+    e = y - ref[RF.pos]
+    de = v - (ref[RF.vel] - p[P.half_sample] * Ts * ref[RF.acc])
     Sk = de + lam * e                          # S of eqs (14), (16)
     a_m = 0.0
     b_b = 0.0
@@ -119,14 +120,14 @@ def padob_step(k, t, y, v, ref, u_prev, p, s, sig):
     if s[S.phase] < 0.5:
         # eq (14) with the DOB
         tau[k % N] = tau_hat
-        u = Mn * ref[2] + Bn * ref[1] - K0 * Sk - Mn * lam * de + tau_hat
+        u = Mn * ref[RF.acc] + Bn * ref[RF.vel] - K0 * Sk - Mn * lam * de + tau_hat
     else:
         fg = p[P.forgetting]
         a_m = _mem(aM, k, N, L, m, q, fg) - p[P.K1] * Sk      # eq (17)
         b_b = _mem(bB, k, N, L, m, q, fg) - p[P.K2] * Sk      # eq (18)
         aM[k % L] = a_m
         bB[k % L] = b_b
-        u = -K0 * Sk - Mn * lam * de + Bn * v + Mn * ref[2] + a_m + b_b   # eq (16)
+        u = -K0 * Sk - Mn * lam * de + Bn * v + Mn * ref[RF.acc] + a_m + b_b   # eq (16)
     sig[G.tau_hat] = tau_hat
     sig[G.a_M] = a_m
     sig[G.b_B] = b_b

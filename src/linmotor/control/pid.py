@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from ..jit import njit
 
 from .. import validate as V
+from ..reference.base import RF
 from ..layout import Layout
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
@@ -22,11 +23,11 @@ P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 @njit(cache=True)
 def pid_step(k, t, y, v, ref, u_prev, p, s, sig):
     """u = M ydd + B yd + Af S_f(.) - d_ff - Kp e - Ki int(e) - Kd de (DCARC paper eq (39))."""
-    e = y - ref[0]
-    de = v - ref[1]
+    e = y - ref[RF.pos]
+    de = v - ref[RF.vel]
     s[S.integral] += p[P.Ts] * e  # rectangular integral, includes the current sample
-    vf = ref[1] if p[P.friction_on_desired] > 0.5 else v
-    uff = (p[P.mass_ff] * ref[2] + p[P.viscous_ff] * ref[1] + p[P.coulomb_ff] * sf(vf, p[P.sf_gain])
+    vf = ref[RF.vel] if p[P.friction_on_desired] > 0.5 else v
+    uff = (p[P.mass_ff] * ref[RF.acc] + p[P.viscous_ff] * ref[RF.vel] + p[P.coulomb_ff] * sf(vf, p[P.sf_gain])
            - p[P.disturbance_ff])
     ufb = -p[P.kp] * e - p[P.ki] * s[S.integral] - p[P.kd] * de
     sig[G.u_ff] = uff

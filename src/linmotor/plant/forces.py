@@ -36,6 +36,10 @@ FORCE_CODES = frozenset((HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP, LAW))
 # the kernel's parameter layout of each term (pf[o + H.w] ...; the data blocks start at their index)
 HARMONICS = Layout("CoggingHarmonicsParams", "w", "n", Block("ab"), header=False)  # ab: a_1, b_1, a_2, ...
 TABLE_PARAMS = Layout("CoggingTableParams", "x0", "period", "n", Block("data"), header=False)  # knots, coeffs
+#: one harmonic of ``ab``: a_h sin(h w x) + b_h cos(h w x)
+HARMONIC_PAIR = Layout("HarmonicPair", "a", "b")
+#: one interval of a table's ``data`` after its knots: c0 + c1 d + c2 d^2 + c3 d^3
+CUBIC = Layout("CubicSegment", "c0", "c1", "c2", "c3")
 SMOOTH = Layout("SmoothFrictionParams", "fc", "fs", "vs", "b", "v_eps")
 KARNOPP_PARAMS = Layout("KarnoppParams", "fc", "fs", "vs", "b", "dv", "tau_stick")
 LUGRE_PARAMS = Layout("LuGreParams", "sigma0", "sigma1", "sigma2", "fc", "fs", "vs")

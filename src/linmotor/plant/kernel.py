@@ -17,17 +17,39 @@ from __future__ import annotations
 import numpy as np
 from ..jit import njit
 
+from ..layout import Layout
 from . import law_call
 from .dynamics import AMPLIFIER, AMPLIFIER_PARAMS, FLEXIBLE, FLEXIBLE_PARAMS
-from .forces import (HARMONIC, HARMONICS, KARNOPP, KARNOPP_PARAMS, LAW, LAW_PARAMS, LUGRE, LUGRE_PARAMS, SMOOTH,
+from .forces import (CUBIC, HARMONIC, HARMONIC_PAIR, HARMONICS, KARNOPP, KARNOPP_PARAMS, LAW, LAW_PARAMS, LUGRE, LUGRE_PARAMS, SMOOTH,
                      SMOOTH_FRICTION, TABLE, TABLE_PARAMS)
 
-# header of pf
-M_TOTAL, KF, VISCOUS, HEADER = 0, 1, 2, 3
+#: the head of pf: the mass the input force accelerates [kg], kf [N/V], the viscous B [N/(m/s)]
+PLANT_HEADER = Layout("PlantHeader", "m_total", "kf", "viscous")
+M_TOTAL, KF, VISCOUS = PLANT_HEADER.at
+HEADER = PLANT_HEADER.size
+#: a row of the term table ti: type code, offset of the term's parameters in pf, its first state
+TERM_ROW = Layout("TermRow", "code", "offset", "state")
+TR = TERM_ROW.at
+#: the head of the state vector: the motor side's position [m] and velocity [m/s]
+STATE_HEAD = Layout("PlantStateHead", "x", "v")
+X = STATE_HEAD.at
+#: a flexible mode's load-side states, from the row's first state: position [m], velocity [m/s]
+LOAD_SIDE = Layout("LoadSide", "x2", "v2")
+LS = LOAD_SIDE.at
+#: a harmonic term's anchor row: x_a, sin(w x_a), cos(w x_a)
+ANCHOR = Layout("Anchor", "x", "sin", "cos")
+AN = ANCHOR.at
+#: the rows of the RK4 scratch array: the four stage derivatives and the trial state
+RK4_WORK = Layout("RK4Work", "k1", "k2", "k3", "k4", "trial")
+W = RK4_WORK.at
+N_WORK, N_ANCHOR = RK4_WORK.size, ANCHOR.size
 
 # each term's parameter layout (declared beside the term; numba folds the indices to constants)
 H = HARMONICS.at
 T = TABLE_PARAMS.at
+HP = HARMONIC_PAIR.at
+CB = CUBIC.at
+PAIR, SEGMENT = HARMONIC_PAIR.size, CUBIC.size  # plain ints: numba folds them
 SM = SMOOTH.at
 K = KARNOPP_PARAMS.at
 LG = LUGRE_PARAMS.at
@@ -51,13 +73,13 @@ def _sincos_near(x, w, anc, j):
     sin d, cos d come from their Taylor series (truncation below 1e-20 for |d| < 0.1);
     farther away the libm functions are called. Both are exact to rounding.
     """
-    d = w * (x - anc[j, 0])
+    d = w * (x - anc[j, AN.x])
     if abs(d) < 0.1:
         d2 = d * d
         sd = d * (1.0 + d2 * (_S3 + d2 * (_S5 + d2 * (_S7 + d2 * (_S9 + d2 * _S11)))))
         cd = 1.0 + d2 * (_C2 + d2 * (_C4 + d2 * (_C6 + d2 * (_C8 + d2 * _C10))))
-        sa = anc[j, 1]
-        ca = anc[j, 2]
+        sa = anc[j, AN.sin]
+        ca = anc[j, AN.cos]
         return sa * cd + ca * sd, ca * cd - sa * sd
     return np.sin(w * x), np.cos(w * x)
 
@@ -70,10 +92,10 @@ def _harmonics(x, pf, o, anc, j):
     s1, c1 = _sincos_near(x, w, anc, j)
     s = s1
     c = c1
-    f = pf[ab] * s + pf[ab + 1] * c
+    f = pf[ab + HP.a] * s + pf[ab + HP.b] * c
     for h in range(1, n):
         s, c = s * c1 + c * s1, c * c1 - s * s1
-        f += pf[ab + 2 * h] * s + pf[ab + 1 + 2 * h] * c
+        f += pf[ab + HP.a + PAIR * h] * s + pf[ab + HP.b + PAIR * h] * c
     return f
 
 
@@ -81,11 +103,11 @@ def _harmonics(x, pf, o, anc, j):
 def set_anchors(x, ti, pf, anc):
     """Anchor the harmonic terms' sin/cos at position x (once per sample interval)."""
     for j in range(ti.shape[0]):
-        if ti[j, 0] == HARMONIC:
-            w = pf[ti[j, 1] + H.w]
-            anc[j, 0] = x
-            anc[j, 1] = np.sin(w * x)
-            anc[j, 2] = np.cos(w * x)
+        if ti[j, TR.code] == HARMONIC:
+            w = pf[ti[j, TR.offset] + H.w]
+            anc[j, AN.x] = x
+            anc[j, AN.sin] = np.sin(w * x)
+            anc[j, AN.cos] = np.cos(w * x)
 
 
 @njit(**_JIT)
@@ -105,8 +127,8 @@ def _table(x, pf, o):
         else:
             hi = mid
     d = xr - pf[k0 + lo]
-    c = c0 + 4 * lo
-    return pf[c] + d * (pf[c + 1] + d * (pf[c + 2] + d * pf[c + 3]))
+    c = c0 + SEGMENT * lo
+    return pf[c + CB.c0] + d * (pf[c + CB.c1] + d * (pf[c + CB.c2] + d * pf[c + CB.c3]))
 
 
 @njit(inline="always", **_JIT)
@@ -134,8 +156,8 @@ def net_force(x, v, f, s, ti, pf, anc):
     """
     m = pf[M_TOTAL]
     for j in range(ti.shape[0]):
-        code = ti[j, 0]
-        o = ti[j, 1]
+        code = ti[j, TR.code]
+        o = ti[j, TR.offset]
         if code == HARMONIC:
             f -= _harmonics(x, pf, o, anc, j)
         elif code == TABLE:
@@ -149,7 +171,7 @@ def net_force(x, v, f, s, ti, pf, anc):
                 fr += pf[o + SM.fs] * np.exp(-r * r)
             f -= fr * np.tanh(v / pf[o + SM.v_eps]) + pf[o + SM.b] * v
         elif code == LUGRE:
-            z = s[ti[j, 2]]
+            z = s[ti[j, TR.state]]
             f -= pf[o + LG.sigma0] * z + pf[o + LG.sigma1] * bristle_rate(v, z, pf, o) + pf[o + LG.sigma2] * v
         elif code == FLEXIBLE or code == AMPLIFIER:
             continue  # dynamics rows (see rhs), not force terms
@@ -175,34 +197,34 @@ def net_force(x, v, f, s, ti, pf, anc):
 @njit(**_JIT)
 def rhs(s, u, fext, ti, pf, ds, anc):
     """Write ds/dt of the plant state ``s`` under input ``u`` [V] and external force ``fext`` [N]."""
-    v = s[1]
+    v = s[X.v]
     il = -1
     ia = -1
     for j in range(ti.shape[0]):
-        if ti[j, 0] == FLEXIBLE:
+        if ti[j, TR.code] == FLEXIBLE:
             il = j
-        elif ti[j, 0] == AMPLIFIER:
+        elif ti[j, TR.code] == AMPLIFIER:
             ia = j
     if ia < 0:
         f = pf[KF] * u + fext - pf[VISCOUS] * v
     else:  # current loop: F' = w_c (kf u - F), the applied force F is a state
-        i = ti[ia, 2]
+        i = ti[ia, TR.state]
         f = s[i] + fext - pf[VISCOUS] * v
-        ds[i] = pf[ti[ia, 1] + AM.omega] * (pf[KF] * u - s[i])
+        ds[i] = pf[ti[ia, TR.offset] + AM.omega] * (pf[KF] * u - s[i])
     if il >= 0:  # two-mass mode: spring k and damper c from the load side [x_2, v_2] (pf: m_2, k, c)
-        o = ti[il, 1]
-        i = ti[il, 2]
-        fs = pf[o + FX.k] * (s[i] - s[0]) + pf[o + FX.c] * (s[i + 1] - v)
+        o = ti[il, TR.offset]
+        i = ti[il, TR.state]
+        fs = pf[o + FX.k] * (s[i + LS.x2] - s[X.x]) + pf[o + FX.c] * (s[i + LS.v2] - v)
         f += fs
-        ds[i] = s[i + 1]
-        ds[i + 1] = -fs / pf[o + FX.m2]
-    f = net_force(s[0], v, f, s, ti, pf, anc)
+        ds[i + LS.x2] = s[i + LS.v2]
+        ds[i + LS.v2] = -fs / pf[o + FX.m2]
+    f = net_force(s[X.x], v, f, s, ti, pf, anc)
     for j in range(ti.shape[0]):
-        if ti[j, 0] == LUGRE:
-            i = ti[j, 2]
-            ds[i] = bristle_rate(v, s[i], pf, ti[j, 1])
-    ds[0] = v
-    ds[1] = f / pf[M_TOTAL]
+        if ti[j, TR.code] == LUGRE:
+            i = ti[j, TR.state]
+            ds[i] = bristle_rate(v, s[i], pf, ti[j, TR.offset])
+    ds[X.x] = v
+    ds[X.v] = f / pf[M_TOTAL]
 
 
 @njit(inline="always", **_JIT)
@@ -223,14 +245,14 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
     ``fext`` means a constant force. ``work`` is (5, n) scratch, ``anc`` (n_terms, 3) scratch.
     """
     n = s.shape[0]
-    set_anchors(s[0], ti, pf, anc)
+    set_anchors(s[X.x], ti, pf, anc)
     if n == 2:  # no bristle states: scalar RK4 in registers
-        x = s[0]
-        v = s[1]
+        x = s[X.x]
+        v = s[X.v]
         ku = pf[KF] * u
         b = pf[VISCOUS]
         im = 1.0 / pf[M_TOTAL]
-        dum = work[0]
+        dum = work[W.k1]
         for i in range(nsub):
             fa, fb, fc = _ext_force(fext, f0, i)
             a1 = net_force(x, v, ku + fa - b * v, dum, ti, pf, anc) * im
@@ -245,14 +267,14 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
             a4 = net_force(x4, v4, ku + fc - b * v4, dum, ti, pf, anc) * im
             x += h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
             v += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        s[0] = x
-        s[1] = v
+        s[X.x] = x
+        s[X.v] = v
         return
-    k1 = work[0]
-    k2 = work[1]
-    k3 = work[2]
-    k4 = work[3]
-    tmp = work[4]
+    k1 = work[W.k1]
+    k2 = work[W.k2]
+    k3 = work[W.k3]
+    k4 = work[W.k4]
+    tmp = work[W.trial]
     for i in range(nsub):
         fa, fb, fc = _ext_force(fext, f0, i)
         rhs(s, u, fa, ti, pf, k1, anc)
@@ -273,16 +295,16 @@ def rk4_interval(s, u, fext, f0, nsub, h, ti, pf, work, anc):
 def sensed_index(ti, pf):
     """Index in the state vector of the position the encoder reads (0: the motor side)."""
     for j in range(ti.shape[0]):
-        if ti[j, 0] == FLEXIBLE and pf[ti[j, 1] + FX.sensor] > 0.5:
-            return ti[j, 2]
-    return 0
+        if ti[j, TR.code] == FLEXIBLE and pf[ti[j, TR.offset] + FX.sensor] > 0.5:
+            return ti[j, TR.state]
+    return X.x
 
 
 def rhs_py(ti, pf):
     """A ``f(t, s, u, fext)`` wrapper of the compiled right-hand side for scipy integrators."""
 
-    anc = np.zeros((max(ti.shape[0], 1), 3))
-    anc[:, 0] = np.nan  # no anchor: every sin/cos from libm
+    anc = np.zeros((max(ti.shape[0], 1), N_ANCHOR))
+    anc[:, AN.x] = np.nan  # no anchor: every sin/cos from libm
 
     def f(t, s, u, fext):
         ds = np.empty_like(s)

@@ -12,7 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-POS, VEL, ACC, JERK = 0, 1, 2, 3
+from ..layout import Layout
+
+#: the columns of a reference row, as the controllers' steps read it (``ref[RF.pos]``)
+ROW = Layout("ReferenceRow", "pos", "vel", "acc", "jerk", header=False)
+RF = ROW.at
+POS, VEL, ACC, JERK = RF
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from .. import jit
 from .. import validate as V
 from ..control.base import ControlContext, Controller
 from ..reference.base import Reference
+from ..plant.kernel import X
 from ..plant.stage import Stage
 from .options import SimOptions
 from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL
@@ -335,7 +336,7 @@ def _failure(prep: Prepared, li: LoopInputs, status: int, k: int) -> Failure:
     if status == NONFINITE_STATE:
         return Failure(tk, k, "state", f"the plant state became non-finite over [{tk:.6g}, {tk + Ts:.6g}] s")
     assert status == TRAVEL, status
-    return Failure(tk, k, "x", f"position x = {xs[0]:.6g} m left the travel range [{lim.x_lo:g}, {lim.x_hi:g}] m "
+    return Failure(tk, k, "x", f"position x = {xs[X.x]:.6g} m left the travel range [{lim.x_lo:g}, {lim.x_hi:g}] m "
                                f"over [{tk:.6g}, {tk + Ts:.6g}] s")
 
 
@@ -380,7 +381,7 @@ def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str 
     tl = np.append(t[:k + 1], (k + 1) * opt.Ts)
     refl = np.vstack((ref[:k + 1], ref_obj.evaluate(tl[-1:])))
     nan = np.array([np.nan])
-    xm = xs[cp.position_state or 0]
+    xm = xs[cp.position_state or X.x]
     yl = float(stage.encoder.quantized(xm)) if np.isfinite(xm) else np.nan
     return Result(
         t=tl, ref=refl, state=out.state[:m].copy(), y=np.append(out.y[:k + 1], yl),

@@ -32,7 +32,7 @@ from .. import jit
 
 jit.load()  # the kernels below are dispatchers, also for the Python backend (run_loop.py_func)
 
-from ..plant.kernel import rk4_interval, sensed_index  # noqa: E402
+from ..plant.kernel import N_ANCHOR, N_WORK, X, rk4_interval, sensed_index  # noqa: E402
 from ..kernels import iir_step, quantize  # noqa: E402
 
 from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL  # noqa: E402,F401
@@ -89,8 +89,8 @@ def run_loop(step, control, plant, sensor, limits, out):
     out_state, out_y, out_v, out_u, out_ua, out_sig = out.state, out.y, out.v, out.u, out.ua, out.sig
     n = ref.shape[0]
     ns = xs.shape[0]
-    work = np.zeros((5, ns))
-    anc = np.zeros((max(ti.shape[0], 1), 3))
+    work = np.zeros((N_WORK, ns))
+    anc = np.zeros((max(ti.shape[0], 1), N_ANCHOR))
     nz = max(vb.shape[0], va.shape[0]) - 1
     zi = np.zeros(nz)
     sig = np.zeros(out_sig.shape[1])
@@ -129,7 +129,7 @@ def run_loop(step, control, plant, sensor, limits, out):
         for j in range(ns):
             if not np.isfinite(xs[j]):
                 return NONFINITE_STATE, k
-        if xs[0] < x_lo or xs[0] > x_hi:
+        if xs[X.x] < x_lo or xs[X.x] > x_hi:
             return TRAVEL, k
     return OK, n
 
