@@ -30,7 +30,6 @@ bench: $(STAMP)
 clean: clean-cache
 	rm -rf $(VENV) results build src/*.egg-info
 
-# numba's on-disk cache keys a kernel on its own file only: after moving or changing a kernel that
-# others call, the callers' cached machine code may still name the old one
+# numba's caches (linmotor keys them on a digest of its compiled code: see docs/architecture.md)
 clean-cache:
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -9,13 +9,27 @@ it runs anything, or on the first call of a placeholder) imports numba, makes ev
 placeholder a real dispatcher and puts the dispatcher in place of the placeholder in every
 linmotor module that holds it, so that numba sees only dispatchers when it compiles one
 kernel that calls another. After :func:`load`, ``njit`` is numba's own decorator.
+
+numba's on-disk cache keys a kernel on its own source file only, yet a cached kernel holds the
+code of every kernel it calls and the layout indices it folded. :func:`load` therefore points
+numba's cache (``NUMBA_CACHE_DIR``, unless the user set it) at a directory named by a digest of
+every package module that declares kernels or layouts (:func:`cache_dir`): a change to any of
+them starts a fresh cache instead of running stale machine code.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
 import sys
+from pathlib import Path
 
-__all__ = ["Deferred", "load", "loaded", "njit", "resolve"]
+__all__ = ["Deferred", "cache_dir", "load", "loaded", "njit", "resolve"]
+
+_PACKAGE = Path(__file__).resolve().parent
+#: the words that make a module part of the compiled code's digest
+_COMPILED_MARKS = (b"njit", b"Layout(", b"cfunc")
 
 _pending: list["Deferred"] = []
 _numba = None
@@ -69,6 +83,46 @@ def njit(*args, **kw):
     return deco
 
 
+def _digest() -> str:
+    """A digest of the package's modules that declare kernels or layouts (their bytes and paths)."""
+    h = hashlib.sha256()
+    for f in sorted(_PACKAGE.rglob("*.py")):
+        data = f.read_bytes()
+        if any(m in data for m in _COMPILED_MARKS):
+            h.update(str(f.relative_to(_PACKAGE)).encode() + b"\0" + data + b"\0")
+    return h.hexdigest()[:16]
+
+
+def _writable(d: Path) -> bool:
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        probe = d / f".probe-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+        return True
+    except OSError:
+        return False
+
+
+def cache_dir() -> Path | None:
+    """The numba cache directory of this version of the compiled code (None: numba's default).
+
+    ``<package>/__pycache__/numba-<digest>`` when the package directory is writable, else
+    ``$XDG_CACHE_HOME/linmotor/numba-<digest>`` (``~/.cache``); the caches of other digests
+    beside it are removed.
+    """
+    name = f"numba-{_digest()}"
+    home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "linmotor"
+    for parent in (_PACKAGE / "__pycache__", home):
+        d = parent / name
+        if _writable(d):
+            for old in parent.glob("numba-*"):
+                if old.name != name and old.is_dir():
+                    shutil.rmtree(old, ignore_errors=True)
+            return d
+    return None
+
+
 def loaded() -> bool:
     """Whether numba has been imported by :func:`load`."""
     return _numba is not None
@@ -80,6 +134,10 @@ def load() -> None:
     if _numba is not None and not _pending:
         return
     if _numba is None:
+        if "NUMBA_CACHE_DIR" not in os.environ:
+            d = cache_dir()
+            if d is not None:
+                os.environ["NUMBA_CACHE_DIR"] = str(d)
         import numba
 
         _numba = numba
