@@ -244,3 +244,18 @@ def test_a_broken_installed_force_plugin_is_one_line_naming_it(tmp_path):
     p = linmotor("validate", "demo", cwd=tmp_path, pythonpath=site)
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "force plugin 'bad' (bad_forces) cannot be loaded: RuntimeError: broken on purpose" in p.stderr
+
+
+def test_a_sweep_runs_a_local_plugin_controller_on_worker_processes(tmp_path):
+    """The workers (spawned processes) load the base from a copy elsewhere, yet find its plugins."""
+    (tmp_path / "my_law.py").write_text(PLUGIN.replace("{name}", "PDV"))
+    (tmp_path / "plugged.toml").write_text(SCENARIO.format(plugins='plugins = ["my_law"]', name="PDV"))
+    (tmp_path / "sw.toml").write_text('base = "plugged.toml"\ncontrollers = ["PDV"]\n[[vary]]\n'
+                                      'path = "controllers[PDV].params.kp"\nvalues = [10000.0, 40000.0]\n')
+    p = linmotor("sweep", tmp_path / "sw.toml", "--workers", "2", "--store", tmp_path / "s.sqlite",
+                 "--json", "-", cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    rows = json.loads(p.stdout)
+    assert [r["status"] for r in rows] == ["ok", "ok"], rows
+    e = sorted(r["e_max_um"] for r in rows)
+    assert e[0] < e[1]  # the stiffer gain tracks better: the plugin law really ran with each kp

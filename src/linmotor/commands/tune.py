@@ -134,18 +134,20 @@ def cmd_tune(args) -> int:
 
     base_spec = sweeps._base_spec(args.scenario, None)
     base_text, cases, label = sweeps._base_text(base_spec), [dict(over)], s.name
+    plugins_at = sweeps.plugin_dir(base_spec)
     if args.robust:
         sw = sweeps.load(args.robust)
         try:
             scenarios.load(sw.base, {**sw.cases[0].overrides, **over}).controller(args.controller)
         except scenarios.ScenarioError as exc:
             raise UsageError(f"--robust {args.robust}: {exc}") from None
-        base_text, label = sw.base_text, f"{sw.name} ({len(sw.cases)} cases)"
+        base_text, label, plugins_at = sw.base_text, f"{sw.name} ({len(sw.cases)} cases)", sw.plugin_dir
         cases = [{**c.overrides, **over} for c in sw.cases]
     problem = tune.Problem(base_text=base_text, base_label=label, controller=args.controller, params=params,
                            ranges=ranges, cases=cases, start=start, objective=args.objective,
                            aggregate=args.aggregate if args.robust else "mean",
-                           max_saturated=args.max_saturated, max_chattering=args.max_chattering, max_u=args.max_u)
+                           max_saturated=args.max_saturated, max_chattering=args.max_chattering, max_u=args.max_u,
+                           plugin_dir=plugins_at)
     # every parameter at both ends of its range must give a valid scenario (e.g. kd >= 0)
     for p, (lo, hi) in ranges.items():
         for v in (lo, hi):

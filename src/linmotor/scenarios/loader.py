@@ -310,7 +310,15 @@ def _validate(data: dict, source: str, origin: dict | None = None, file: str | N
         raise ScenarioError(f"{source}: {loc}: {msg}{what}{more}") from None
 
 
-def load_config(spec: str, overrides: dict | None = None) -> tuple[S.ScenarioCfg, str]:
+def _plugin_dir(spec: str, plugin_dir: str | None) -> str | None:
+    """Where a scenario's ``plugins`` are looked for first: ``plugin_dir``, else the file's directory."""
+    if plugin_dir is not None:
+        return plugin_dir
+    return str(Path(spec).resolve().parent) if spec != "-" and Path(spec).is_file() else None
+
+
+def load_config(spec: str, overrides: dict | None = None,
+                plugin_dir: str | None = None) -> tuple[S.ScenarioCfg, str]:
     """Validated configuration of a file or built-in name with ``{key.path: value}`` overrides.
 
     Override values may be Python values or strings (parsed as TOML values). A top-level
@@ -322,8 +330,7 @@ def load_config(spec: str, overrides: dict | None = None) -> tuple[S.ScenarioCfg
     data, source, origin = _extended(*_read_text(spec))
     file = source
     # the plugins first: the components they register are part of the schema
-    here = str(Path(spec).resolve().parent) if spec != "-" and Path(spec).is_file() else None
-    import_plugins(data.get("plugins"), source, here)
+    import_plugins(data.get("plugins"), source, _plugin_dir(spec, plugin_dir))
     if overrides:
         for path, value in overrides.items():  # each override sees the ones before it
             resolved = _validate(data, source, origin, file).model_dump(mode="python")
@@ -341,11 +348,14 @@ def resolved_text(spec: str) -> str:
     return tomli_w.dumps(_extended(*read)[0])
 
 
-def load(spec: str, overrides: dict | None = None) -> Scenario:
-    """Load, validate and build a scenario (file path or built-in name)."""
-    cfg, source = load_config(spec, overrides)
-    here = str(Path(spec).resolve().parent) if spec != "-" and Path(spec).is_file() else None
-    load_plugins(cfg, source, here)
+def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None) -> Scenario:
+    """Load, validate and build a scenario (file path or built-in name).
+
+    ``plugin_dir``: where the scenario's ``plugins`` are looked for first (default: the file's
+    directory); a sweep's workers load the base from a copy elsewhere and pass the original's.
+    """
+    cfg, source = load_config(spec, overrides, plugin_dir)
+    load_plugins(cfg, source, _plugin_dir(spec, plugin_dir))
     with_pos = f"{source}"
     stage = build_stage(cfg, with_pos)
     from .build import at

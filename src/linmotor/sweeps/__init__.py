@@ -46,6 +46,7 @@ class Sweep:
     source: str           # file label for messages
     base: str             # the base scenario as given (a built-in name or a file path)
     base_text: str        # its TOML text (shipped to the workers, which may be other machines)
+    plugin_dir: str | None  # where the base's ``plugins`` are found first (its file's directory)
     controllers: tuple
     cases: tuple
     paths: tuple          # the varied key paths, in file order
@@ -104,6 +105,12 @@ def _base_spec(base: str, sweep_dir: Path | None) -> str:
         if q.exists() or not p.exists():
             return str(q)
     return base
+
+
+def plugin_dir(spec: str) -> str | None:
+    """The directory of a base scenario file (where its ``plugins`` are found), None for a built-in."""
+    p = Path(spec)
+    return str(p.resolve().parent) if p.is_file() else None
 
 
 def _base_text(spec: str) -> str:
@@ -297,7 +304,8 @@ def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None,
         digest = hashlib.sha256(scenarios.to_toml(s.config).encode()).hexdigest()[:20]
         cases.append(Case(i, params, overrides, digest, s.name))
     name = cfg.name or (Path(source).stem if source not in ("<sweep>", "<stdin>") else base.name)
-    return Sweep(name=name, source=source, base=spec, base_text=_base_text(spec), controllers=tuple(names),
+    return Sweep(name=name, source=source, base=spec, base_text=_base_text(spec),
+                 plugin_dir=plugin_dir(spec), controllers=tuple(names),
                  cases=tuple(cases), paths=paths, fixed=fixed, metrics=tuple(cfg.metrics), config=cfg)
 
 

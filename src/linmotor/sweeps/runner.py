@@ -58,13 +58,13 @@ def worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def warm(base_text: str, overrides: dict, controllers: tuple) -> str:
+def warm(base_text: str, overrides: dict, controllers: tuple, plugin_dir: str | None = None) -> str:
     """Load the compiled code in this process: every controller for a few samples."""
     from .. import scenarios
     from ..sim.engine import SimulationDiverged
 
     try:
-        s = scenarios.load(_base_file(base_text), overrides)
+        s = scenarios.load(_base_file(base_text), overrides, plugin_dir)
         for c in controllers:
             try:
                 s.run(c, duration=WARM_DURATION_SAMPLES * s.options.Ts)
@@ -89,7 +89,7 @@ def _exit_with_parent(parent: int, period_s: float = 0.5) -> None:
     threading.Thread(target=watch, name="linmotor-parent-watch", daemon=True).start()
 
 
-def pool_init(base_text: str, overrides: dict, controllers: tuple, parent: int) -> None:
+def pool_init(base_text: str, overrides: dict, controllers: tuple, parent: int, plugin_dir: str | None = None) -> None:
     """Initializer of a local pool's worker: the parent watch, then the warm-up.
 
     ``parent`` is the pid of the process that made the pool (a worker whose parent died
@@ -100,7 +100,7 @@ def pool_init(base_text: str, overrides: dict, controllers: tuple, parent: int) 
         os._exit(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle (it stops the pool)
     _exit_with_parent(parent)
-    warm(base_text, overrides, controllers)
+    warm(base_text, overrides, controllers, plugin_dir)
 
 
 @contextmanager
@@ -133,7 +133,7 @@ def execute(task: dict) -> dict:
     row = {k: task[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
     rec, loop = None, None
     try:
-        s = scenarios.load(_base_file(task["base_text"]), task["overrides"])
+        s = scenarios.load(_base_file(task["base_text"]), task["overrides"], task.get("plugin_dir"))
         try:
             res = s.run(task["controller"])
             status, message = "ok", None
@@ -159,7 +159,7 @@ def tasks(sweep, done: set) -> list:
         seen.add(key)
         out.append({"scenario_hash": case.scenario_hash, "controller": ctrl, "sweep": sweep.name,
                     "case_index": case.index, "params": case.params, "overrides": case.overrides,
-                    "base_text": sweep.base_text})
+                    "base_text": sweep.base_text, "plugin_dir": sweep.plugin_dir})
     return out
 
 
@@ -187,7 +187,7 @@ def _pool(workers: int, sweep):
 
     return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                initializer=pool_init,
-                               initargs=(sweep.base_text, sweep.fixed, sweep.controllers, os.getpid()))
+                               initargs=(sweep.base_text, sweep.fixed, sweep.controllers, os.getpid(), sweep.plugin_dir))
 
 
 def check_dask_address(address: str) -> str:
@@ -277,7 +277,7 @@ def run(sweep, store, *, workers: int | None = None, dask=None, progress=None, i
         try:
             from distributed import as_completed
 
-            session.client.run(warm, sweep.base_text, sweep.fixed, sweep.controllers)
+            session.client.run(warm, sweep.base_text, sweep.fixed, sweep.controllers, sweep.plugin_dir)
             out.workers = session.n_workers
             futs = [session.client.submit(execute, t, pure=False, key=f"linmotor-{t['scenario_hash']}-{t['controller']}")
                     for t in todo]

@@ -50,6 +50,7 @@ class Problem:
     max_chattering: float | None = None
     max_u: float | None = None
     log: dict = field(default_factory=dict)
+    plugin_dir: str | None = None  # where the base's ``plugins`` are found first
 
     def key(self) -> str:
         """A study name that changes whenever the problem does."""
@@ -63,7 +64,8 @@ class Problem:
     def tasks(self, values: dict) -> list:
         over = {f"controllers[{self.controller}].params.{p}": v for p, v in values.items()}
         return [{"scenario_hash": "", "controller": self.controller, "sweep": "tune", "case_index": i,
-                 "params": dict(values), "overrides": {**case, **over}, "base_text": self.base_text}
+                 "params": dict(values), "overrides": {**case, **over}, "base_text": self.base_text,
+                 "plugin_dir": self.plugin_dir}
                 for i, case in enumerate(self.cases)]
 
     def judge(self, rows: list) -> dict:
@@ -122,7 +124,7 @@ class Evaluator:
             self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                             initializer=pool_init,
                                             initargs=(problem.base_text, problem.cases[0], (problem.controller,),
-                                                      os.getpid()))
+                                                      os.getpid(), problem.plugin_dir))
 
     def map(self, tasks: list) -> list:
         from .runner import execute
@@ -239,7 +241,7 @@ def snippet(controller: str, preset: str, params: dict, name: str | None = None)
 def evaluate(problem: Problem, values: dict, cases: list, base_text: str, workers: int = 1) -> list:
     """Records of the controller with ``values`` on other cases (e.g. a payload sweep)."""
     p = Problem(base_text=base_text, base_label="", controller=problem.controller, params=problem.params,
-                ranges=problem.ranges, cases=cases, start=problem.start)
+                ranges=problem.ranges, cases=cases, start=problem.start, plugin_dir=problem.plugin_dir)
     ev = Evaluator(p, workers)
     try:
         rows = ev.map(p.tasks(values))
