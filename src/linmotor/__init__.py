@@ -21,10 +21,11 @@ _EXPORTS = {
     "CoggingTable": "linmotor.plant", "Friction": "linmotor.plant", "LuGre": "linmotor.plant",
     "ExternalForce": "linmotor.plant", "SineStep": "linmotor.plant", "FlexibleMode": "linmotor.plant",
     "CurrentLoop": "linmotor.plant", "Encoder": "linmotor.plant.sensors", "Actuator": "linmotor.plant.actuator",
-    "Stage": "linmotor.plant.stage",
+    "Stage": "linmotor.plant.stage", "ForceTerm": "linmotor.plant", "ForceLaw": "linmotor.plant.forces",
     # references
     "Sinusoid": "linmotor.reference", "PointToPoint": "linmotor.reference",
     "InitializationFilter": "linmotor.reference", "Reference": "linmotor.reference",
+    "Window": "linmotor.reference.base",
     # controllers
     "Controller": "linmotor.control.base", "ControlContext": "linmotor.control.base",
     "CompiledController": "linmotor.control.base", "PIDFF": "linmotor.control.pid",
@@ -34,7 +35,11 @@ _EXPORTS = {
     "presets": ("linmotor.control.registry", "presets"),
     # running
     "simulate": "linmotor.sim", "prepare": "linmotor.sim", "SimOptions": "linmotor.sim",
-    "Result": "linmotor.sim", "SimulationDiverged": "linmotor.sim",
+    "Result": "linmotor.sim", "SimulationDiverged": "linmotor.sim", "RunInfo": "linmotor.sim.run_info",
+    "Failure": "linmotor.sim.run_info",
+    # declaring components: named array layouts, registered types and their field specs
+    "Layout": "linmotor.layout", "Block": "linmotor.layout", "block": "linmotor.layout",
+    "register": "linmotor.components", "spec": "linmotor.components", "check_fields": "linmotor.components",
     # scenarios
     "load_scenario": ("linmotor.scenarios", "load"), "Scenario": "linmotor.scenarios",
     "ScenarioError": "linmotor.errors", "builtin_scenarios": ("linmotor.scenarios", "builtin_names"),
