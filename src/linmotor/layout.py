@@ -142,6 +142,23 @@ class Layout:
             start += v.size
         return out
 
+    def check(self, arr, what: str = "array") -> None:
+        """ValueError unless ``arr`` has the length and block headers :meth:`pack` gives it."""
+        arr = np.asarray(arr)
+        ok = arr.ndim == 1 and arr.size >= self.fixed
+        end = self.fixed
+        if ok and self.header:
+            for b in self.blocks:
+                i = getattr(self.at, b)
+                start, n = arr[i], arr[i + 1]
+                ok = ok and start == end and n >= 0 and n == int(n)
+                end = int(start) + int(n) if ok else end
+        if ok and (self.header or not self.blocks):
+            ok = arr.size == end
+        if not ok:
+            raise ValueError(f"{what} (an array of {arr.size}) is invalid for {self!r}: accepted is an array "
+                             f"packed with that layout ({self.name}.pack)")
+
     def zeros(self, **lengths) -> np.ndarray:
         """A zero array with blocks of the given lengths (a fresh state array)."""
         self._check_names({**{s: 0 for s in self.scalars}, **lengths}, "zeros")

@@ -94,22 +94,9 @@ class CompiledController:
 
 
 def _check_packed(layout: Layout | None, arr: np.ndarray, what: str) -> None:
-    """ValueError unless ``arr`` has the length and block headers ``layout.pack`` gives it."""
-    if layout is None:
-        return
-    ok = arr.ndim == 1 and arr.size >= layout.fixed
-    end = layout.fixed
-    if ok and layout.header:
-        for b in layout.blocks:
-            i = getattr(layout.at, b)
-            start, n = arr[i], arr[i + 1]
-            ok = ok and start == end and n >= 0 and n == int(n)
-            end = int(start) + int(n) if ok else end
-    if ok and (layout.header or not layout.blocks):
-        ok = arr.size == end
-    if not ok:
-        raise ValueError(f"{what} (an array of {arr.size}) is invalid for {layout!r}: accepted is an array "
-                         f"packed with that layout ({layout.name}.pack)")
+    """ValueError unless ``arr`` is an array ``layout.pack`` could have made (no layout: any)."""
+    if layout is not None:
+        layout.check(arr, what)
 
 
 class Controller:
