@@ -81,7 +81,7 @@ def test_a_step_reading_an_undeclared_name_fails_naming_it():
 def test_check_accepts_what_pack_makes_and_names_the_layout_otherwise():
     p = P.pack(Ts=1e-3, kp=2.0, a=[1.0, 2.0], b=[3.0])
     P.check(p)
-    with pytest.raises(ValueError, match=r"params \(an array of 6\) is invalid for Layout\(DemoParams"):
+    with pytest.raises(ValueError, match=r"params \(an array of 8\) is invalid for Layout\(DemoParams"):
         P.check(p[:-1], "params")
     bad = p.copy()
     bad[A.b] += 1  # a block header that does not follow the previous block
