@@ -12,7 +12,7 @@ from helpers import ROOT
 
 def _section() -> str:
     text = (ROOT / "docs" / "architecture.md").read_text()
-    return text[text.index("## How to add a controller"):text.index("## What is still to come")]
+    return text[text.index("## How to add a controller"):text.index("## World-side components")]
 
 
 def test_the_controller_example_runs(tmp_path):
