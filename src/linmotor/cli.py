@@ -297,7 +297,7 @@ def cmd_run(args) -> int:
             write_csv(records, staged.path / "metrics.csv")
             html.write_report([rep], staged.path / "report.html", records=records)
             staged.publish()
-        _info(f"wrote {out}/: {file_stem(s.name)}_error.png/.svg, {file_stem(s.name, '<controller>')}.npz, "
+        _info(f"wrote {out}/: {file_stem(s.name)}_error.png/.svg, {file_stem(s.name)}_<controller>.npz, "
               "metrics.json, metrics.csv, report.html", args.quiet)
     if failed:
         _err(failed)

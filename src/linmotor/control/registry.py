@@ -45,7 +45,7 @@ def preset(name: str, cls: type, description: str, **defaults) -> None:
         unknown = sorted(set(params) - set(accepted)) if accepted is not None else []
         if unknown:
             raise ValueError(f"parameter {unknown[0]!r} is invalid for {name}: accepted are "
-                             + ", ".join(accepted))
+                             + ", ".join(a for a in accepted if a != "name"))  # name is the entry's
         return cls(**{"name": name, **defaults, **params})
 
     factory.__doc__ = f"{name}: {description}"

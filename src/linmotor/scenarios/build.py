@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from contextlib import contextmanager
+from pathlib import Path
 
 
 
@@ -126,18 +127,94 @@ def load_plugins(cfg, source: str, here: str | None) -> None:
     import_plugins(cfg.plugins, source, here)
 
 
-def import_plugins(plugins, source: str, here: str | None) -> None:
+def _is_file(module, local: Path) -> bool:
+    """Whether the imported ``module`` is the file (or package) ``local``."""
+    want = {local.resolve(), local.parent.resolve()} if local.name == "__init__.py" else {local.resolve()}
+    found = [getattr(module, "__file__", None), *(getattr(module, "__path__", None) or [])]
+    return any(f and Path(f).resolve() in want for f in found)
+
+
+def _local(module: str, dirs: list) -> Path | None:
+    """The file a plugin's top-level name is beside the scenario: ``<dir>/<name>.py`` or a package."""
+    top = module.split(".")[0]
+    for d in dirs:
+        for f in (Path(d) / f"{top}.py", Path(d) / top / "__init__.py"):
+            if f.is_file():
+                return f
+    return None
+
+
+def _elsewhere(module: str, dirs: list) -> str | None:
+    """Where a top-level module of this name is found without ``dirs``: imported already, built in,
+    or on the rest of the Python path (a local file of that name would shadow it or be shadowed)."""
+    import importlib.machinery
+    import sys
+
+    top = module.split(".")[0]
+    if top in sys.modules:
+        m = sys.modules[top]
+        return "already imported from " + str(getattr(m, "__file__", None) or "the interpreter")
+    if top in sys.builtin_module_names:
+        return "built into Python"
+    skip = {Path(d).resolve() for d in dirs}
+    rest = [p for p in sys.path if isinstance(p, str) and Path(p or ".").resolve() not in skip]
+    spec = importlib.machinery.PathFinder.find_spec(top, rest)
+    if spec is None:
+        return None
+    return "on the Python path at " + str(spec.origin or (list(spec.submodule_search_locations or []) or [top])[0])
+
+
+def _import(module: str, dirs: list) -> None:
+    """``registry.load_plugin`` with ``dirs`` on the import path first, for this import only."""
+    import sys
+
+    added = [d for d in dirs if d not in sys.path]
+    sys.path[:0] = added
+    try:
+        registry.load_plugin(module)
+    finally:
+        for d in added:
+            if d in sys.path:
+                sys.path.remove(d)
+
+
+def import_plugins(plugins, source: str, here: str | None = None) -> None:
     """Import the modules of a scenario's ``plugins`` list before the file is validated, so that the
-    components they register are in the schema; a malformed list is left to the validation."""
+    components they register are in the schema; a malformed list is left to the validation.
+
+    ``plugins``: module names, looked for in ``here`` first, or the loader's entries (each looked for
+    beside the file that declares it, or in ``here`` when given: directories joined by ``os.pathsep``),
+    then on the Python path. A module of the same name as one found elsewhere (imported already, such
+    as ``json``, or installed, such as ``control``) is an error: one of the two would be used silently.
+    """
+    import os
     import re
 
     with at(source, "installed plugins"):
         C.load_entry_points()
-    if not isinstance(plugins, list) or not all(isinstance(m, str) and re.match(S.PLUGIN, m) for m in plugins):
+    names = [getattr(m, "module", m) for m in plugins] if isinstance(plugins, list) else None
+    if names is None or not all(isinstance(m, str) and re.match(S.PLUGIN, m) for m in names):
         return
-    for i, mod in enumerate(plugins):
-        with at(source, f"plugins[{i}]"):
-            registry.load_plugin(mod, here)
+    for i, (entry, mod) in enumerate(zip(plugins, names)):
+        declared = getattr(entry, "declared_in", source)
+        where = here if here is not None else getattr(entry, "directory", None)
+        dirs = [d for d in where.split(os.pathsep) if d] if where else []
+        label = f"plugins[{i}]" + ("" if declared == source else f" (set in {declared}, which {source} extends)")
+        local = _local(mod, dirs)
+        if local is not None:
+            other = _elsewhere(mod, dirs)
+            if other is not None and not (other.startswith("already") and _is_file(
+                    __import__("sys").modules[mod.split(".")[0]], local)):
+                raise ScenarioError(
+                    f"{source}: {label}: {mod!r} is invalid: the file {local} has the name of a module "
+                    f"{other}, so one of the two would be used in place of the other; accepted is a module "
+                    "name of its own (rename the file and the entry, e.g. to my_law)")
+        try:
+            _import(mod, dirs)
+        except ValueError as exc:
+            looked = f"beside {declared} ({', '.join(dirs)}), then on the Python path" if dirs else \
+                "on the Python path"
+            raise ScenarioError(f"{source}: {label}: {exc}; looked for {looked}") from None
 
 
 def build_controllers(cfg, source: str) -> tuple:

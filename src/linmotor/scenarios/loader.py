@@ -21,10 +21,11 @@ from ..sim import Result, SimOptions, check, simulate
 from ..plant.stage import Stage
 from . import schema as S
 from .builtin import _builtin_dir, builtin_names
-from .build import (ScenarioError, build_controllers, build_options, build_reference, build_stage, import_plugins,
-                    load_plugins)
+from .build import (ScenarioError, build_controllers, build_options, build_reference, build_stage,
+                    import_plugins)
 
-__all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "resolved_text", "to_toml"]
+__all__ = ["Scenario", "ScenarioError", "builtin_names", "load", "load_config", "plugin_dirs", "resolved_text",
+           "to_toml"]
 
 
 @dataclass(frozen=True)
@@ -137,11 +138,31 @@ def _is_path(ref: str) -> bool:
     return ref.endswith(".toml") or "/" in ref or "\\" in ref
 
 
-def _merge(base: dict, over: dict) -> dict:
-    """``over`` deep-merged over ``base``: tables merge key by key; a list or a scalar replaces."""
+def _retyped(base, over) -> bool:
+    """Whether a table of the extending file names another ``type`` than the base's table."""
+    return "type" in base and "type" in over and base["type"] != over["type"]
+
+
+def _merge(base: dict, over: dict, origin: dict | None = None, source: str | None = None,
+           prefix: tuple = ()) -> dict:
+    """``over`` deep-merged over ``base``: tables merge key by key; a list or a scalar replaces, and so
+    does a table whose ``type`` differs from the base's (``[reference] type = "ramp"`` over a sinusoid:
+    none of the sinusoid's keys stay). ``origin`` ({key path: file}) is updated: ``source`` set what
+    ``over`` holds, the base's keys it replaced are forgotten."""
     out = dict(base)
     for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+        path = prefix + (k,)
+        old = out.get(k)
+        if isinstance(v, dict) and isinstance(old, dict) and not _retyped(old, v):
+            if origin is not None:
+                origin[path] = source
+            out[k] = _merge(old, v, origin, source, path)
+            continue
+        if origin is not None:
+            for key in [key for key in origin if key[: len(path)] == path]:
+                del origin[key]
+            _origins({k: v}, source, origin, prefix)
+        out[k] = v
     return out
 
 
@@ -153,21 +174,50 @@ def _origins(data: dict, source: str, out: dict, prefix: tuple = ()) -> None:
             _origins(v, source, out, prefix + (k,))
 
 
-def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str, dict]:
+@dataclass(frozen=True)
+class Plugin:
+    """A ``plugins`` entry: the module, the file that declared it and the directory it is looked for
+    in first (that file's)."""
+
+    module: str
+    declared_in: str
+    directory: str
+
+
+def _plugins(files: list) -> tuple[list, list[Plugin]] | None:
+    """The ``plugins`` lists of an ``extends`` chain (``files``: (data, source, directory), the base
+    first) concatenated, each module once, and where each is looked for; None when a list is malformed
+    (the validation reports it)."""
+    names, entries = [], []
+    for data, source, here in files:
+        lst = data.get("plugins", [])
+        if not isinstance(lst, list):
+            return None
+        for m in lst:
+            if m in names:
+                continue
+            names.append(m)
+            if isinstance(m, str):
+                entries.append(Plugin(m, source, here))
+    return names, entries
+
+
+def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str, dict, list]:
     """The TOML data of a scenario's ``text`` (as :func:`_read_text` gives it) with its ``extends``
-    chain merged in (no ``extends`` key left), its source label and {key path: source label of the
-    file that set it}.
+    chain merged in (no ``extends`` key left), its source label, {key path: source label of the
+    file that set it} and its ``plugins`` entries (:class:`Plugin`, the base's first).
 
     A base need not be a valid scenario on its own (it may hold only a plant, say): only the
-    merged result is validated, like a file without ``extends``.
+    merged result is validated, like a file without ``extends``. The ``plugins`` lists of the chain
+    are concatenated (each module once), each entry looked for beside the file that declares it.
     """
     data = _parse(text, source)
-    layers = []                       # (data without extends, source), the file named first
+    layers = []                       # (data without extends, source, directory), the file named first
     seen = [(ident, source)]
     while "extends" in data:
         data = dict(data)
         ref = data.pop("extends")
-        layers.append((data, source))
+        layers.append((data, source, here))
         if not isinstance(ref, str) or not ref.strip():
             raise ScenarioError(f"{source}: extends = {ref!r} is invalid: accepted is the name of a built-in "
                                 "scenario or a TOML file path relative to this file (a string)")
@@ -196,10 +246,19 @@ def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str,
         data = _parse(text, source)
     merged, origin = data, {}
     _origins(data, source, origin)
-    for layer, src in reversed(layers):
-        merged = _merge(merged, layer)
-        _origins(layer, src, origin)
-    return merged, (layers[0][1] if layers else source), origin
+    files = [(data, source, here)] + layers[::-1]  # the base first
+    for layer, src, _ in files[1:]:
+        merged = _merge(merged, layer, origin, src)
+    plugins = _plugins([(d, src, str(Path(h or ".").resolve())) for d, src, h in files])
+    entries = []
+    if plugins is not None:
+        names, entries = plugins
+        if len(files) > 1 and any("plugins" in d for d, _, _ in files):
+            merged["plugins"] = names
+            for i, m in enumerate(names):  # each entry's file, for the messages
+                origin[("plugins", i)] = next(e.declared_in for e in entries if e.module == m) \
+                    if isinstance(m, str) else files[-1][1]
+    return merged, (layers[0][1] if layers else source), origin, entries
 
 
 def _from_base(origin: dict, loc, source: str) -> str:
@@ -207,8 +266,10 @@ def _from_base(origin: dict, loc, source: str) -> str:
     path = []
     tags = S.union_tags()
     for x in loc:
-        if not isinstance(x, str) or x in tags:
-            break
+        if isinstance(x, str) and x in tags:
+            continue  # a union's tag (reference.sinusoid.omega): not a key of the file
+        if not isinstance(x, str) and tuple(path + [x]) not in origin:
+            break  # a list entry: the file that set the list
         path.append(x)
     while path:
         src = origin.get(tuple(path))
@@ -302,6 +363,9 @@ def _validate(data: dict, source: str, origin: dict | None = None, file: str | N
         what = "" if err["type"] == "missing" else f"; got {got!r}"
         if err["type"] == "missing":
             msg = "required key is missing"
+        if err["type"] == "string_pattern_mismatch" and err["loc"][:1] == ("plugins",):
+            msg = ("is not a module name; accepted is a module name such as my_law or lab.controllers "
+                   "(the file my_law.py beside the scenario, not a path)")
         rest = exc.errors()[1:]
         more = ""
         if rest:
@@ -310,11 +374,15 @@ def _validate(data: dict, source: str, origin: dict | None = None, file: str | N
         raise ScenarioError(f"{source}: {loc}: {msg}{what}{more}") from None
 
 
-def _plugin_dir(spec: str, plugin_dir: str | None) -> str | None:
-    """Where a scenario's ``plugins`` are looked for first: ``plugin_dir``, else the file's directory."""
-    if plugin_dir is not None:
-        return plugin_dir
-    return str(Path(spec).resolve().parent) if spec != "-" and Path(spec).is_file() else None
+def _check_params(cfg: S.ScenarioCfg, source: str, origin: dict | None, file: str | None) -> None:
+    """A controller is named by its entry's ``name``: ``params.name`` would rename it behind the check
+    that the names are distinct."""
+    for i, c in enumerate(cfg.controllers):
+        if "name" in c.params:
+            note = _from_base(origin, ("controllers", i, "params", "name"), file) if origin else ""
+            raise ScenarioError(f"{source}: controllers[{i}].params.name{note}: {c.params['name']!r} is invalid: "
+                                f"the entry's name ({c.name!r}) names the controller; accepted is the preset's "
+                                "parameters without name (set the entry's name instead)")
 
 
 def load_config(spec: str, overrides: dict | None = None,
@@ -326,36 +394,58 @@ def load_config(spec: str, overrides: dict | None = None,
     the file's tables are deep-merged over BASE's (and BASE's over its own base, up to
     ``MAX_EXTENDS`` files); the overrides then apply to the merged scenario, and only the merged
     result is validated (the schema never sees ``extends``).
+
+    The ``plugins`` are imported first (the components they register are part of the schema): each
+    entry beside the file that declares it, or in ``plugin_dir`` (directories joined by
+    ``os.pathsep``) when given, then on the Python path.
     """
-    data, source, origin = _extended(*_read_text(spec))
+    data, source, origin, entries = _extended(*_read_text(spec))
     file = source
-    # the plugins first: the components they register are part of the schema
-    import_plugins(data.get("plugins"), source, _plugin_dir(spec, plugin_dir))
+    import_plugins(entries, source, plugin_dir)
     if overrides:
         for path, value in overrides.items():  # each override sees the ones before it
             resolved = _validate(data, source, origin, file).model_dump(mode="python")
             _set(data, resolved, path, _parse_value(value) if isinstance(value, str) else value, source)
         source = f"{source} with --set"
-    return _validate(data, source, origin, file), source
+        if data.get("plugins") != [e.module for e in entries]:  # --set plugins=[...]: beside the named file
+            here = plugin_dir or (str(Path(spec).resolve().parent) if Path(spec).is_file() else os.getcwd())
+            import_plugins(data.get("plugins"), source, here)
+    cfg = _validate(data, source, origin, file)
+    _check_params(cfg, source, origin, file)
+    return cfg, source
 
 
 def resolved_text(spec: str) -> str:
     """The TOML text of a scenario, self-contained: the file's own text when it has no ``extends``,
-    otherwise its merged data (readable anywhere, e.g. by a sweep's workers on other machines)."""
+    otherwise its merged data (readable anywhere, e.g. by a sweep's workers on other machines; they
+    find its ``plugins`` in the directories :func:`plugin_dirs` names)."""
     read = _read_text(spec)
     if "extends" not in _parse(read[0], read[1]):
         return read[0]
     return tomli_w.dumps(_extended(*read)[0])
 
 
+def plugin_dirs(spec: str) -> str | None:
+    """The directories the ``plugins`` of a scenario and its bases are looked for in (joined by
+    ``os.pathsep``, the named file's first): the ``plugin_dir`` of a copy of :func:`resolved_text`
+    loaded elsewhere. None for a built-in scenario without plugins."""
+    read = _read_text(spec)
+    entries = _extended(*read)[3]
+    dirs = [str(Path(read[2] or ".").resolve())] if spec == "-" or Path(spec).is_file() else []
+    for e in reversed(entries):
+        if e.directory not in dirs:
+            dirs.append(e.directory)
+    return os.pathsep.join(dirs) if dirs else None
+
+
 def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None) -> Scenario:
     """Load, validate and build a scenario (file path or built-in name).
 
-    ``plugin_dir``: where the scenario's ``plugins`` are looked for first (default: the file's
-    directory); a sweep's workers load the base from a copy elsewhere and pass the original's.
+    ``plugin_dir``: where the scenario's ``plugins`` are looked for first (default: beside the file
+    that declares each); a sweep's workers load the base from a copy elsewhere and pass the
+    original's (:func:`plugin_dirs`).
     """
     cfg, source = load_config(spec, overrides, plugin_dir)
-    load_plugins(cfg, source, _plugin_dir(spec, plugin_dir))
     with_pos = f"{source}"
     stage = build_stage(cfg, with_pos)
     from .build import at
