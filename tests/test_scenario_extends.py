@@ -291,3 +291,129 @@ def test_the_documented_extends_examples(tmp_path):
     assert [type(f).__name__ for f in sc.stage.plant.forces] == ["Friction"]
     assert [c.name for c in sc.controllers] == ["PID"] and sc.duration == 4.0
     assert sc.config.reference == load_config("dcarc-case1-set1")[0].reference
+
+
+# ---- a table of another type, params.name ---------------------------------------------------------
+
+P2P = '\n[reference]\ntype = "point_to_point"\ndistance = 0.05\nv_max = 0.2\na_max = 2.0\n'
+
+
+@pytest.mark.parametrize("form", ["table", "inline"])
+def test_a_table_of_another_type_replaces_the_base_s(tmp_path, form):
+    write(tmp_path / "base.toml", BASE)
+    ref = P2P if form == "table" else \
+        '\nreference = { type = "point_to_point", distance = 0.05, v_max = 0.2, a_max = 2.0 }\n'
+    f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n' + ref)
+    cfg = load_config(str(f))[0]
+    mine = load_config(str(write(tmp_path / "whole.toml", BASE.split("[reference]")[0] + P2P
+                                 + "[[controllers]]\nname = \"PID\"\n[[controllers]]\nname = \"DCARC1\"\n")))[0]
+    assert cfg.reference == mine.reference and cfg.reference.type == "point_to_point"
+    assert not hasattr(cfg.reference, "amplitude")  # none of the sinusoid's keys stay
+    # a table of the same type (or without a type) still merges key by key
+    f = write(tmp_path / "same.toml", 'extends = "base.toml"\nname = "same"\n[reference]\ntype = "sinusoid"\n'
+              'omega = 7.0\n')
+    r = load_config(str(f))[0].reference
+    assert (r.type, r.amplitude, r.omega) == ("sinusoid", 0.1, 7.0)
+    f = write(tmp_path / "untyped.toml", 'extends = "base.toml"\nname = "u"\n[reference]\nomega = 7.0\n')
+    assert load_config(str(f))[0].reference == r
+
+
+def test_a_bad_key_the_base_set_in_a_table_the_file_also_sets_names_the_base(tmp_path):
+    write(tmp_path / "base.toml", BASE.replace("omega = 5.0", "omegaa = 5.0"))
+    f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n[reference]\namplitude = 0.2\n')
+    with pytest.raises(ScenarioError) as e:
+        load_config(str(f))
+    assert str(e.value).startswith(f"{f}: reference.omega: required key is missing")
+    assert f"reference.omegaa" in str(e.value)
+    f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n[reference]\namplitude = 0.2\n'
+              'omega = 5.0\n')
+    with pytest.raises(ScenarioError) as e:
+        load_config(str(f))
+    assert str(e.value).startswith(f"{f}: reference.omegaa (set in {tmp_path / 'base.toml'}, which {f} extends): "
+                                   "unknown key")
+    # the file's own key in a table of another type: no note
+    f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n' + P2P + "amplitude = 0.1\n")
+    with pytest.raises(ScenarioError) as e:
+        load_config(str(f))
+    assert str(e.value).startswith(f"{f}: reference.amplitude: unknown key")
+
+
+def test_a_controller_is_not_renamed_through_params(tmp_path):
+    f = write(tmp_path / "dup.toml", 'extends = "demo"\nname = "dup"\n[[controllers]]\nname = "A"\npreset = "PID"\n'
+              '[[controllers]]\nname = "B"\npreset = "PID"\nparams = { name = "A" }\n')
+    with pytest.raises(ScenarioError) as e:
+        load_config(str(f))
+    assert str(e.value) == (f"{f}: controllers[1].params.name: 'A' is invalid: the entry's name ('B') names the "
+                            "controller; accepted is the preset's parameters without name (set the entry's name "
+                            "instead)")
+    with pytest.raises(ScenarioError, match=r"controllers\[0\]\.params\.name: 'X' is invalid"):
+        load_config("demo", {"controllers[0].params.name": "X"})
+    rc, out, err = cli("validate", f)
+    assert rc == 2 and err.count("\n") == 1 and "controllers[1].params.name" in err
+
+
+def test_a_preset_s_accepted_parameters_leave_out_name():
+    with pytest.raises(ScenarioError) as e:
+        load("demo", {"controllers[0].params.kpp": 1.0})
+    assert "accepted are kp, kd, ki" in str(e.value) and "name" not in str(e.value).split("accepted are")[1]
+
+
+# ---- plugins along the chain ---------------------------------------------------------------------
+
+LAW = '''
+from linmotor.control.pid import PIDFF
+from linmotor.control.registry import preset
+
+preset("{name}", PIDFF, "a user's PD ({name})", kp=20000.0, kd=60.0)
+'''
+
+
+def test_plugins_concatenate_each_found_beside_the_file_that_declares_it(tmp_path):
+    write(tmp_path / "lab" / "law_of_the_base.py", LAW.format(name="BaseLaw"))
+    write(tmp_path / "lab" / "base.toml", 'plugins = ["law_of_the_base"]\n' + BASE.replace(
+        '[[controllers]]\nname = "PID"\n[[controllers]]\nname = "DCARC1"\n', '[[controllers]]\nname = "BaseLaw"\n'))
+    write(tmp_path / "mine" / "law_of_the_child.py", LAW.format(name="ChildLaw"))
+    # the base's plugins alone (the child has none), found beside the base, not beside the child
+    f = write(tmp_path / "mine" / "a.toml", 'extends = "../lab/base.toml"\nname = "a"\n')
+    rc, out, err = cli("validate", f, cwd=tmp_path)
+    assert rc == 0 and "(BaseLaw)" in out, err
+    rc, out, err = cli("show", f, cwd=tmp_path)
+    assert rc == 0 and tomllib.loads(out)["plugins"] == ["law_of_the_base"], err
+    # the child's list adds to the base's (the base's first, a repeated entry once)
+    f = write(tmp_path / "mine" / "b.toml", 'extends = "../lab/base.toml"\nname = "b"\n'
+              'plugins = ["law_of_the_child", "law_of_the_base"]\n'
+              '[[controllers]]\nname = "BaseLaw"\n[[controllers]]\nname = "ChildLaw"\n')
+    rc, out, err = cli("validate", f, cwd=tmp_path)
+    assert rc == 0 and "(BaseLaw, ChildLaw)" in out, err
+    rc, out, err = cli("show", f, cwd=tmp_path)
+    assert tomllib.loads(out)["plugins"] == ["law_of_the_base", "law_of_the_child"], err
+    # an entry that is not found names the file that declares it and where it was looked for
+    write(tmp_path / "lab" / "base.toml", 'plugins = ["law_nowhere"]\n' + BASE)
+    f = write(tmp_path / "mine" / "c.toml", 'extends = "../lab/base.toml"\nname = "c"\n')
+    rc, out, err = cli("validate", f, cwd=tmp_path)
+    assert rc == 2 and err.count("\n") == 1, err
+    assert (f"plugins[0] (set in {f.parent}/../lab/base.toml, which {f} extends): 'law_nowhere' cannot be imported: "
+            f"ModuleNotFoundError: No module named 'law_nowhere'; looked for beside {f.parent}/../lab/base.toml "
+            f"({tmp_path / 'lab'}), then on the Python path") in err
+
+
+def test_plugins_from_standard_input_are_looked_for_in_the_current_directory(tmp_path):
+    write(tmp_path / "law_of_stdin.py", LAW.format(name="PipedLaw"))
+    # -P: the current directory is not on the path as for the installed command (python -m would put it)
+    p = subprocess.run([sys.executable, "-P", "-m", "linmotor", "validate", "-"], capture_output=True, text=True,
+                       input='plugins = ["law_of_stdin"]\nextends = "demo"\nname = "piped"\n'
+                       '[[controllers]]\nname = "PipedLaw"\n', cwd=tmp_path, timeout=120)
+    assert p.returncode == 0 and "(PipedLaw)" in p.stdout, p.stderr
+
+
+def test_a_sweep_s_workers_find_the_plugins_of_the_base_s_base(tmp_path):
+    write(tmp_path / "lab" / "law_of_the_base.py", LAW.format(name="BaseLaw"))
+    write(tmp_path / "lab" / "base.toml", 'plugins = ["law_of_the_base"]\n' + BASE.replace(
+        '[[controllers]]\nname = "PID"\n[[controllers]]\nname = "DCARC1"\n', '[[controllers]]\nname = "BaseLaw"\n'))
+    write(tmp_path / "mine" / "a.toml", 'extends = "../lab/base.toml"\nname = "a"\nduration = 0.05\n')
+    f = write(tmp_path / "mine" / "sw.toml", 'base = "a.toml"\ncontrollers = ["BaseLaw"]\n[[vary]]\n'
+              'path = "controllers[BaseLaw].params.kp"\nvalues = [10000.0, 20000.0]\n')
+    assert sweeps.plugin_dir(str(tmp_path / "mine" / "a.toml")).split(os.pathsep) == \
+        [str(tmp_path / "mine"), str(tmp_path / "lab")]
+    rc, out, err = cli("sweep", f, "--workers", "2", "--store", tmp_path / "s.sqlite", "--json", "-", cwd=tmp_path)
+    assert rc == 0 and [r["status"] for r in json.loads(out)] == ["ok", "ok"], err

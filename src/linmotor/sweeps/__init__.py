@@ -108,9 +108,17 @@ def _base_spec(base: str, sweep_dir: Path | None) -> str:
 
 
 def plugin_dir(spec: str) -> str | None:
-    """The directory of a base scenario file (where its ``plugins`` are found), None for a built-in."""
+    """The directories of a base scenario file and of its bases (where its ``plugins`` are found,
+    joined by ``os.pathsep``), None for a built-in."""
     p = Path(spec)
-    return str(p.resolve().parent) if p.is_file() else None
+    if not p.is_file():
+        return None
+    from ..scenarios.loader import plugin_dirs
+
+    try:
+        return plugin_dirs(spec)
+    except ValueError:  # the base's own error is reported where it is loaded
+        return str(p.resolve().parent)
 
 
 def _base_text(spec: str) -> str:
