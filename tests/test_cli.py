@@ -99,6 +99,7 @@ def test_run_with_set_json_stdout_and_out(tmp_path):
         assert (out_dir / name).is_file(), name
     assert json.loads((out_dir / "metrics.json").read_text())[0]["controller"] == "PID"
     assert not [p for p in out_dir.iterdir() if p.name.endswith(".part")]
+    assert f"wrote {out_dir}/: demo_error.png/.svg, demo_<controller>.npz, metrics.json, metrics.csv, report.html" in err
     from linmotor.sim import Result
 
     r = Result.load(out_dir / "demo_pid.npz")

@@ -259,3 +259,41 @@ def test_a_sweep_runs_a_local_plugin_controller_on_worker_processes(tmp_path):
     assert [r["status"] for r in rows] == ["ok", "ok"], rows
     e = sorted(r["e_max_um"] for r in rows)
     assert e[0] < e[1]  # the stiffer gain tracks better: the plugin law really ran with each kp
+
+
+def test_a_plugin_named_as_a_module_found_elsewhere_is_an_error_naming_the_file(tmp_path):
+    """A local json.py is not imported (the standard library's json is); a local control.py would shadow
+    python-control: either way the file and the entry are named, with what to do."""
+    for mod, elsewhere in (("json", "already imported from"), ("control", "on the Python path at")):
+        (tmp_path / f"{mod}.py").write_text(PLUGIN.replace("{name}", "Shadowed"))
+        f = tmp_path / f"s_{mod}.toml"
+        f.write_text(SCENARIO.format(plugins=f'plugins = ["{mod}"]', name="Shadowed"))
+        p = linmotor("validate", f, cwd=ROOT)
+        assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+        assert (f"{f}: plugins[0]: '{mod}' is invalid: the file {tmp_path / (mod + '.py')} has the name of a module "
+                f"{elsewhere}") in p.stderr, p.stderr
+        assert "rename the file and the entry, e.g. to my_law" in p.stderr
+        (tmp_path / f"{mod}.py").unlink()
+    # a package directory of that name too
+    (tmp_path / "control").mkdir()
+    (tmp_path / "control" / "__init__.py").write_text(PLUGIN.replace("{name}", "Shadowed"))
+    p = linmotor("validate", tmp_path / "s_control.toml", cwd=ROOT)
+    assert p.returncode == 2 and f"the file {tmp_path / 'control' / '__init__.py'} has the name" in p.stderr
+
+
+def test_an_installed_module_as_a_plugin_is_still_imported(tmp_path):
+    """Without a file of that name beside the scenario, an entry is an installed module (found on the path)."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "pdv_installed.py").write_text(PLUGIN.replace("{name}", "PDV"))
+    (tmp_path / "s.toml").write_text(SCENARIO.format(plugins='plugins = ["pdv_installed", "json"]', name="PDV"))
+    p = linmotor("validate", "s.toml", cwd=tmp_path, pythonpath=site)
+    assert p.returncode == 0 and "(PDV, PID)" in p.stdout, p.stderr
+
+
+def test_a_plugin_that_is_not_a_module_name_says_what_is_accepted(tmp_path):
+    (tmp_path / "s.toml").write_text(SCENARIO.format(plugins='plugins = ["../plug/raises"]', name="PID"))
+    p = linmotor("validate", "s.toml", cwd=tmp_path)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+    assert ("s.toml: plugins[0]: is not a module name; accepted is a module name such as my_law or lab.controllers"
+            in p.stderr and "got '../plug/raises'" in p.stderr and "pattern" not in p.stderr), p.stderr
