@@ -123,7 +123,13 @@ def build_options(cfg, source: str) -> SimOptions:
 
 
 def load_plugins(cfg, source: str, here: str | None) -> None:
-    """Import the scenario's ``plugins`` (looked for in ``here``, the file's directory, first)."""
+    """Import the scenario's ``plugins`` (looked for in ``here``, the file's directory, first); a
+    no-op when :func:`~linmotor.scenarios.load_config` imported them already (each beside the file
+    of the ``extends`` chain that declares it)."""
+    import sys
+
+    if all(m in sys.modules for m in cfg.plugins):
+        return
     import_plugins(cfg.plugins, source, here)
 
 
