@@ -431,7 +431,7 @@ def plugin_dirs(spec: str) -> str | None:
     loaded elsewhere. None for a built-in scenario without plugins."""
     read = _read_text(spec)
     entries = _extended(*read)[3]
-    dirs = [str(Path(read[2] or ".").resolve())] if spec == "-" or Path(spec).is_file() else []
+    dirs = [str(Path(read[2] or ".").resolve())] if Path(spec).is_file() else []
     for e in reversed(entries):
         if e.directory not in dirs:
             dirs.append(e.directory)
