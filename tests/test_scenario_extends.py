@@ -417,3 +417,13 @@ def test_a_sweep_s_workers_find_the_plugins_of_the_base_s_base(tmp_path):
         [str(tmp_path / "mine"), str(tmp_path / "lab")]
     rc, out, err = cli("sweep", f, "--workers", "2", "--store", tmp_path / "s.sqlite", "--json", "-", cwd=tmp_path)
     assert rc == 0 and [r["status"] for r in json.loads(out)] == ["ok", "ok"], err
+
+
+def test_a_bad_plugins_entry_of_a_base_names_the_base(tmp_path):
+    write(tmp_path / "base.toml", 'plugins = ["../lab/my_law", 3]\n' + BASE)
+    f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\nplugins = ["json"]\n')
+    with pytest.raises(ScenarioError) as e:
+        load_config(str(f))
+    assert str(e.value) == (f"{f}: plugins[0] (set in {tmp_path / 'base.toml'}, which {f} extends): is not a module "
+                            "name; accepted is a module name such as my_law or lab.controllers (the file my_law.py "
+                            "beside the scenario, not a path); got '../lab/my_law' (and 1 more: plugins[1])")

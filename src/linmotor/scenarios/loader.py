@@ -184,11 +184,12 @@ class Plugin:
     directory: str
 
 
-def _plugins(files: list) -> tuple[list, list[Plugin]] | None:
+def _plugins(files: list) -> tuple[list, list, list[Plugin]] | None:
     """The ``plugins`` lists of an ``extends`` chain (``files``: (data, source, directory), the base
-    first) concatenated, each module once, and where each is looked for; None when a list is malformed
-    (the validation reports it)."""
-    names, entries = [], []
+    first) concatenated, each module once; the file that declared each; and the entries to import
+    (none when an entry is not a string). None when a list is not a list (the validation reports
+    either)."""
+    names, declared, entries = [], [], []
     for data, source, here in files:
         lst = data.get("plugins", [])
         if not isinstance(lst, list):
@@ -197,9 +198,11 @@ def _plugins(files: list) -> tuple[list, list[Plugin]] | None:
             if m in names:
                 continue
             names.append(m)
-            if isinstance(m, str):
-                entries.append(Plugin(m, source, here))
-    return names, entries
+            declared.append(source)
+            entries.append(Plugin(m, source, here))
+    if not all(isinstance(m, str) for m in names):
+        entries = []  # a malformed list: nothing is imported
+    return names, declared, entries
 
 
 def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str, dict, list]:
@@ -252,12 +255,11 @@ def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str,
     plugins = _plugins([(d, src, str(Path(h or ".").resolve())) for d, src, h in files])
     entries = []
     if plugins is not None:
-        names, entries = plugins
+        names, declared, entries = plugins
         if len(files) > 1 and any("plugins" in d for d, _, _ in files):
             merged["plugins"] = names
-            for i, m in enumerate(names):  # each entry's file, for the messages
-                origin[("plugins", i)] = next(e.declared_in for e in entries if e.module == m) \
-                    if isinstance(m, str) else files[-1][1]
+            for i, src in enumerate(declared):  # each entry's file, for the messages
+                origin[("plugins", i)] = src
     return merged, (layers[0][1] if layers else source), origin, entries
 
 
