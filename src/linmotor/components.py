@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 from . import validate as V
 
-__all__ = ["ENTRY_POINTS", "KERNEL_CODES", "Entry", "Spec", "check_fields", "code", "entries", "entry", "load_group",
-           "field_specs", "load_entry_points", "register", "spec", "version"]
+__all__ = ["ENTRY_POINTS", "KERNEL_CODES", "Entry", "Spec", "check_fields", "code", "describe", "entries", "entry",
+           "load_group", "field_specs", "load_entry_points", "register", "spec", "tag_of", "version"]
 
 #: the compiled kernel's branch codes: force terms, the dynamics rows and ``law`` (a registered
 #: force term's own compiled force function, :class:`linmotor.plant.forces.ForceLaw`)
@@ -194,6 +194,27 @@ def _check_law(cls) -> None:
     law = cls.__dict__.get("law")
     if not isinstance(law, staticmethod) and not callable(getattr(law, "py_func", None)):
         raise ValueError(f"{cls.__name__}.law is invalid: accepted is a @staticmethod law(x, v, p) -> float")
+    if cls.params is ForceLaw.params:  # the slots are read from the fields of the same names
+        names = [f.name for f in dataclasses.fields(cls)]
+        for slot in lay.scalars:
+            if slot not in names:
+                raise ValueError(f"{cls.__name__}.layout slot {slot!r} is not a field of {cls.__name__}: accepted "
+                                 f"are slots named as its fields ({', '.join(names)}), or a params() method that "
+                                 "gives every slot its value")
+
+
+#: the keys every table of an open kind has besides its fields: a field may not take them
+RESERVED = {"force": {"type": "the key that picks the term"},
+            "reference": {"type": "the key that picks the reference",
+                          "init_filter": "the table of the initialization filter around it"}}
+
+
+def _check_reserved(kind: str, cls) -> None:
+    for f, s in field_specs(cls):
+        why = RESERVED.get(kind, {}).get(f.name)
+        if why is not None and s.scenario:
+            raise ValueError(f"{cls.__name__}.{f.name} is invalid: {f.name!r} is a key of every {kind} table "
+                             f"({why}); accepted is a field of another name")
 
 
 @dataclass(frozen=True)
@@ -208,7 +229,15 @@ class Entry:
     description: str = ""
 
     def make(self, **values):
-        return (self.factory or self.cls)(**values)
+        """The component of these field values; a force law is compiled here, so that a law that does
+        not compile is an error of the scenario table that names it (imports numba then)."""
+        obj = (self.factory or self.cls)(**values)
+        if self.kind == "force":
+            from .plant.forces import ForceLaw, compile_law
+
+            if isinstance(obj, ForceLaw):
+                compile_law(type(obj).law)
+        return obj
 
 
 _REGISTRY: dict[str, dict[str, Entry]] = {k: {} for k in OPEN_KINDS + FIXED_KINDS}
@@ -237,6 +266,7 @@ def register(kind: str, tag: str, *, factory: Callable | None = None, descriptio
             if not issubclass(cls, ForceTerm):
                 raise ValueError(f"{cls.__name__}: a force term is a subclass of linmotor.plant.ForceTerm")
             _check_law(cls)
+        _check_reserved(kind, cls)
         old = _REGISTRY[kind].get(tag)
         if old is not None and (old.cls.__module__, old.cls.__qualname__) != (cls.__module__, cls.__qualname__):
             raise ValueError(f"{kind} type {tag!r} is registered twice ({old.cls.__qualname__} and "
@@ -294,6 +324,22 @@ def entries(kind: str) -> dict[str, Entry]:
     """The registered components of ``kind`` by type tag (built-ins and loaded plugins)."""
     load_entry_points()
     return dict(_REGISTRY[kind])
+
+
+def tag_of(kind: str, cls: type) -> str | None:
+    """The type tag ``cls`` is registered under as a ``kind`` (None: not registered)."""
+    for tag, e in _REGISTRY[kind].items():
+        if e.cls is cls:
+            return tag
+    return None
+
+
+def describe(kind: str, obj) -> str:
+    """``'spring' (Spring)``: a component's type tag and class, for a message (just the class when
+    it is not registered)."""
+    cls = obj if isinstance(obj, type) else type(obj)
+    tag = tag_of(kind, cls)
+    return cls.__name__ if tag is None else f"{tag!r} ({cls.__name__})"
 
 
 def entry(kind: str, tag: str | None = None) -> Entry:

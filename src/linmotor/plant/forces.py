@@ -60,23 +60,55 @@ class ForceTerm:
 
 
 #: the signature of a ForceLaw's force function: ``law(x, v, p) -> F`` with x [m], v [m/s] and
-#: ``p`` a pointer to the term's parameters (``p[L.k]`` with ``L`` its layout's ``at``)
+#: ``p`` a raw pointer to the term's parameters (``p[L.k]`` with ``L`` its layout's ``at``; a
+#: pointer has no length: no ``len(p)``, slicing or ``block``)
 LAW_SIGNATURE = "float64(float64, float64, CPointer(float64))"
 _LAWS: dict = {}
 
 
-def law_address(fn) -> int:
-    """The address of ``fn`` compiled as a C function of :data:`LAW_SIGNATURE` (imports numba)."""
+def _jit_law(numba, py):
+    """``py`` compiled for :data:`LAW_SIGNATURE` (numpy's error model: 1/0 is inf, 0/0 nan)."""
+    try:
+        return numba.njit(LAW_SIGNATURE, error_model="numpy", cache=True)(py)
+    except RuntimeError as exc:  # no file to cache beside (a law defined interactively)
+        if "cannot cache" not in str(exc):
+            raise
+    return numba.njit(LAW_SIGNATURE, error_model="numpy")(py)
+
+
+def compile_law(fn):
+    """``fn`` compiled as a C function of :data:`LAW_SIGNATURE` that returns nan where ``fn`` raises
+    (numba cannot pass an exception out of a C function); ValueError with numba's reason if ``fn``
+    does not compile. Imports numba."""
     py = getattr(fn, "py_func", fn)
     if py not in _LAWS:
+        from .. import jit
+
+        jit.load()
         import numba
 
+        from .law_call import reason
+
         try:
-            _LAWS[py] = numba.cfunc(LAW_SIGNATURE, cache=True)(py)
+            law = _jit_law(numba, py)
         except Exception as exc:  # noqa: BLE001 - a user's function that does not compile is bad input
-            raise ValueError(f"force law {py.__qualname__!r} does not compile as f(x, v, p) -> float: "
-                             f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
-    address = _LAWS[py].address
+            raise ValueError(f"force law {py.__module__}.{py.__qualname__} does not compile as law(x, v, p) -> "
+                             f"float: {reason(exc)}") from None
+
+        def guarded(x, v, p):
+            try:
+                return law(x, v, p)
+            except Exception:  # noqa: BLE001 - a raising law gives nan: the run stops as diverged
+                return np.nan
+
+        _LAWS[py] = numba.cfunc(LAW_SIGNATURE, error_model="numpy")(guarded)
+    return _LAWS[py]
+
+
+def law_address(fn) -> int:
+    """The address of ``fn`` compiled by :func:`compile_law` (imports numba)."""
+    py = getattr(fn, "py_func", fn)
+    address = compile_law(fn).address
     if float(address) != address:  # the kernel reads it from the float parameter vector
         raise ValueError(f"force law {py.__qualname__!r}: address {address:#x} is not exact as a float")
     return address
@@ -93,9 +125,11 @@ class ForceLaw(ForceTerm):
       compiles, reading its parameters as ``p[P.k]`` (``P = layout.at``).
 
     The kernel subtracts ``F`` like any other resisting term (so ``F = k (x - x0)`` is a spring
-    pulling towards ``x0``). The function is compiled as a C function (:data:`LAW_SIGNATURE`) when
-    the plant is compiled, and the kernel calls it through its address: built-in terms are not
-    affected. A law has no internal states.
+    pulling towards ``x0``). The function is compiled as a C function (:func:`compile_law`) when a
+    scenario builds the term or the plant is compiled, and the kernel calls it
+    through its address: built-in terms are not affected. ``p`` is a raw pointer: index it with the
+    layout's slots only. A law that raises, or divides by zero, returns nan, and the run stops as
+    diverged naming the term. A law has no internal states.
     """
 
     layout: Layout
