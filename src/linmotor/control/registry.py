@@ -37,8 +37,10 @@ def register(name: str, factory: Callable[..., Controller], description: str) ->
 
 def preset(name: str, cls: type, description: str, **defaults) -> None:
     """Register ``cls`` under ``name`` with default parameters: the factory builds
-    ``cls(name=name, **defaults, **overrides)``."""
-
+    ``cls(name=name, **defaults, **overrides)``; ``cls`` is a :class:`Controller` subclass."""
+    if not (isinstance(cls, type) and issubclass(cls, Controller)):
+        raise ValueError(f"preset {name!r}: {getattr(cls, '__qualname__', repr(cls))} is invalid: accepted is a "
+                         "subclass of linmotor.control.base.Controller")
     accepted = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else None
 
     def factory(**params):
