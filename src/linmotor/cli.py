@@ -30,8 +30,7 @@ class UsageError(ValueError):
     """Bad input on the command line (exit code 2)."""
 
 
-class RunFailed(RuntimeError):
-    """A run failed, e.g. diverged (exit code 1)."""
+from .errors import RunFailed  # noqa: E402 - a run failed, e.g. diverged (exit code 1)
 
 
 # ---- small helpers ---------------------------------------------------------------------

@@ -171,9 +171,20 @@ class InitializationFilter(Reference):
         fill = {k: validate.finite(k, v) for k, v in fill.items() if getattr(self, k) is None}
         return replace(self, **fill)
 
+    def _inner(self, t: np.ndarray) -> np.ndarray:
+        """The inner reference at times ``t``: an (n, 4) array, else a ValueError naming it."""
+        r = np.asarray(self.inner.evaluate(t), dtype=float)
+        if r.shape != (t.size, 4):
+            from linmotor.components import describe
+
+            raise ValueError(f"evaluate(t) of {describe('reference', self.inner)} returned an array of shape "
+                             f"{r.shape} for {t.size} time{'' if t.size == 1 else 's'}: accepted is ({t.size}, 4), "
+                             "the columns position, velocity, acceleration, jerk")
+        return r
+
     def initial_error(self) -> np.ndarray:
         """``eps(0) = (y0, v0, a0) - (y_r, y_r', y_r'')(0)``, 0 for components left None."""
-        r0 = self.inner.evaluate(0.0)[0, :3]
+        r0 = self._inner(np.zeros(1))[0, :3]
         given = (self.y0, self.v0, self.a0)
         return np.array([0.0 if g is None else g - r for g, r in zip(given, r0)])
 
@@ -200,4 +211,4 @@ class InitializationFilter(Reference):
         """Return an ``(n, 4)`` array: position, velocity, acceleration, jerk of ``y_d``."""
         t = as_times(t)
         err = self.error(t)
-        return self.inner.evaluate(t) + err
+        return self._inner(t) + err

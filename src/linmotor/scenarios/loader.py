@@ -58,10 +58,12 @@ class Scenario:
 
         src = source or self.name
         d = self.duration if duration is None else duration
-        from ..sim.engine import check_timing
+        from ..sim.engine import check_reference, check_timing
 
         with at(src, "duration and sim"):
             check_timing(self.stage, d, self.options)
+        with at(src, "reference"):
+            check_reference(self.stage, self.reference, d, self.options)
         for i, w in enumerate(self.windows):
             if w.t1 > d:
                 raise ScenarioError(f"{src}: windows[{i}] ({w.name}): t1 = {w.t1!r} s is invalid for a run of "

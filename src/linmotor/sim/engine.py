@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import jit
 from .. import validate as V
-from ..control.base import ControlContext, Controller
+from ..control.base import CompiledController, ControlContext, Controller
 from ..reference.base import Reference
 from ..plant.kernel import X
 from ..plant.stage import Stage
@@ -34,6 +34,12 @@ from .options import SimOptions
 from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL
 from .result import Result
 from .run_info import Failure, RunInfo
+from ..errors import RunFailed
+
+
+class StepFailed(RunFailed):
+    """A controller's step raised during a run (e.g. a ZeroDivisionError in compiled code); the
+    message names the controller and the exception."""
 
 
 class SimulationDiverged(RuntimeError):
@@ -152,15 +158,138 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
     ref_obj = reference.start_from(plant.x0, plant.v0, 0.0)
     noise = stage.encoder.noise(n) if sample else np.zeros(1)
     y0 = stage.encoder.quantized(plant.x0 + noise[0])
+    if not sample:
+        _check_grid(ref_obj, n, opt.Ts)
     cc = controller.compile(ControlContext(Ts=opt.Ts, n_samples=n, reference=ref_obj, y0=y0))
+    if not isinstance(cc, CompiledController):
+        raise ValueError(f"controller {controller.name!r}: compile() returned {type(cc).__name__} "
+                         f"{_short(cc)}: accepted is a linmotor.control.base.CompiledController")
+    check_step(controller, cc)
     prep = Prepared(stage, controller, ref_obj, opt, float(duration), n, cc, cp)
     if sample:
         prep.t = np.arange(n) * opt.Ts
-        prep.ref = np.ascontiguousarray(ref_obj.evaluate(prep.t), dtype=np.float64)
+        prep.ref = _reference_grid(ref_obj, prep.t)
         prep.noise = noise
         prep.vb, prep.va = stage.encoder.velocity_filter(opt.Ts)
         prep.fext = _ext_grid(stage, n, opt)
     return prep
+
+
+def _short(obj, width: int = 60) -> str:
+    r = repr(obj)
+    return r if len(r) <= width else r[:width - 3] + "..."
+
+
+#: the arguments of a controller's step, as a message writes them
+STEP_ARGS = "step(k, t, y, v, ref, u_prev, p, s, sig) -> float"
+
+
+def check_step(controller: Controller, cc: CompiledController) -> None:
+    """ValueError naming the controller and numba's reason when a plugin's step does not compile for
+    the loop's step signature (:data:`linmotor.sim.loop.STEP_SIGNATURE`), or a plain Python step
+    does not take its nine arguments. linmotor's own steps are left to the run: checking them would
+    import numba."""
+    import inspect
+
+    step = cc.step
+    py = getattr(step, "py_func", step)
+    module = getattr(py, "__module__", None) or ""
+    if module == "linmotor" or module.startswith("linmotor."):
+        return
+    what = f"controller {controller.name!r}: its step {module}.{getattr(py, '__qualname__', _short(step))}"
+    if not callable(step):
+        raise ValueError(f"{what} is invalid: accepted is a function {STEP_ARGS}")
+    if isinstance(py, type(check_step)):  # a Python function (or a numba dispatcher's)
+        try:
+            inspect.signature(py).bind(*range(9))
+        except TypeError as exc:
+            raise ValueError(f"{what} does not take the step's arguments, {STEP_ARGS}: {exc}") from None
+    if py is step:
+        return  # a plain Python function: the run uses the Python loop
+    jit.load()
+    from numba.core.registry import CPUDispatcher
+
+    from ..plant.law_call import reason
+    from .loop import STEP_SIGNATURE
+
+    disp = jit.resolve(step)
+    if not isinstance(disp, CPUDispatcher):
+        return
+    try:
+        disp.compile(STEP_SIGNATURE)
+    except Exception as exc:  # noqa: BLE001 - a user's function that does not compile is bad input
+        raise ValueError(f"{what} does not compile as {STEP_ARGS}: {reason(exc)}") from None
+
+
+#: the columns of a reference's evaluate(t)
+REFERENCE_COLUMNS = ("position", "velocity", "acceleration", "jerk")
+#: at most this many sample times are evaluated when a run is only checked (a run checks every one)
+CHECK_TIMES = 1 << 16
+
+
+def _reference_name(reference: Reference) -> str:
+    """``'ramp' (Ramp)``: the reference's type tag and class (the inner one of an init filter)."""
+    from ..components import describe
+
+    inner, via = reference, ""
+    while isinstance(getattr(inner, "inner", None), Reference):
+        inner, via = inner.inner, " through its init filter"
+    return f"{describe('reference', inner)}{via}"
+
+
+def _times(n: int) -> str:
+    return f"{n} time" + ("" if n == 1 else "s")
+
+
+def _reference_grid(reference: Reference, t: np.ndarray) -> np.ndarray:
+    """``reference.evaluate(t)`` as a contiguous (n, 4) float array of finite values, else a
+    ValueError naming the reference and the first bad time."""
+    try:
+        r = np.asarray(reference.evaluate(t), dtype=np.float64)
+    except ValueError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a plugin's evaluate failing is an error of its input
+        raise ValueError(f"evaluate(t) of {_reference_name(reference)} raised {type(exc).__name__}: {exc}") from None
+    if r.shape != (t.size, 4):
+        raise ValueError(f"evaluate(t) of {_reference_name(reference)} returned an array of shape {r.shape} for "
+                         f"{_times(t.size)}: accepted is ({t.size}, 4), the columns {', '.join(REFERENCE_COLUMNS)}")
+    bad = ~np.isfinite(r)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise ValueError(f"the trajectory of {_reference_name(reference)} has {REFERENCE_COLUMNS[j]} = "
+                         f"{float(r[i, j])!r} at t = {t[i]:.6g} s: accepted is a finite trajectory")
+    return np.ascontiguousarray(r)
+
+
+def check_reference(stage: Stage, reference: Reference, duration: float, options: SimOptions) -> None:
+    """The ValueError a run would raise for ``reference`` (started from the plant's initial state):
+    its evaluate must give finite (n, 4) rows at the run's sample times (see :func:`_check_grid`)."""
+    n = check_timing(stage, duration, options)
+    _check_grid(reference.start_from(stage.plant.x0, stage.plant.v0, 0.0), n, options.Ts)
+
+
+def _check_grid(reference: Reference, n: int, Ts: float) -> None:
+    """ValueError naming the reference unless it gives finite (n, 4) rows at the sample times
+    ``k Ts``: at most :data:`CHECK_TIMES` of them, evenly spread (then every time up to the first
+    bad one found, to name the first bad time). An init filter's inner reference is checked in its
+    place: the filter adds a finite free response (and its matrix exponentials need scipy.linalg,
+    which a check does not import)."""
+    from ..reference.init_filter import InitializationFilter
+
+    while isinstance(reference, InitializationFilter):
+        reference = reference.inner
+    stride = max(1, -(-n // CHECK_TIMES))
+    idx = np.arange(0, n, stride)
+    try:
+        _reference_grid(reference, idx * Ts)
+        if idx[-1] != n - 1:
+            _reference_grid(reference, np.array([(n - 1) * Ts]))
+    except ValueError:
+        if stride == 1:
+            raise
+        for a in idx:
+            _reference_grid(reference, np.arange(a, min(a + stride, n)) * Ts)
+        raise
 
 
 def check(stage: Stage, controller: Controller, reference: Reference, duration: float,
@@ -253,9 +382,23 @@ def _solve_ivp_interval(prep: Prepared):
     return interval
 
 
-def _python_step(step):
-    """A step called by Python returns what the compiled signature would: a float."""
-    return lambda k, t, y, v, ref, u_prev, p, s, sig: float(step(k, t, y, v, ref, u_prev, p, s, sig))
+def _step_failed(prep: Prepared, exc: BaseException) -> StepFailed:
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return StepFailed(f"controller {prep.controller.name!r}: its step raised {type(exc).__name__}"
+                      + (f": {text}" if text else ""))
+
+
+def _python_step(step, prep: Prepared):
+    """A step called by Python returns what the compiled signature would: a float (an exception it
+    raises is a :class:`StepFailed` naming the controller)."""
+
+    def call(k, t, y, v, ref, u_prev, p, s, sig):
+        try:
+            return float(step(k, t, y, v, ref, u_prev, p, s, sig))
+        except Exception as exc:  # noqa: BLE001 - one line naming the controller
+            raise _step_failed(prep, exc) from None
+
+    return call
 
 
 def _labels(scenario, title, windows) -> list:
@@ -302,10 +445,13 @@ def run(prep: Prepared, *, scenario: str = "", title: str | None = None, windows
         backend = "python"  # a plain Python step function cannot be called from compiled code
     wall = time.perf_counter()
     if backend == "compiled":
-        status, k = run_loop(li.step, li.control, li.plant, li.sensor, li.limits, li.out)
+        try:
+            status, k = run_loop(li.step, li.control, li.plant, li.sensor, li.limits, li.out)
+        except Exception as exc:  # noqa: BLE001 - the compiled kernels do not raise: the step did
+            raise _step_failed(prep, exc) from None
     else:
         loop = python_loop(_solve_ivp_interval(prep) if backend == "solve_ivp" else None)
-        status, k = loop(_python_step(li.step), li.control, li.plant, li.sensor, li.limits, li.out)
+        status, k = loop(_python_step(li.step, prep), li.control, li.plant, li.sensor, li.limits, li.out)
     wall = time.perf_counter() - wall
     res = assemble(prep, li, Outcome(int(status), int(k), backend, wall), scenario=scenario, title=title,
                    windows=extra)
@@ -328,13 +474,64 @@ def _state_names(prep: Prepared) -> tuple | None:
                  + (["F_applied"] if plant.amplifier is not None else []))
 
 
+def _nonfinite_law(prep: Prepared, li: LoopInputs, k: int) -> str | None:
+    """Which force law returned a non-finite force over the failing interval ``k`` (None: none did).
+
+    The interval is integrated again, in Python around the same compiled kernels, from the state
+    the loop recorded at ``t_k``, and every law is asked for its force wherever the integrator
+    evaluates the plant: the built-in path pays nothing for it."""
+    import types as pytypes
+
+    from ..components import describe
+    from ..plant import kernel as K
+    from ..plant.forces import LAW, LAW_PARAMS, ForceLaw
+    from ..plant.law_call import call_py
+
+    cp = prep.cp
+    laws = [(i, t) for i, t in enumerate(prep.stage.plant.forces) if isinstance(t, ForceLaw)]
+    if not laws or prep.options.backend == "solve_ivp":
+        return None
+    rows = [j for j in range(cp.ti.shape[0]) if cp.ti[j, K.TR.code] == LAW]  # in the order of the terms
+    lw = LAW_PARAMS.at
+    found: list = []
+
+    def probe(x, v):
+        if found or not (np.isfinite(x) and np.isfinite(v)):
+            return
+        for (i, term), j in zip(laws, rows):
+            o = int(cp.ti[j, K.TR.offset])
+            f = call_py(cp.pf[o + lw.address], x, v, cp.pf, o + lw.params)
+            if not np.isfinite(f):
+                found.append(f"force law forces[{i}] {describe('force', term)} returned F = {float(f)!r} at x = {x:.6g} m, "
+                             f"v = {v:.6g} m/s (a law that raises returns nan)")
+                return
+
+    def net_force(x, v, f, s, ti, pf, anc):
+        probe(x, v)
+        return K.net_force(x, v, f, s, ti, pf, anc)
+
+    def rhs(s, u, fext, ti, pf, ds, anc):
+        probe(s[K.X.x], s[K.X.v])
+        K.rhs(s, u, fext, ti, pf, ds, anc)
+
+    py = K.rk4_interval.py_func
+    interval = pytypes.FunctionType(py.__code__, {**py.__globals__, "net_force": net_force, "rhs": rhs})
+    pl, xs = li.plant, li.out.state[k].copy()
+    with np.errstate(all="ignore"):
+        interval(xs, float(li.out.ua[k]), pl.fext, 2 * pl.nsub * k, pl.nsub, pl.h, cp.ti, cp.pf,
+                 np.zeros((K.N_WORK, xs.shape[0])), np.zeros((max(cp.ti.shape[0], 1), K.N_ANCHOR)))
+    return found[0] if found else None
+
+
 def _failure(prep: Prepared, li: LoopInputs, status: int, k: int) -> Failure:
     Ts, tk = prep.options.Ts, float(prep.t[k])
     xs, lim = li.plant.xs, li.limits
     if status == NONFINITE_INPUT:
         return Failure(tk, k, "u", f"controller {prep.controller.name!r} returned u = {li.out.u[k]!r}")
     if status == NONFINITE_STATE:
-        return Failure(tk, k, "state", f"the plant state became non-finite over [{tk:.6g}, {tk + Ts:.6g}] s")
+        law = _nonfinite_law(prep, li, k)
+        return Failure(tk, k, "state", f"the plant state became non-finite over [{tk:.6g}, {tk + Ts:.6g}] s"
+                       + ("" if law is None else f": {law}"))
     assert status == TRAVEL, status
     return Failure(tk, k, "x", f"position x = {xs[X.x]:.6g} m left the travel range [{lim.x_lo:g}, {lim.x_hi:g}] m "
                                f"over [{tk:.6g}, {tk + Ts:.6g}] s")
