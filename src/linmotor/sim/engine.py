@@ -395,6 +395,8 @@ def _python_step(step, prep: Prepared):
     def call(k, t, y, v, ref, u_prev, p, s, sig):
         try:
             return float(step(k, t, y, v, ref, u_prev, p, s, sig))
+        except MemoryError:
+            raise
         except Exception as exc:  # noqa: BLE001 - one line naming the controller
             raise _step_failed(prep, exc) from None
 
@@ -447,6 +449,8 @@ def run(prep: Prepared, *, scenario: str = "", title: str | None = None, windows
     if backend == "compiled":
         try:
             status, k = run_loop(li.step, li.control, li.plant, li.sensor, li.limits, li.out)
+        except MemoryError:
+            raise
         except Exception as exc:  # noqa: BLE001 - the compiled kernels do not raise: the step did
             raise _step_failed(prep, exc) from None
     else:
