@@ -135,12 +135,12 @@ class _Bad(Controller):
 
 def test_a_step_reading_an_undeclared_name_fails_naming_it():
     jit.load()
-    import numba
 
     from linmotor.plant import Motor, Plant
     from linmotor.plant.stage import Stage
     from linmotor.sim import simulate
 
-    # numba's TypingError, re-raised as a TypeError where the loop takes the step as an argument
-    with pytest.raises((TypeError, numba.core.errors.TypingError), match="Unknown attribute 'kq' of type PIDParams"):
+    # the check before the run compiles the step for the loop's signature: numba's reason, naming the controller
+    with pytest.raises(ValueError, match=r"^controller 'bad': its step test_controller_layouts._bad_step does not "
+                                         r"compile as .*: Unknown attribute 'kq' of type PIDParams"):
         simulate(Stage(Plant(Motor(1.0))), _Bad(), Sinusoid(0.01, 5.0), 0.01)
