@@ -30,23 +30,6 @@ import tempfile
 import time
 from pathlib import Path
 
-SWEEP = """
-name = "bench"
-base = "dcarc-case1-set1"
-controllers = ["DCARC1"]
-design = "random"
-samples = {samples}
-seed = 1
-[[vary]]
-path = "plant.motor.payload"
-uniform = [0.0, 10.0]
-[[vary]]
-path = "plant.motor.viscous"
-uniform = [0.7, 1.3]
-relative = true
-"""
-
-
 def timed_run(sweep, workers: int, tmp: Path, tag: str):
     from linmotor.sweeps import runner
     from linmotor.sweeps.store import Store
@@ -71,17 +54,20 @@ def main() -> int:
     args = ap.parse_args()
 
     from linmotor import sweeps
+    from linmotor.papers.dcarc_studies import payload_friction_sweep
 
-    global SWEEP
-    if args.substeps:
-        SWEEP += f"[set]\n\"sim.substeps\" = {args.substeps}\n"
+    fixed = {"sim.substeps": args.substeps} if args.substeps else None
+
+    def text(samples):
+        return payload_friction_sweep(["DCARC1"], samples, design="random", seed=1, fixed=fixed, name="bench",
+                                      metrics=())
 
     print(f"bench_sweep: {os.cpu_count()} cores; dcarc-case1-set1, DCARC1, 10.1 s per case, "
           f"{args.substeps or 10} RK4 substeps, payload U[0, 10] kg, B x U[0.7, 1.3]; load average "
           f"{os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as d:
         tmp = Path(d)
-        small = sweeps.load_text(SWEEP.format(samples=args.speedup_cases), "bench-small")
+        small = sweeps.load_text(text(args.speedup_cases), "bench-small")
         w1, r1 = timed_run(small, 1, tmp, "one")
         w2, r2 = timed_run(small, 2, tmp, "two")
         speedup = w1 / w2
@@ -93,7 +79,7 @@ def main() -> int:
               "(equal when the cores are free; larger when other processes take CPU time)")
 
         t0 = time.perf_counter()
-        sweep = sweeps.load_text(SWEEP.format(samples=args.cases), "bench")
+        sweep = sweeps.load_text(text(args.cases), "bench")
         expand = time.perf_counter() - t0
         wall, rows = timed_run(sweep, args.workers, tmp, "full")
     loop = statistics.fmean(r["loop_s"] for r in rows)

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from helpers import command
+from linmotor.papers.dcarc_studies import payload_friction_sweep
 from linmotor import cli, sweeps
 from linmotor.sweeps import runner
 from linmotor.sweeps.store import Store
@@ -24,22 +25,10 @@ from linmotor.sweeps.store import Store
 # wall-clock and placement fields differ from run to run; everything else must not
 VOLATILE = {"sim_wall_s", "wall_s", "worker"}
 
-PAYLOAD_SWEEP = """
-base = "dcarc-case1-set1"
-controllers = ["PID", "DCARC1"]
-design = "{design}"
-samples = {samples}
-seed = 3
-[set]
-duration = {duration}
-[[vary]]
-path = "plant.motor.payload"
-uniform = [0.0, 10.0]
-[[vary]]
-path = "plant.motor.viscous"
-uniform = [0.7, 1.3]
-relative = true
-"""
+def payload_sweep(design: str, samples: int, duration: float) -> str:
+    """The Case 1 payload x friction sweep (PID, DCARC1) at a short duration."""
+    return payload_friction_sweep(["PID", "DCARC1"], samples, design=design, seed=3, fixed={"duration": duration},
+                                  name=None, metrics=())
 
 
 def write(tmp_path, text, name="s.toml") -> Path:
@@ -84,23 +73,23 @@ integers = [1, 2]
 
     def test_lhs_has_one_point_per_stratum(self, tmp_path):
         n = 16
-        s = sweeps.load(write(tmp_path, PAYLOAD_SWEEP.format(design="lhs", samples=n, duration=1.0)))
+        s = sweeps.load(write(tmp_path, payload_sweep(design="lhs", samples=n, duration=1.0)))
         pay = np.array([c.params["plant.motor.payload"] for c in s.cases])
         vis = np.array([c.params["plant.motor.viscous"] for c in s.cases]) / 0.2  # relative factors
         assert sorted(np.floor(pay / 10.0 * n).astype(int)) == list(range(n))
         assert sorted(np.floor((vis - 0.7) / 0.6 * n + 1e-9).astype(int)) == list(range(n))
 
     def test_sobol_needs_a_power_of_two(self, tmp_path, capsys):
-        s = sweeps.load(write(tmp_path, PAYLOAD_SWEEP.format(design="sobol", samples=8, duration=1.0)))
+        s = sweeps.load(write(tmp_path, payload_sweep(design="sobol", samples=8, duration=1.0)))
         pay = np.array([c.params["plant.motor.payload"] for c in s.cases])
         assert sorted(np.floor(pay / 10.0 * 8).astype(int)) == list(range(8))  # balanced in 1-D
-        code, err = main_err(capsys, "sweep", write(tmp_path, PAYLOAD_SWEEP.format(
+        code, err = main_err(capsys, "sweep", write(tmp_path, payload_sweep(
             design="sobol", samples=10, duration=1.0), "b.toml"))
         assert code == 2 and "samples = 10 is invalid with design = 'sobol'" in err and "8 or 16" in err
 
     def test_random_is_seeded_and_relative_scales_the_base_value(self, tmp_path):
-        a = sweeps.load(write(tmp_path, PAYLOAD_SWEEP.format(design="random", samples=50, duration=1.0)))
-        b = sweeps.load(write(tmp_path, PAYLOAD_SWEEP.format(design="random", samples=50, duration=1.0), "b.toml"))
+        a = sweeps.load(write(tmp_path, payload_sweep(design="random", samples=50, duration=1.0)))
+        b = sweeps.load(write(tmp_path, payload_sweep(design="random", samples=50, duration=1.0), "b.toml"))
         assert [c.params for c in a.cases] == [c.params for c in b.cases]
         vis = np.array([c.params["plant.motor.viscous"] for c in a.cases])
         assert np.all((vis >= 0.2 * 0.7) & (vis <= 0.2 * 1.3)) and np.ptp(vis) > 0.06
@@ -155,7 +144,7 @@ def test_bad_controller_and_design(tmp_path, capsys):
 
 
 def small_sweep(tmp_path, duration=0.3, samples=3):
-    return write(tmp_path, PAYLOAD_SWEEP.format(design="random", samples=samples, duration=duration))
+    return write(tmp_path, payload_sweep(design="random", samples=samples, duration=duration))
 
 
 def test_store_that_is_not_sqlite_or_read_only(tmp_path, capsys):

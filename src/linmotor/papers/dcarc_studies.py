@@ -23,33 +23,29 @@ from ..sweeps import runner
 from ..sweeps import tune as tuning
 from ..sweeps.store import Store
 
-MC = """
-name = "dcarc-case1-payload-friction"
-base = "dcarc-case1-set1"
-controllers = {controllers}
-design = "lhs"
-samples = {samples}
-seed = 7
-metrics = ["e_rms_um", "e_max_um", "saturated_fraction", "chattering"]
-[set]
-{fixed}
-[[vary]]
-path = "plant.motor.payload"
-uniform = [0.0, 10.0]
-[[vary]]
-path = "plant.motor.viscous"
-uniform = [0.7, 1.3]
-relative = true
-"""
+def payload_friction_sweep(controllers, samples: int, *, design: str = "lhs", seed: int = 7,
+                           fixed: dict | None = None, name: str | None = "dcarc-case1-payload-friction",
+                           metrics=("e_rms_um", "e_max_um", "saturated_fraction", "chattering")) -> str:
+    """The text of the Case 1 robustness sweep: payload U[0, 10] kg, viscous B x U[0.7, 1.3]."""
+    import tomli_w
+
+    head = {"base": "dcarc-case1-set1", "controllers": list(controllers), "design": design,
+            "samples": samples, "seed": seed}
+    if name is not None:
+        head = {"name": name, **head}
+    if metrics:
+        head["metrics"] = list(metrics)
+    body = {**head, "set": dict(fixed or {}),
+            "vary": [{"path": "plant.motor.payload", "uniform": [0.0, 10.0]},
+                     {"path": "plant.motor.viscous", "uniform": [0.7, 1.3], "relative": True}]}
+    return tomli_w.dumps(body)
+
+
 CONTROLLERS = ["PID", "DCARC1", "DCARC1-fast"]
 
 
 def _mc(controllers, samples, fixed: dict):
-    import tomli_w
-
-    text = MC.format(controllers=repr(list(controllers)).replace("'", '"'), samples=samples,
-                     fixed=tomli_w.dumps(fixed) if fixed else "")
-    return sweeps.load_text(text, "dcarc-case1-payload-friction")
+    return sweeps.load_text(payload_friction_sweep(controllers, samples, fixed=fixed), "dcarc-case1-payload-friction")
 
 
 def _run(sw, inline: bool):
