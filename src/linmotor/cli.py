@@ -205,11 +205,7 @@ def cmd_list(args) -> int:
 def cmd_show(args) -> int:
     from . import scenarios
 
-    from .scenarios.build import load_plugins
-
-    cfg, source = scenarios.load_config(args.scenario, _overrides(args.set))
-    spec = Path(args.scenario)
-    load_plugins(cfg, source, str(spec.resolve().parent) if args.scenario != "-" and spec.is_file() else None)
+    cfg, _ = scenarios.load_config(args.scenario, _overrides(args.set))  # imports its plugins too
     sys.stdout.write(scenarios.to_toml(cfg))
     return 0
 

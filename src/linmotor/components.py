@@ -147,8 +147,7 @@ def check_value(name: str, value, s: Spec):
         if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float)) or math.isnan(value):
             V.finite(name, value)  # the standard message for a non-number
         v = float(value)
-        if not ((s.ge is None or v >= s.ge) and (s.gt is None or v > s.gt) and (s.le is None or v <= s.le)
-                and (s.lt is None or v < s.lt)):
+        if not _in_bounds(v, s):
             raise ValueError(f"{name} = {value!r} is invalid: accepted is a number {_accepted(s)} (inf included)")
         return v
     v = V.finite(name, value)
@@ -160,11 +159,15 @@ def check_value(name: str, value, s: Spec):
         return V.positive(name, value)
     if s.ge == 0.0 and hi is None:
         return V.nonnegative(name, value)
-    ok = ((s.ge is None or v >= s.ge) and (s.gt is None or v > s.gt) and (s.le is None or v <= s.le)
-          and (s.lt is None or v < s.lt))
-    if not ok:
+    if not _in_bounds(v, s):
         raise ValueError(f"{name} = {value!r} is invalid: accepted is a finite number {_accepted(s)}")
     return v
+
+
+def _in_bounds(v: float, s) -> bool:
+    """Whether ``v`` meets every bound (ge, gt, le, lt) the spec ``s`` declares."""
+    return ((s.ge is None or v >= s.ge) and (s.gt is None or v > s.gt) and (s.le is None or v <= s.le)
+            and (s.lt is None or v < s.lt))
 
 
 def check_fields(obj) -> None:

@@ -130,7 +130,7 @@ class Layout:
         for nm in self.scalars:
             v = values[nm]
             try:
-                out[self.at._asdict()[nm]] = float(v)
+                out[getattr(self.at, nm)] = float(v)
             except (TypeError, ValueError):
                 raise ValueError(f"{self.name}.pack: {nm} = {v!r} is invalid: accepted is a number") from None
         start = self.fixed

@@ -122,17 +122,6 @@ def build_options(cfg, source: str) -> SimOptions:
     return opt
 
 
-def load_plugins(cfg, source: str, here: str | None) -> None:
-    """Import the scenario's ``plugins`` (looked for in ``here``, the file's directory, first); a
-    no-op when :func:`~linmotor.scenarios.load_config` imported them already (each beside the file
-    of the ``extends`` chain that declares it)."""
-    import sys
-
-    if all(m in sys.modules for m in cfg.plugins):
-        return
-    import_plugins(cfg.plugins, source, here)
-
-
 def _is_file(module, local: Path) -> bool:
     """Whether the imported ``module`` is the file (or package) ``local``."""
     want = {local.resolve(), local.parent.resolve()} if local.name == "__init__.py" else {local.resolve()}

@@ -62,9 +62,9 @@ class Scenario:
         from ..sim.engine import check_reference, check_timing
 
         with at(src, "duration and sim"):
-            check_timing(self.stage, d, self.options)
+            n = check_timing(self.stage, d, self.options)
         with at(src, "reference"):
-            check_reference(self.stage, self.reference, d, self.options)
+            check_reference(self.stage, self.reference, n, self.options)
         for i, w in enumerate(self.windows):
             if w.t1 > d:
                 raise ScenarioError(f"{src}: windows[{i}] ({w.name}): t1 = {w.t1!r} s is invalid for a run of "
@@ -73,7 +73,7 @@ class Scenario:
             self.stage.encoder.check(self.options.Ts)
         for i, c in enumerate(self.controllers):
             with at(src, f"controllers[{i}] ({c.name})"):
-                check(self.stage, c, self.reference, d, self.options)
+                check(self.stage, c, self.reference, d, self.options, check_grid=False)  # checked above
 
     def run(self, controller: str, duration: float | None = None, *, title: str | None = None) -> Result:
         """Simulate one of the scenario's controllers (raises SimulationDiverged on divergence).

@@ -135,8 +135,12 @@ def check_timing(stage: Stage, duration: float, opt: SimOptions) -> int:
 
 
 def prepare(stage: Stage, controller: Controller, reference: Reference, duration: float,
-            options: SimOptions | None = None, *, sample: bool = True, **kw) -> Prepared:
+            options: SimOptions | None = None, *, sample: bool = True, check_grid: bool = True,
+            **kw) -> Prepared:
     """Check a run and compile its parts; with ``sample=False`` only check (no numba, no big arrays).
+
+    ``check_grid=False`` (with ``sample=False``) skips the reference check of :func:`check_reference`,
+    for a caller that made it once for several controllers.
 
     Every error a run can raise before its first sample is raised here, as a ValueError
     naming the parameter, the value and what is accepted.
@@ -158,7 +162,7 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
     ref_obj = reference.start_from(plant.x0, plant.v0, 0.0)
     noise = stage.encoder.noise(n) if sample else np.zeros(1)
     y0 = stage.encoder.quantized(plant.x0 + noise[0])
-    if not sample:
+    if not sample and check_grid:
         _check_grid(ref_obj, n, opt.Ts)
     cc = controller.compile(ControlContext(Ts=opt.Ts, n_samples=n, reference=ref_obj, y0=y0))
     if not isinstance(cc, CompiledController):
@@ -261,10 +265,9 @@ def _reference_grid(reference: Reference, t: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(r)
 
 
-def check_reference(stage: Stage, reference: Reference, duration: float, options: SimOptions) -> None:
-    """The ValueError a run would raise for ``reference`` (started from the plant's initial state):
-    its evaluate must give finite (n, 4) rows at the run's sample times (see :func:`_check_grid`)."""
-    n = check_timing(stage, duration, options)
+def check_reference(stage: Stage, reference: Reference, n: int, options: SimOptions) -> None:
+    """The ValueError a run of ``n`` samples would raise for ``reference`` (started from the plant's
+    initial state): its evaluate must give finite (n, 4) rows at the sample times (see :func:`_check_grid`)."""
     _check_grid(reference.start_from(stage.plant.x0, stage.plant.v0, 0.0), n, options.Ts)
 
 
@@ -293,9 +296,9 @@ def _check_grid(reference: Reference, n: int, Ts: float) -> None:
 
 
 def check(stage: Stage, controller: Controller, reference: Reference, duration: float,
-          options: SimOptions | None = None) -> None:
+          options: SimOptions | None = None, *, check_grid: bool = True) -> None:
     """Raise the ValueError that :func:`simulate` would raise before running, without running."""
-    prepare(stage, controller, reference, duration, options, sample=False)
+    prepare(stage, controller, reference, duration, options, sample=False, check_grid=check_grid)
 
 
 def simulate(stage: Stage, controller: Controller, reference: Reference, duration: float,
