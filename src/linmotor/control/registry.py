@@ -70,23 +70,24 @@ def _load() -> None:
         load_group(ENTRY_POINTS, "controller")
 
 
-def load_plugin(module: str, search: str | None = None) -> None:
+def load_plugin(module: str, search=None) -> None:
     """Import a module that registers presets (a scenario's ``plugins`` entry); ``search`` is a
-    directory looked in first (the scenario file's), for this import only: ``sys.path`` is as
-    before afterwards. ValueError naming the module if it fails."""
+    directory, or a list of them, looked in first (the scenario file's), for this import only:
+    ``sys.path`` is as before afterwards. ValueError naming the module if it fails."""
     import sys
 
     _load()
-    added = search is not None and search not in sys.path
-    if added:
-        sys.path.insert(0, search)
+    dirs = [search] if isinstance(search, str) else list(search or ())
+    added = [d for d in dirs if d not in sys.path]
+    sys.path[:0] = added
     try:
         importlib.import_module(module)
     except (Exception, SystemExit) as exc:  # noqa: BLE001 - any failure of the user's module is one line
         raise ValueError(f"{module!r} cannot be imported: {type(exc).__name__}: {exc}") from None
     finally:
-        if added and search in sys.path:
-            sys.path.remove(search)
+        for d in added:
+            if d in sys.path:
+                sys.path.remove(d)
 
 
 def presets() -> dict[str, Preset]:

@@ -18,6 +18,24 @@ from ..layout import Layout
 ROW = Layout("ReferenceRow", "pos", "vel", "acc", "jerk", header=False)
 RF = ROW.at
 POS, VEL, ACC, JERK = RF
+#: the columns' names in messages
+COLUMNS = ("position", "velocity", "acceleration", "jerk")
+
+
+def rows(reference, t: np.ndarray, label: str) -> np.ndarray:
+    """``reference.evaluate(t)`` as an (n, 4) float array, else a ValueError naming ``label`` (the
+    reference as a user knows it) and what came back."""
+    try:
+        r = np.asarray(reference.evaluate(t), dtype=np.float64)
+    except ValueError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a plugin's evaluate failing is an error of its input
+        raise ValueError(f"evaluate(t) of {label} raised {type(exc).__name__}: {exc}") from None
+    if r.shape != (t.size, 4):
+        raise ValueError(f"evaluate(t) of {label} returned an array of shape {r.shape} for {t.size} "
+                         f"time{'' if t.size == 1 else 's'}: accepted is ({t.size}, 4), the columns "
+                         f"{', '.join(COLUMNS)}")
+    return r
 
 
 @dataclass(frozen=True)

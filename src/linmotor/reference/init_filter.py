@@ -173,14 +173,11 @@ class InitializationFilter(Reference):
 
     def _inner(self, t: np.ndarray) -> np.ndarray:
         """The inner reference at times ``t``: an (n, 4) array, else a ValueError naming it."""
-        r = np.asarray(self.inner.evaluate(t), dtype=float)
-        if r.shape != (t.size, 4):
-            from linmotor.components import describe
+        from linmotor.components import describe
 
-            raise ValueError(f"evaluate(t) of {describe('reference', self.inner)} returned an array of shape "
-                             f"{r.shape} for {t.size} time{'' if t.size == 1 else 's'}: accepted is ({t.size}, 4), "
-                             "the columns position, velocity, acceleration, jerk")
-        return r
+        from .base import rows
+
+        return rows(self.inner, t, describe("reference", self.inner))
 
     def initial_error(self) -> np.ndarray:
         """``eps(0) = (y0, v0, a0) - (y_r, y_r', y_r'')(0)``, 0 for components left None."""

@@ -159,20 +159,6 @@ def _elsewhere(module: str, dirs: list) -> str | None:
     return "on the Python path at " + str(spec.origin or (list(spec.submodule_search_locations or []) or [top])[0])
 
 
-def _import(module: str, dirs: list) -> None:
-    """``registry.load_plugin`` with ``dirs`` on the import path first, for this import only."""
-    import sys
-
-    added = [d for d in dirs if d not in sys.path]
-    sys.path[:0] = added
-    try:
-        registry.load_plugin(module)
-    finally:
-        for d in added:
-            if d in sys.path:
-                sys.path.remove(d)
-
-
 def import_plugins(plugins, source: str, here: str | None = None) -> None:
     """Import the modules of a scenario's ``plugins`` list before the file is validated, so that the
     components they register are in the schema; a malformed list is left to the validation.
@@ -205,7 +191,7 @@ def import_plugins(plugins, source: str, here: str | None = None) -> None:
                     f"{other}, so one of the two would be used in place of the other; accepted is a module "
                     "name of its own (rename the file and the entry, e.g. to my_law)")
         try:
-            _import(mod, dirs)
+            registry.load_plugin(mod, dirs)
         except ValueError as exc:
             looked = f"beside {declared} ({', '.join(dirs)}), then on the Python path" if dirs else \
                 "on the Python path"

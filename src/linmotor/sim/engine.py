@@ -27,7 +27,8 @@ import numpy as np
 from .. import jit
 from .. import validate as V
 from ..control.base import CompiledController, ControlContext, Controller
-from ..reference.base import Reference
+from ..reference.base import COLUMNS as REFERENCE_COLUMNS
+from ..reference.base import Reference, rows
 from ..plant.kernel import X
 from ..plant.stage import Stage
 from .options import SimOptions
@@ -225,8 +226,6 @@ def check_step(controller: Controller, cc: CompiledController) -> None:
         raise ValueError(f"{what} does not compile as {STEP_ARGS}: {reason(exc)}") from None
 
 
-#: the columns of a reference's evaluate(t)
-REFERENCE_COLUMNS = ("position", "velocity", "acceleration", "jerk")
 #: at most this many sample times are evaluated when a run is only checked (a run checks every one)
 CHECK_TIMES = 1 << 16
 
@@ -241,22 +240,10 @@ def _reference_name(reference: Reference) -> str:
     return f"{describe('reference', inner)}{via}"
 
 
-def _times(n: int) -> str:
-    return f"{n} time" + ("" if n == 1 else "s")
-
-
 def _reference_grid(reference: Reference, t: np.ndarray) -> np.ndarray:
     """``reference.evaluate(t)`` as a contiguous (n, 4) float array of finite values, else a
     ValueError naming the reference and the first bad time."""
-    try:
-        r = np.asarray(reference.evaluate(t), dtype=np.float64)
-    except ValueError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - a plugin's evaluate failing is an error of its input
-        raise ValueError(f"evaluate(t) of {_reference_name(reference)} raised {type(exc).__name__}: {exc}") from None
-    if r.shape != (t.size, 4):
-        raise ValueError(f"evaluate(t) of {_reference_name(reference)} returned an array of shape {r.shape} for "
-                         f"{_times(t.size)}: accepted is ({t.size}, 4), the columns {', '.join(REFERENCE_COLUMNS)}")
+    r = rows(reference, t, _reference_name(reference))
     bad = ~np.isfinite(r)
     if bad.any():
         i, j = np.argwhere(bad)[0]
