@@ -268,10 +268,7 @@ def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str,
 def _from_base(origin: dict, loc, source: str) -> str:
     """`` (set in BASE, which SOURCE extends)`` when the key path of a pydantic error was set by a base."""
     path = []
-    tags = S.union_tags()
-    for x in loc:
-        if isinstance(x, str) and x in tags:
-            continue  # a union's tag (reference.sinusoid.omega): not a key of the file
+    for x in _file_keys(loc):
         if not isinstance(x, str) and tuple(path + [x]) not in origin:
             break  # a list entry: the file that set the list
         path.append(x)
@@ -341,13 +338,17 @@ def _set(data: dict, resolved: dict, path: str, value, source: str):
         node, rnode = node[k], rnode[k]
 
 
+def _file_keys(loc) -> list:
+    """A pydantic error location without the unions' tags (reference.sinusoid.omega: the tag
+    ``sinusoid`` is no key of the file)."""
+    tags = S.union_tags()
+    return [x for x in loc if not (isinstance(x, str) and x in tags)]
+
+
 def _loc(loc) -> str:
     """A pydantic error location as a key path: plant.forces[0].fc."""
     out = ""
-    tags = S.union_tags()
-    for x in loc:
-        if isinstance(x, str) and x in tags:
-            continue
+    for x in _file_keys(loc):
         out += f"[{x}]" if isinstance(x, int) else (f".{x}" if out else str(x))
     return out or "(top level)"
 
