@@ -1,9 +1,15 @@
 """Test helpers shared by the test files: an open-loop input-sequence controller, the
-DCARC-like stage, the exact ZOH propagation, and the command-line runner."""
+DCARC-like stage, the exact ZOH propagation, and the command-line runners (in-process, and as a
+subprocess where signals, pipes, closed streams or entry points are the point)."""
 
 from __future__ import annotations
 
+import contextlib
+import csv
+import io
+import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -19,6 +25,7 @@ from linmotor.plant import CoggingHarmonics, Motor
 from linmotor.reference import Sinusoid
 
 ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
 KF = 69.0
 ZERO_REF = Sinusoid(0.0, 1.0)
 DCARC_REF = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
@@ -87,20 +94,56 @@ def command(*args) -> list:
     return [sys.executable, "-m", "linmotor.cli", *map(str, args)]
 
 
+def cli(*args, stdin: str | None = None, cwd=None) -> tuple[int, str, str]:
+    """The command in this process: (exit code, stdout, stderr); ``stdin`` is the text read by ``-``."""
+    from linmotor import cli as command_line
+
+    o, e = io.StringIO(), io.StringIO()
+    old_stdin, old_cwd = sys.stdin, os.getcwd()
+    try:
+        if stdin is not None:
+            sys.stdin = io.StringIO(stdin)
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
+            rc = command_line.main([str(a) for a in args])
+    finally:
+        sys.stdin = old_stdin
+        os.chdir(old_cwd)
+    return rc, o.getvalue(), e.getvalue()
+
+
+def cli_process(*args, stdin: str | None = None, env: dict | None = None, cwd=ROOT,
+                timeout: float = 300) -> tuple[int, str, str]:
+    """The command as a user runs it, ``python -m linmotor`` in a subprocess: (exit code, stdout, stderr)."""
+    p = subprocess.run([sys.executable, "-m", "linmotor", *map(str, args)], input=stdin, capture_output=True,
+                       text=True, timeout=timeout, env={**os.environ, **(env or {})}, cwd=cwd)
+    return p.returncode, p.stdout, p.stderr
+
+
+def one_line_error(err: str) -> bool:
+    """The form of every error: one line starting ``linmotor: error:``, no traceback."""
+    return err.count("\n") == 1 and err.startswith("linmotor: error: ") and "Traceback" not in err
+
+
 REPRODUCE_DURATION = "2"  # padob's tables are per period (2 s): its runs need one full period
 
 
-def reproduced_all(tmp_path_factory):
-    """`linmotor reproduce all --duration 2`, run once per test session (shared by test files)."""
-    base = tmp_path_factory.getbasetemp() / "reproduce-all"
-    done = base / "done.txt"
-    if not done.exists():
-        base.mkdir(parents=True, exist_ok=True)
-        p = subprocess.run(command("reproduce", "all", "--out", base / "results", "--duration",
-                                   REPRODUCE_DURATION, "--json", base / "all.json", "--quiet"),
-                           capture_output=True, text=True, timeout=900)
-        (base / "stdout.txt").write_text(p.stdout)
-        (base / "stderr.txt").write_text(p.stderr)
-        done.write_text(str(p.returncode))
-    return (int(done.read_text()), (base / "stdout.txt").read_text(), (base / "stderr.txt").read_text(),
-            base / "results", base / "all.json")
+def check_reproduction(out: Path, stdout: str, papers=("dcarc", "padob")):
+    report = out / "report.html"
+    assert report.is_file()
+    html = report.read_text(encoding="utf-8")
+    assert "data:image/png;base64," in html
+    assert str(report.resolve()) in stdout and "e_max_um" in stdout
+    records = json.loads((out / "metrics.json").read_text())
+    assert records and all(k in records[0] for k in ("scenario", "controller", "e_max_um"))
+    with open(out / "metrics.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(records)
+    pngs = list(out.rglob("*.png"))
+    assert pngs
+    for png in pngs:
+        assert png.with_suffix(".svg").is_file(), png
+    assert not list(out.rglob("*.part"))
+    for p in papers:
+        assert f'id="{p}"' in html

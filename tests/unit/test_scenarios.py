@@ -213,7 +213,7 @@ def test_unknown_controller_in_a_scenario():
 
 # ---- the documented examples stay valid ---------------------------------------------------------
 
-ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+from helpers import ROOT
 
 
 @pytest.mark.parametrize("doc", ["docs/scenarios.md", "README.md"])

@@ -11,15 +11,10 @@ import os
 import re
 import shutil
 import subprocess
-import sys
-import types
 from pathlib import Path
 
 import pytest
 
-from linmotor import cli
-
-from helpers import reproduced_all
 
 CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -55,62 +50,11 @@ def image_states(dom: str) -> list:
             for tag in re.findall(r"<img\b[^>]*>", dom)]
 
 
-def stand_in(paper: str, payloads):
-    """A paper module stand-in: demo runs, a table and a figure per payload."""
-    from linmotor import scenarios
-    from linmotor.report import base, figures, records
-
-    def reproduce(out_dir, duration=None, progress=None):
-        import pandas as pd
-
-        rep = base.PaperReport(paper=paper, title=f"Stand-in for {paper}")
-        for m in payloads:
-            s = scenarios.load("demo", {"plant.motor.payload": m})
-            r = s.run("PID", duration)
-            rec = records.record(r, f"demo-payload{m:g}")
-            rep.records.append(rec)
-            png = figures.save(figures.error_panels([r], f"demo, payload {m:g} kg"), out_dir,
-                                      f"demo-payload{m:g}")
-            rep.sections.append(base.Section(
-                title=f"Payload {m:g} kg", text="A paragraph.\n\n| a | b |\n|---|---|\n| 1 | 2 |\n",
-                tables=[base.Table("Ours beside the paper's", pd.DataFrame(
-                    {"controller": ["PID"], "paper [µm]": [1.0], "ours [µm]": [rec["e_max_um"]]}))],
-                figures=[base.Figure(f"Tracking error, payload {m:g} kg", png)]))
-        return rep
-
-    mod = types.ModuleType(f"browser_standin_{paper}")
-    mod.reproduce = reproduce
-    return mod
-
-
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    """report.html from `reproduce all`: the real papers when present, else stand-ins."""
-    out = tmp_path_factory.mktemp("report")
-    if all(importlib_spec(m) for m in cli.PAPERS.values()):
-        rc, so, se, results, _ = reproduced_all(tmp_path_factory)
-        assert rc == 0, se[-3000:]
-        return results / "report.html"
-    mods = {"dcarc": stand_in("dcarc", (0.0, 2.0)), "padob": stand_in("padob", (1.0,))}
-    old = dict(cli.PAPERS)
-    try:
-        for p, m in mods.items():
-            sys.modules[m.__name__] = m
-            cli.PAPERS[p] = m.__name__
-        rc = cli.main(["reproduce", "all", "--out", str(out), "--duration", "0.05", "--quiet"])
-    finally:
-        cli.PAPERS.clear()
-        cli.PAPERS.update(old)
-        for m in mods.values():
-            sys.modules.pop(m.__name__, None)
-    assert rc == 0
-    return out / "report.html"
-
-
-def importlib_spec(mod):
-    import importlib.util
-
-    return importlib.util.find_spec(mod) is not None
+def report(reproduction):
+    """report.html of `reproduce all` (the one reproduction of the test run)."""
+    assert reproduction.returncode == 0, reproduction.stderr[-3000:]
+    return reproduction.results / "report.html"
 
 
 @pytest.fixture(scope="module")

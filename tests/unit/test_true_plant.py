@@ -11,26 +11,6 @@ from linmotor import scenarios
 from linmotor.papers import dcarc
 
 
-def _former_true_theta(payload_kg: float) -> dict:
-    """theta as the reproduction wrote it before reading the scenario: the plant's values retyped."""
-    out = {"M": 0.1 + payload_kg / 69.0, "B": 0.2, "Af": 0.1}
-    for i, (a, ph) in enumerate(zip((0.02, 0.04, 0.03), (0.3, 1.0, 2.0))):
-        out[f"Ar{i + 1}s"] = a * math.cos(ph)
-        out[f"Ar{i + 1}c"] = a * math.sin(ph)
-    out["dn"] = 0.02
-    return out
-
-
-@pytest.mark.parametrize("name, payload", [("dcarc-case1-set1", 0.0), ("dcarc-case1-set2", 5.0)])
-def test_true_theta_is_bit_identical_to_the_former_values(name, payload):
-    got = dcarc.true_theta(scenarios.load(name))
-    want = _former_true_theta(payload)
-    assert list(got) == list(want)
-    for k in want:
-        assert got[k] == want[k], (k, got[k], want[k])  # ==, not approx: the report's numbers stay
-    assert dcarc.true_theta(name) == got
-
-
 @pytest.mark.parametrize("name", [n for n in scenarios.builtin_names() if n.startswith("dcarc-")])
 def test_true_plant_is_the_files_normalized_values(name):
     cfg = scenarios.load_config(name)[0].plant

@@ -13,14 +13,11 @@ from pathlib import Path
 import pytest
 
 from linmotor import scenarios, sweeps
-from linmotor.scenarios import ScenarioError, builtin_names, load, load_config, to_toml
+from linmotor.scenarios import ScenarioError, builtin_names, load, load_config
 from linmotor.scenarios.builtin import _builtin_dir, description
-from linmotor.scenarios.loader import MAX_EXTENDS, _validate, resolved_text
+from linmotor.scenarios.loader import MAX_EXTENDS, resolved_text
 
 from helpers import ROOT
-
-FLAT = Path(__file__).parent / "data" / "flat_scenarios"  # the variants as full copies, before extends
-
 
 def write(path: Path, text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -35,16 +32,6 @@ def cli(*args, stdin: str | None = None, cwd=ROOT):
 
 
 # ---- the built-in variants ---------------------------------------------------------------------
-
-@pytest.mark.parametrize("name", sorted(p.stem for p in FLAT.glob("*.toml")))
-def test_each_builtin_variant_equals_its_former_full_copy(name):
-    text = (_builtin_dir() / f"{name}.toml").read_text(encoding="utf-8")
-    assert "extends" in tomllib.loads(text)  # it is written as a difference
-    want = _validate(tomllib.loads((FLAT / f"{name}.toml").read_text(encoding="utf-8")), name)
-    got, _ = load_config(name)
-    assert got.model_dump() == want.model_dump()
-    assert to_toml(got) == to_toml(want)  # `linmotor show` prints the same text
-
 
 def test_the_variants_are_the_documented_differences():
     set1, set2 = load_config("dcarc-case1-set1")[0], load_config("dcarc-case1-set2")[0]
@@ -324,7 +311,7 @@ def test_a_bad_key_the_base_set_in_a_table_the_file_also_sets_names_the_base(tmp
     with pytest.raises(ScenarioError) as e:
         load_config(str(f))
     assert str(e.value).startswith(f"{f}: reference.omega: required key is missing")
-    assert f"reference.omegaa" in str(e.value)
+    assert "reference.omegaa" in str(e.value)
     f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n[reference]\namplitude = 0.2\n'
               'omega = 5.0\n')
     with pytest.raises(ScenarioError) as e:

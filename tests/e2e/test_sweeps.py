@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import command
+from helpers import ROOT, command
 from linmotor.papers.dcarc_studies import payload_friction_sweep
 from linmotor import cli, sweeps
 from linmotor.sweeps import runner
@@ -344,7 +344,7 @@ def test_sigkill_mid_sweep_then_resume(tmp_path):
 def test_documented_sweep_files_are_valid():
     import re
 
-    root = Path(__file__).resolve().parents[1]
+    root = ROOT
     blocks = []
     for doc in ("docs/sweeps.md", "README.md"):
         blocks += re.findall(r"^```[a-z]*\n(.*?)^```$", (root / doc).read_text(encoding="utf-8"), flags=re.S | re.M)

@@ -121,16 +121,3 @@ def cli_main(*args):
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
         rc = cli.main([str(a) for a in args])
     return rc, out.getvalue(), err.getvalue()
-
-
-def test_reproduction_report_has_the_loop_analysis(tmp_path_factory):
-    from helpers import reproduced_all
-
-    rc, so, se, out, _ = reproduced_all(tmp_path_factory)
-    assert rc == 0, se
-    html = (out / "report.html").read_text(encoding="utf-8")
-    assert "Loop analysis: Case 1 PID and DCARC1" in html and "Loop analysis: PI-DOB and DOB" in html
-    assert "DOB loop margins beside its last-period max" in html
-    for f in ("dcarc/dcarc_loop_set1.png", "dcarc/dcarc_loop_set2.svg", "padob/padob_loop_case1.png",
-              "padob/padob_loop_q_study.png"):
-        assert (out / f).stat().st_size > 10_000, f

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,7 +16,7 @@ from linmotor.plant.stage import Stage
 
 from helpers import ZERO_REF, Sequence
 
-DATA = Path(__file__).parent / "data"
+from helpers import DATA
 
 
 def _reference_module():

@@ -6,7 +6,6 @@ start-up and the numba cache load, a few seconds).
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import subprocess
@@ -19,7 +18,7 @@ import pytest
 from linmotor import cli
 from linmotor.scenarios import builtin_names
 
-from helpers import command, reproduced_all
+from helpers import check_reproduction, command
 
 FIELDS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
           "e_max_per_period_um", "u_rms", "u_max", "u_peak", "saturated_fraction", "duration_s", "sim_wall_s",
@@ -203,37 +202,6 @@ def test_reproduce_says_clearly_when_a_paper_module_is_missing(tmp_path, monkeyp
     assert "linmotor.papers.no_such_paper_module is not installed" in err and "nothing was run" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "r").exists()
-
-
-def test_reproduce_all_shortened(tmp_path_factory):
-    rc, so, se, out, js = reproduced_all(tmp_path_factory)
-    assert rc == 0, se
-    check_reproduction(out, so)
-    recs = json.loads(js.read_text())
-    assert {r["paper"] for r in recs} == {"dcarc", "padob"}
-    for k in FIELDS:
-        assert k in recs[0], k
-    assert "e_max_um" in so
-
-
-def check_reproduction(out: Path, stdout: str, papers=("dcarc", "padob")):
-    report = out / "report.html"
-    assert report.is_file()
-    html = report.read_text(encoding="utf-8")
-    assert "data:image/png;base64," in html
-    assert str(report.resolve()) in stdout and "e_max_um" in stdout
-    records = json.loads((out / "metrics.json").read_text())
-    assert records and all(k in records[0] for k in ("scenario", "controller", "e_max_um"))
-    with open(out / "metrics.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    assert len(rows) == len(records)
-    pngs = list(out.rglob("*.png"))
-    assert pngs
-    for png in pngs:
-        assert png.with_suffix(".svg").is_file(), png
-    assert not list(out.rglob("*.part"))
-    for p in papers:
-        assert f'id="{p}"' in html
 
 
 # An in-process reproduction with stand-in paper modules built from the demo scenario: it

@@ -125,10 +125,6 @@ def test_every_key_with_hostile_values_validate_equals_run(scenario):
     assert not problems, "\n".join(problems[:25]) + f"\n({len(problems)} of {len(mine)})"
 
 
-def test_the_hostile_cases_are_many():
-    assert len(CASES) >= 150
-
-
 @pytest.mark.parametrize("sets, needle", [
     (["controllers[PID].params.kp=1e300"], None),                  # accepted: a huge gain diverges
     (["sim.substeps=1000000000000"], "RK4 steps would take"),

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from linmotor import scenarios
-from linmotor.control.base import CompiledController, Controller
+from linmotor.control.base import CompiledController
 from linmotor.plant import Motor, Plant
 from linmotor.plant.sensors import Encoder
 from linmotor.plant.stage import Stage
