@@ -13,6 +13,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -94,7 +95,15 @@ def command(*args) -> list:
     return [sys.executable, "-m", "linmotor.cli", *map(str, args)]
 
 
-def cli(*args, stdin: str | None = None, cwd=None) -> tuple[int, str, str]:
+class Ran(NamedTuple):
+    """What a command did: ``rc, out, err = cli(...)`` or ``cli(...).returncode``."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def cli(*args, stdin: str | None = None, cwd=None) -> Ran:
     """The command in this process: (exit code, stdout, stderr); ``stdin`` is the text read by ``-``."""
     from linmotor import cli as command_line
 
@@ -110,15 +119,15 @@ def cli(*args, stdin: str | None = None, cwd=None) -> tuple[int, str, str]:
     finally:
         sys.stdin = old_stdin
         os.chdir(old_cwd)
-    return rc, o.getvalue(), e.getvalue()
+    return Ran(rc, o.getvalue(), e.getvalue())
 
 
 def cli_process(*args, stdin: str | None = None, env: dict | None = None, cwd=ROOT,
-                timeout: float = 300) -> tuple[int, str, str]:
+                timeout: float = 300) -> Ran:
     """The command as a user runs it, ``python -m linmotor`` in a subprocess: (exit code, stdout, stderr)."""
     p = subprocess.run([sys.executable, "-m", "linmotor", *map(str, args)], input=stdin, capture_output=True,
                        text=True, timeout=timeout, env={**os.environ, **(env or {})}, cwd=cwd)
-    return p.returncode, p.stdout, p.stderr
+    return Ran(p.returncode, p.stdout, p.stderr)
 
 
 def one_line_error(err: str) -> bool:

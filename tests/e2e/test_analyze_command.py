@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
 
-from linmotor import cli
+
 from linmotor.analysis.measure import compare, measure_frf
 from linmotor.control import registry
 from linmotor.plant import Friction, Motor, Plant
@@ -16,7 +15,7 @@ from linmotor.plant.sensors import Encoder
 from linmotor.sim import SimOptions
 from linmotor.plant.stage import Stage
 
-from helpers import command
+from helpers import cli
 
 
 @pytest.mark.parametrize("name, motor, friction", [
@@ -46,14 +45,9 @@ def test_measurement_shows_what_the_model_leaves_out():
     assert c["L_max_abs_db"] > 1.0
 
 
-def _run(*args):
-    p = subprocess.run(command(*args), capture_output=True, text=True, timeout=240)
-    return p.returncode, p.stdout, p.stderr
-
-
 def test_analyze_command_json_and_figures(tmp_path):
     out = tmp_path / "out"
-    rc, so, se = _run("analyze", "dcarc-case1-set1", "-c", "PID", "-c", "DCARC1", "--json", "-", "--out", out, "-q")
+    rc, so, se = cli("analyze", "dcarc-case1-set1", "-c", "PID", "-c", "DCARC1", "--json", "-", "--out", out, "-q")
     assert rc == 0, se
     recs = json.loads(so)
     assert [r["controller"] for r in recs] == ["PID", "DCARC1"]
@@ -69,7 +63,7 @@ def test_analyze_command_json_and_figures(tmp_path):
 
 
 def test_analyze_measure_writes_the_frf(tmp_path):
-    rc, so, se = cli_main("analyze", "padob-case1", "-c", "DOB", "--measure", "--out", tmp_path, "--json",
+    rc, so, se = cli("analyze", "padob-case1", "-c", "DOB", "--measure", "--out", tmp_path, "--json",
                           tmp_path / "a.json")
     assert rc == 0, se
     rec = json.loads((tmp_path / "a.json").read_text())[0]
@@ -80,7 +74,7 @@ def test_analyze_measure_writes_the_frf(tmp_path):
 
 
 def test_analyze_skips_controllers_without_a_linear_part():
-    rc, so, se = cli_main("analyze", "padob-case1")
+    rc, so, se = cli("analyze", "padob-case1")
     assert rc == 0
     assert "PADOB: skipped" in se and "PI-DOB" in so and "PADOB-paper " not in so
 
@@ -97,7 +91,7 @@ def test_analyze_skips_controllers_without_a_linear_part():
 ])
 def test_bad_input_exit_2_one_line(args, words):
     scen = "padob-case1" if "PADOB" in args else "dcarc-case1-set1"
-    rc, so, se = cli_main("analyze", scen, *args)
+    rc, so, se = cli("analyze", scen, *args)
     assert rc == 2
     assert se.count("\n") == 1 and se.startswith("linmotor: error: ")
     for w in words:
@@ -109,15 +103,7 @@ def test_scenario_without_any_linear_controller(tmp_path):
     f.write_text('name = "p"\nduration = 2.0\n[plant]\nmotor = { mass = 12.0, viscous = 72.38 }\n'
                  '[reference]\ntype = "cosine"\namplitude = 0.1\nomega = 3.141592653589793\n'
                  '[[controllers]]\nname = "PADOB"\n')
-    rc, so, se = cli_main("analyze", f)
+    rc, so, se = cli("analyze", f)
     assert rc == 2 and se.count("\n") == 1 and "none of its controllers (PADOB) has a linear part" in se
 
 
-def cli_main(*args):
-    import contextlib
-    import io
-
-    err, out = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
-        rc = cli.main([str(a) for a in args])
-    return rc, out.getvalue(), err.getvalue()

@@ -7,7 +7,7 @@ import re
 import subprocess
 import sys
 
-from helpers import ROOT
+from helpers import ROOT, cli_process
 
 
 def _section() -> str:
@@ -22,8 +22,7 @@ def test_the_controller_example_runs(tmp_path):
         'plugins = ["my_law"]\nname = "arch"\nduration = 0.2\n[plant]\nunits = "V"\n'
         'motor = { mass = 0.1, viscous = 0.2, kf = 69.0 }\n[reference]\ntype = "sinusoid"\namplitude = 0.01\n'
         'omega = 5.0\n[[controllers]]\nname = "PDV"\n')
-    p = subprocess.run([sys.executable, "-m", "linmotor", "run", str(tmp_path / "s.toml"), "--json", "-"],
-                       capture_output=True, text=True, cwd=ROOT, timeout=180)
+    p = cli_process("run", tmp_path / "s.toml", "--json", "-")
     assert p.returncode == 0, p.stderr
     assert '"controller": "PDV"' in p.stdout
 
@@ -50,8 +49,7 @@ def _example(section: str) -> str:
 
 def _run(tmp_path, name, body, *args):
     (tmp_path / f"{name}.toml").write_text(body)
-    return subprocess.run([sys.executable, "-m", "linmotor", *args, str(tmp_path / f"{name}.toml")],
-                          capture_output=True, text=True, cwd=ROOT, timeout=180)
+    return cli_process(*args, tmp_path / f"{name}.toml")
 
 
 SCENARIO = ('plugins = ["{mod}"]\nname = "arch"\nduration = 0.2\n[plant]\nunits = "V"\n'

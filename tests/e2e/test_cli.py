@@ -1,7 +1,6 @@
-"""End-to-end tests of the `linmotor` command, run as a subprocess as a user would.
-
-Independent subprocesses are started together and waited for together (each pays Python
-start-up and the numba cache load, a few seconds).
+"""End-to-end tests of the `linmotor` command: list, show, validate, run and reproduce, their
+outputs and their errors. In-process (the same ``main`` the console script calls); as a
+subprocess where a shell pipe or the installed script is the point.
 """
 
 from __future__ import annotations
@@ -15,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from linmotor import cli
+from linmotor import cli as command_line
 from linmotor.scenarios import builtin_names
 
-from helpers import check_reproduction, command
+from helpers import check_reproduction, cli, command
 
 FIELDS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
           "e_max_per_period_um", "u_rms", "u_max", "u_peak", "saturated_fraction", "duration_s", "sim_wall_s",
@@ -37,40 +36,31 @@ def finish(p, stdin=None, timeout=240):
     return p.returncode, out, err
 
 
-def run(*args, cwd=None, stdin=None):
-    return finish(start(*args, cwd=cwd, stdin=stdin), stdin)
-
-
 # ---- list, show | validate -------------------------------------------------------------------
 
 def test_list_show_validate(tmp_path):
-    p_list = start("list")
-    p_show = start("show", "demo")
-    p_show_set = start("show", "demo", "--set", "plant.motor.payload=3")
     shell = f"{' '.join(command('show', 'demo'))} | {' '.join(command('validate', '-'))}"
     p_shell = subprocess.Popen(shell, shell=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    rc, out, err = finish(p_list)
+    rc, out, err = cli("list")
     assert rc == 0, err
     lines = out.splitlines()
     for name in builtin_names():
         assert any(line.split()[:1] == [name] for line in lines), name
     assert any(line.split()[:1] == ["PID"] for line in lines)
 
-    rc, toml_text, err = finish(p_show)
+    rc, toml_text, err = cli("show", "demo")
     assert rc == 0, err
     assert 'name = "demo"' in toml_text
-    rc, out2, _ = finish(p_show_set)
+    rc, out2, _ = cli("show", "demo", "--set", "plant.motor.payload=3")
     assert rc == 0 and "payload = 3" in out2
 
     # show piped into validate (standard input), and via a file
     f = tmp_path / "mine.toml"
     f.write_text(toml_text, encoding="utf-8")
-    p_pipe = start("validate", "-", stdin=toml_text)
-    p_file = start("validate", f)
-    rc, out, err = finish(p_pipe, toml_text)
+    rc, out, err = cli("validate", "-", stdin=toml_text)
     assert rc == 0, err
     assert "OK" in out and "demo" in out
-    rc, out, err = finish(p_file)
+    rc, out, err = cli("validate", f)
     assert rc == 0 and "OK" in out and str(f) in out, err
     rc, out, err = finish(p_shell)  # show | validate - in a shell
     assert rc == 0 and "OK" in out, err
@@ -104,7 +94,7 @@ def test_run_with_set_json_stdout_and_out(tmp_path):
     r = Result.load(out_dir / "demo_pid.npz")
     assert r.duration == pytest.approx(0.2)
 
-    rc, out, err = in_process(["run", "demo", "--duration", "0.1", "--quiet", "--json", tmp_path / "m.json"])
+    rc, out, err = cli("run", "demo", "--duration", "0.1", "--quiet", "--json", tmp_path / "m.json")
     assert rc == 0, err
     assert "e_max_um" in out  # the metrics table on stdout
     assert json.loads((tmp_path / "m.json").read_text())[0]["duration_s"] == pytest.approx(0.1)
@@ -112,7 +102,7 @@ def test_run_with_set_json_stdout_and_out(tmp_path):
 
 
 def test_run_that_diverges_exits_1(tmp_path):
-    rc, out, err = run("run", "demo", "--duration", "0.1", "--set", "sim.travel=1e-7", "--json", tmp_path / "d.json")
+    rc, out, err = cli("run", "demo", "--duration", "0.1", "--set", "sim.travel=1e-7", "--json", tmp_path / "d.json")
     assert rc == 1
     assert "Traceback" not in err
     assert "diverged" in err
@@ -122,7 +112,7 @@ def test_run_that_diverges_exits_1(tmp_path):
 
 # ---- bad input ------------------------------------------------------------------------------
 
-DEMO = (Path(cli.__file__).parent / "scenarios" / "demo.toml").read_text(encoding="utf-8")
+DEMO = (Path(command_line.__file__).parent / "scenarios" / "demo.toml").read_text(encoding="utf-8")
 
 
 def test_bad_input_gives_exit_2_and_one_line(tmp_path):
@@ -154,14 +144,10 @@ def test_bad_input_gives_exit_2_and_one_line(tmp_path):
         "unknown paper": (["reproduce", "nopaper"], "nopaper"),
         "json into a directory": (["run", "demo", "--json", tmp_path], "is a directory"),
     }
-    # the issue's list as subprocesses (started together); the rest in-process (same code path)
-    sub = ("missing file run", "not TOML", "unknown key", "wrong type", "out of range", "unknown scenario",
-           "unknown controller", "set on a missing path")
-    procs = {k: start(*cases[k][0]) for k in sub}
-    results = {k: finish(p) for k, p in procs.items()}
-    for k, (args, _) in cases.items():
-        if k not in procs:
-            results[k] = in_process(args)
+    # one as the installed script runs it, the rest in-process (the same main)
+    proc = start(*cases["unknown key"][0])
+    results = {k: cli(*args) for k, (args, _) in cases.items() if k != "unknown key"}
+    results["unknown key"] = finish(proc)
     for k, (rc, so, se) in results.items():
         expect = cases[k][1]
         assert rc == 2, (k, rc, se)
@@ -174,18 +160,8 @@ def test_bad_input_gives_exit_2_and_one_line(tmp_path):
     assert not out.exists() and not js.exists()  # nothing half-written
 
 
-def in_process(args):
-    import contextlib
-    import io
-
-    o, e = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
-        rc = cli.main([str(a) for a in args])
-    return rc, o.getvalue(), e.getvalue()
-
-
 def test_no_command_is_one_line_naming_the_commands_exit_2():
-    rc, out, err = run()
+    rc, out, err = cli()
     assert rc == 2 and out == ""
     assert err.count("\n") == 1 and "a command is missing" in err and "run" in err and "--help" in err
 
@@ -196,8 +172,8 @@ def test_reproduce_says_clearly_when_a_paper_module_is_missing(tmp_path, monkeyp
     # one paper module present (a stand-in), the other missing: nothing runs, exit 2
     m = stand_in_paper("dcarc")
     monkeypatch.setitem(sys.modules, m.__name__, m)
-    monkeypatch.setattr(cli, "PAPERS", {"dcarc": m.__name__, "padob": "linmotor.papers.no_such_paper_module"})
-    rc, out, err = in_process(["reproduce", "all", "--out", tmp_path / "r"])
+    monkeypatch.setattr(command_line, "PAPERS", {"dcarc": m.__name__, "padob": "linmotor.papers.no_such_paper_module"})
+    rc, out, err = cli("reproduce", "all", "--out", tmp_path / "r")
     assert rc == 2 and out == ""
     assert "linmotor.papers.no_such_paper_module is not installed" in err and "nothing was run" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
@@ -241,16 +217,16 @@ def stand_in_paper(paper: str, payloads=(0.0, 2.0)):
 
 @pytest.fixture
 def stand_ins(monkeypatch):
-    mods = {p: stand_in_paper(p) for p in cli.PAPERS}
+    mods = {p: stand_in_paper(p) for p in command_line.PAPERS}
     for p, m in mods.items():
         monkeypatch.setitem(sys.modules, m.__name__, m)
-    monkeypatch.setattr(cli, "PAPERS", {p: m.__name__ for p, m in mods.items()})
+    monkeypatch.setattr(command_line, "PAPERS", {p: m.__name__ for p, m in mods.items()})
     return mods
 
 
 def test_reproduce_pipeline_with_stand_in_papers(tmp_path, stand_ins, capsys):
     out = tmp_path / "results"
-    rc = cli.main(["reproduce", "all", "--out", str(out), "--duration", "0.05", "--json", str(tmp_path / "r.json")])
+    rc = command_line.main(["reproduce", "all", "--out", str(out), "--duration", "0.05", "--json", str(tmp_path / "r.json")])
     so, se = capsys.readouterr()
     assert rc == 0, se
     check_reproduction(out, so)

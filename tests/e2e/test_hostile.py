@@ -12,8 +12,6 @@ directory, which must always hold one complete set of outputs.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import os
 import random
@@ -28,9 +26,9 @@ from pathlib import Path
 
 import pytest
 
-from linmotor import cli
 
-from helpers import ROOT
+
+from helpers import ROOT, cli
 
 SCENARIOS = ("demo", "padob-case1", "dcarc-case2")
 SHORT = {"demo": "0.05", "padob-case1": "0.05", "dcarc-case2": "0.05"}
@@ -40,13 +38,6 @@ INT_VALUES = {**NUMBER_VALUES, "huge": "1000000000000", "float": "2.5"}
 STRING_VALUES = {"boolean": "true", "number": "1", "empty": '""', "unknown": '"no-such-value"'}
 LIST_VALUES = {"string": '"abc"', "booleans": "[true]", "nans": "[nan]", "empty": "[]", "scalar": "1.0",
                "huge": "[1e300]"}
-
-
-def cli_run(*args) -> tuple[int, str, str]:
-    o, e = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
-        rc = cli.main([str(a) for a in args])
-    return rc, o.getvalue(), e.getvalue()
 
 
 def leaves(node, path=""):
@@ -64,7 +55,7 @@ def leaves(node, path=""):
 def cases():
     out = []
     for name in SCENARIOS:
-        rc, text, err = cli_run("show", name)
+        rc, text, err = cli("show", name)
         assert rc == 0, err
         for path, value in leaves(tomllib.loads(text)):
             if isinstance(value, bool):
@@ -89,8 +80,8 @@ def check_one(name: str, path: str, value: str) -> str | None:
     sets = ["--set", f"{path}={value}"]
     if path != "duration":
         sets = ["--set", f"duration={SHORT[name]}", *sets]
-    v_rc, v_out, v_err = cli_run("validate", name, *sets)
-    r_rc, r_out, r_err = cli_run("run", name, *sets, "-q")
+    v_rc, v_out, v_err = cli("validate", name, *sets)
+    r_rc, r_out, r_err = cli("run", name, *sets, "-q")
     for rc, err, cmd in ((v_rc, v_err, "validate"), (r_rc, r_err, "run")):
         if "Traceback" in err or "please report" in err:
             return f"{cmd}: {err.strip()}"
@@ -133,7 +124,7 @@ def test_every_key_with_hostile_values_validate_equals_run(scenario):
     (["encoder.velocity_filter_order=1000000000000"], "velocity_filter_order"),
 ])
 def test_values_that_would_exhaust_the_machine_are_refused_with_the_figure(sets, needle):
-    rc, out, err = cli_run("validate", "demo", *[a for s in sets for a in ("--set", s)])
+    rc, out, err = cli("validate", "demo", *[a for s in sets for a in ("--set", s)])
     if needle is None:
         assert rc == 0, err
     else:
@@ -141,14 +132,14 @@ def test_values_that_would_exhaust_the_machine_are_refused_with_the_figure(sets,
 
 
 def test_repeats_of_a_billion_are_refused_before_any_allocation():
-    rc, out, err = cli_run("validate", "dcarc-case2", "--set", "reference.repeats=1000000000")
+    rc, out, err = cli("validate", "dcarc-case2", "--set", "reference.repeats=1000000000")
     assert rc == 2 and "reference.repeats" in err and "100000" in err
 
 
 # ---- output targets ---------------------------------------------------------------------------
 
 def run_json(dest, *extra):
-    return cli_run("run", "demo", "--duration", "0.05", "-q", "--json", dest, *extra)
+    return cli("run", "demo", "--duration", "0.05", "-q", "--json", dest, *extra)
 
 
 def test_json_onto_a_device_writes_through_and_keeps_the_device():
@@ -214,7 +205,7 @@ def test_json_targets_that_cannot_be_written(tmp_path, dest, code, needle):
 ])
 def test_out_targets_that_cannot_be_written_are_refused_before_running(tmp_path, dest, needle):
     t0 = time.perf_counter()
-    rc, out, err = cli_run("run", "dcarc-case1-set1", "-q", "--out", dest.format(tmp=tmp_path))
+    rc, out, err = cli("run", "dcarc-case1-set1", "-q", "--out", dest.format(tmp=tmp_path))
     assert rc == 2 and needle in err and err.count("\n") == 1, err
     assert time.perf_counter() - t0 < 5.0  # refused before the 10 s scenario ran
 
@@ -244,7 +235,7 @@ def test_controller_names_that_collide_as_files_are_refused(tmp_path):
                  'amplitude = 0.01\nomega = 3.0\n[[controllers]]\nname = "A/B"\npreset = "PID"\n'
                  '[[controllers]]\nname = "a_b"\npreset = "PID"\n')
     for cmd in ("validate", "run"):
-        rc, out, err = cli_run(cmd, f, *(["--out", tmp_path / "o"] if cmd == "run" else []))
+        rc, out, err = cli(cmd, f, *(["--out", tmp_path / "o"] if cmd == "run" else []))
         assert rc == 2 and "'A/B' and 'a_b'" in err
     assert not (tmp_path / "o").exists()
 
@@ -340,7 +331,7 @@ def test_two_concurrent_runs_into_one_directory_leave_one_complete_set(tmp_path)
 def test_inputs_and_outputs_that_are_refused_at_once(tmp_path, monkeypatch, args, needle):
     monkeypatch.chdir(tmp_path)
     t0 = time.perf_counter()
-    rc, out, err = cli_run(*args)
+    rc, out, err = cli(*args)
     assert rc == 2 and needle in err and err.count("\n") == 1, err
     assert "please report" not in err and time.perf_counter() - t0 < 10
 
@@ -349,16 +340,16 @@ def test_an_out_directory_of_other_files_is_not_replaced(tmp_path):
     d = tmp_path / "mine"
     d.mkdir()
     (d / "thesis.tex").write_text("precious")
-    rc, out, err = cli_run("run", "demo", "--duration", "0.05", "-q", "--out", d)
+    rc, out, err = cli("run", "demo", "--duration", "0.05", "-q", "--out", d)
     assert rc == 2 and "did not write" in err
     assert (d / "thesis.tex").read_text() == "precious" and len(list(d.iterdir())) == 1
 
 
 def test_user_files_in_an_output_directory_survive_and_old_outputs_do_not(tmp_path):
     d = tmp_path / "out"
-    assert cli_run("run", "demo", "--duration", "0.05", "-q", "--out", d)[0] == 0
+    assert cli("run", "demo", "--duration", "0.05", "-q", "--out", d)[0] == 0
     (d / "notes.txt").write_text("mine")
-    assert cli_run("run", "dcarc-case2", "-c", "PID", "--duration", "0.05", "-q", "--out", d)[0] == 0
+    assert cli("run", "dcarc-case2", "-c", "PID", "--duration", "0.05", "-q", "--out", d)[0] == 0
     names = {p.name for p in d.iterdir()}
     assert "notes.txt" in names and "dcarc_case2_pid.npz" in names
     assert "demo_pid.npz" not in names and "demo_error.png" not in names  # the earlier set's files
@@ -380,7 +371,7 @@ def test_huge_sweeps_are_refused_before_any_case_is_drawn(tmp_path):
     f.write_text('base = "demo"\ndesign = "grid"\n[[vary]]\npath = "plant.motor.payload"\n'
                  'integers = [0, 1000000000000]\n')
     t0 = time.perf_counter()
-    rc, out, err = cli_run("sweep", f, "-j", "1")
+    rc, out, err = cli("sweep", f, "-j", "1")
     assert rc == 2 and "cases is too many" in err and time.perf_counter() - t0 < 10
 
 
@@ -389,7 +380,7 @@ def test_a_plugin_that_exits_is_reported(tmp_path):
     f = tmp_path / "s.toml"
     f.write_text('plugins = ["exits"]\nname = "p"\nduration = 0.05\n[plant]\nmotor = { mass = 1.0 }\n'
                  '[reference]\ntype = "sinusoid"\namplitude = 0.01\nomega = 3.0\n[[controllers]]\nname = "PID"\n')
-    rc, out, err = cli_run("validate", f)
+    rc, out, err = cli("validate", f)
     assert rc == 2 and "plugins[0]" in err and "SystemExit" in err
 
 
@@ -403,6 +394,6 @@ def test_a_plugin_that_exits_is_reported(tmp_path):
 def test_command_options_that_are_refused_at_once(tmp_path, monkeypatch, args, needle):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "dup.csv").write_text("t,x,x,u\n0,0,0,0\n1,1,1,1\n")
-    rc, out, err = cli_run(*args)
+    rc, out, err = cli(*args)
     assert rc == 2 and needle in err and err.count("\n") == 1, err
     assert not (tmp_path / "m.csv").exists()

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from helpers import ROOT
+from helpers import ROOT, cli_process
 
 from linmotor.components import register, spec
 from linmotor.control import PIDFF
@@ -27,11 +27,6 @@ from linmotor.reference import InitializationFilter, Sinusoid
 from linmotor.reference.base import Reference, as_times
 from linmotor.sim import SimOptions
 from linmotor.sim.engine import SimulationDiverged, StepFailed, check, simulate
-
-
-def linmotor(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "linmotor", *map(str, args)], cwd=cwd, capture_output=True,
-                          text=True, timeout=300)
 
 
 LAWS = '''
@@ -125,7 +120,7 @@ def test_the_cli_run_of_a_raising_law_is_a_failed_run_without_tracebacks(tmp_pat
     (tmp_path / "cli_laws.py").write_text(LAWS.replace("{tag}", "cli"))
     (tmp_path / "s.toml").write_text('plugins = ["cli_laws"]\nextends = "demo"\nname = "raiser"\nduration = 0.1\n'
                                      '[plant]\nforces = [{ type = "cli_raiser" }]\n')
-    p = linmotor("run", "s.toml", "--quiet", cwd=tmp_path)
+    p = cli_process("run", "s.toml", "--quiet", cwd=tmp_path)
     assert p.returncode == 1, p.stderr
     assert "Exception ignored" not in p.stderr and "Traceback" not in p.stderr, p.stderr
     assert p.stderr.count("\n") == 1 and "force law forces[0] 'cli_raiser' (Raiser) returned F = nan" in p.stderr
@@ -135,7 +130,7 @@ def test_a_force_law_that_does_not_compile_is_an_error_of_its_table_with_numba_s
     (tmp_path / "lenp_laws.py").write_text(LAWS.replace("{tag}", "lenp"))
     (tmp_path / "s.toml").write_text('plugins = ["lenp_laws"]\nextends = "demo"\nname = "lenp"\n'
                                      '[plant]\nforces = [{ type = "lenp_lenp" }]\n')
-    p = linmotor("validate", "s.toml", cwd=tmp_path)
+    p = cli_process("validate", "s.toml", cwd=tmp_path)
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "s.toml: plant.forces[0] (lenp_lenp): force law lenp_laws.LenP.law does not compile" in p.stderr
     assert "len(float64*)" in p.stderr and "lenp_laws.py, line" in p.stderr and "controllers" not in p.stderr
@@ -246,7 +241,7 @@ def test_a_broken_plugin_controller_is_found_by_validate_naming_it(tmp_path, nam
     (tmp_path / f"t_{name}.py").write_text(STEPS.format(name=name, step=step, compiled=compiled))
     (tmp_path / "s.toml").write_text(f'plugins = ["t_{name}"]\nextends = "demo"\nname = "s"\nduration = 0.1\n'
                                      f'[[controllers]]\nname = "{name}"\n')
-    p = linmotor("validate", "s.toml", cwd=tmp_path)
+    p = cli_process("validate", "s.toml", cwd=tmp_path)
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert f"s.toml: controllers[0] ({name}): controller '{name}': " in p.stderr, p.stderr
     import re
@@ -260,9 +255,9 @@ def test_a_step_that_raises_in_compiled_code_is_a_failed_run_naming_the_controll
     (tmp_path / "t_div.py").write_text(STEPS.format(name="Div", step=step, compiled=COMPILED))
     (tmp_path / "s.toml").write_text('plugins = ["t_div"]\nextends = "demo"\nname = "s"\nduration = 0.1\n'
                                      '[[controllers]]\nname = "Div"\n')
-    p = linmotor("validate", "s.toml", cwd=tmp_path)
+    p = cli_process("validate", "s.toml", cwd=tmp_path)
     assert p.returncode == 0, p.stderr  # it compiles: only a run finds v = 0
-    p = linmotor("run", "s.toml", "--quiet", cwd=tmp_path)
+    p = cli_process("run", "s.toml", "--quiet", cwd=tmp_path)
     assert p.returncode == 1, p.stderr
     assert p.stderr == "linmotor: error: controller 'Div': its step raised ZeroDivisionError: division by zero\n"
 
@@ -389,6 +384,6 @@ def test_a_scenario_s_bad_reference_is_an_error_of_its_reference_table(tmp_path)
     (tmp_path / "s.toml").write_text('plugins = ["t_refs"]\nname = "s"\nduration = 0.2\n[plant]\nunits = "V"\n'
                                      'motor = { mass = 0.1, viscous = 0.2, kf = 69.0 }\n'
                                      '[reference]\ntype = "t_badshape"\n[[controllers]]\nname = "PID"\n')
-    p = linmotor("validate", "s.toml", cwd=tmp_path)
+    p = cli_process("validate", "s.toml", cwd=tmp_path)
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "s.toml: reference: evaluate(t) of 't_badshape' (BadShape) returned an array of shape" in p.stderr

@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 
-from helpers import ROOT
+from helpers import ROOT, cli_process
 
 PLUGIN = '''
 """A proportional-derivative law with velocity feedforward: a user's own controller."""
@@ -110,11 +108,9 @@ name = "PID"
 
 
 def linmotor(*args, cwd, pythonpath=None):
-    env = {**os.environ}
-    if pythonpath:
-        env["PYTHONPATH"] = os.pathsep.join([str(pythonpath), env.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-m", "linmotor", *map(str, args)], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=180)
+    """The command in a fresh process (a plugin's registration must not outlive its test)."""
+    env = {"PYTHONPATH": os.pathsep.join([str(pythonpath), os.environ.get("PYTHONPATH", "")])} if pythonpath else None
+    return cli_process(*args, cwd=cwd, env=env)
 
 
 def test_an_installed_plugin_controller_is_listed_and_runs_by_name(tmp_path):

@@ -170,3 +170,22 @@ def test_robust_memory_does_not_grow_where_the_paper_update_does():
     assert u_last < 100.0
     assert out["PADOB-paper"][1] > 2.0 * u_last
     assert out["PADOB-paper"][0][-1] > out["PADOB-paper"][0].min() * 1.5
+
+
+def test_dob_velocity_and_padob_switch_are_parameters():
+    from linmotor.control import registry
+
+    s = scenarios.load("padob-case1")
+    half = s.run("DOB", 1.0)
+    raw = scenarios.load("padob-case1", {"controllers[DOB].params.velocity": "raw"}).run("DOB", 1.0)
+    # raw compares v with xd'(t_k) instead of xd'(t_k) - Ts/2 xd'': the error follows the bias,
+    # about +Ts/2 xd''/lam (xd'' = 0.1 pi^2 cos(pi t))
+    d = (raw.e - half.e)[500:5000]
+    expected = 0.5 * 2e-4 * half.ref[500:5000, 2] / 60.0
+    assert float(np.corrcoef(d, expected)[0, 1]) > 0.95
+    slope = float(np.dot(d, expected) / np.dot(expected, expected))
+    assert 0.8 < slope < 1.6, slope
+    for bad in ({"velocity": "half"}, {"switch": "time"}, {"switch_periods": 0.5}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            registry.make("PADOB", **bad)
+    assert registry.make("PADOB").switch == "samples" and registry.make("PADOB-paper").switch == "travel"

@@ -1,5 +1,5 @@
 """Scenario inheritance: ``extends = "BASE"`` deep-merges a file over a built-in scenario or another
-file, before validation; the built-in variants are written that way and equal their former copies."""
+file, before validation; the built-in variants are written that way."""
 
 from __future__ import annotations
 
@@ -17,18 +17,13 @@ from linmotor.scenarios import ScenarioError, builtin_names, load, load_config
 from linmotor.scenarios.builtin import _builtin_dir, description
 from linmotor.scenarios.loader import MAX_EXTENDS, resolved_text
 
-from helpers import ROOT
+from helpers import ROOT, cli, cli_process
+
 
 def write(path: Path, text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text, encoding="utf-8")
     return path
-
-
-def cli(*args, stdin: str | None = None, cwd=ROOT):
-    p = subprocess.run([sys.executable, "-m", "linmotor", *map(str, args)], input=stdin, capture_output=True,
-                       text=True, timeout=120, cwd=cwd, env=dict(os.environ))
-    return p.returncode, p.stdout, p.stderr
 
 
 # ---- the built-in variants ---------------------------------------------------------------------
@@ -362,22 +357,22 @@ def test_plugins_concatenate_each_found_beside_the_file_that_declares_it(tmp_pat
     write(tmp_path / "mine" / "law_of_the_child.py", LAW.format(name="ChildLaw"))
     # the base's plugins alone (the child has none), found beside the base, not beside the child
     f = write(tmp_path / "mine" / "a.toml", 'extends = "../lab/base.toml"\nname = "a"\n')
-    rc, out, err = cli("validate", f, cwd=tmp_path)
+    rc, out, err = cli_process("validate", f, cwd=tmp_path)
     assert rc == 0 and "(BaseLaw)" in out, err
-    rc, out, err = cli("show", f, cwd=tmp_path)
+    rc, out, err = cli_process("show", f, cwd=tmp_path)
     assert rc == 0 and tomllib.loads(out)["plugins"] == ["law_of_the_base"], err
     # the child's list adds to the base's (the base's first, a repeated entry once)
     f = write(tmp_path / "mine" / "b.toml", 'extends = "../lab/base.toml"\nname = "b"\n'
               'plugins = ["law_of_the_child", "law_of_the_base"]\n'
               '[[controllers]]\nname = "BaseLaw"\n[[controllers]]\nname = "ChildLaw"\n')
-    rc, out, err = cli("validate", f, cwd=tmp_path)
+    rc, out, err = cli_process("validate", f, cwd=tmp_path)
     assert rc == 0 and "(BaseLaw, ChildLaw)" in out, err
-    rc, out, err = cli("show", f, cwd=tmp_path)
+    rc, out, err = cli_process("show", f, cwd=tmp_path)
     assert tomllib.loads(out)["plugins"] == ["law_of_the_base", "law_of_the_child"], err
     # an entry that is not found names the file that declares it and where it was looked for
     write(tmp_path / "lab" / "base.toml", 'plugins = ["law_nowhere"]\n' + BASE)
     f = write(tmp_path / "mine" / "c.toml", 'extends = "../lab/base.toml"\nname = "c"\n')
-    rc, out, err = cli("validate", f, cwd=tmp_path)
+    rc, out, err = cli_process("validate", f, cwd=tmp_path)
     assert rc == 2 and err.count("\n") == 1, err
     assert (f"plugins[0] (set in {f.parent}/../lab/base.toml, which {f} extends): 'law_nowhere' cannot be imported: "
             f"ModuleNotFoundError: No module named 'law_nowhere'; looked for beside {f.parent}/../lab/base.toml "
@@ -402,7 +397,7 @@ def test_a_sweep_s_workers_find_the_plugins_of_the_base_s_base(tmp_path):
               'path = "controllers[BaseLaw].params.kp"\nvalues = [10000.0, 20000.0]\n')
     assert sweeps.plugin_dir(str(tmp_path / "mine" / "a.toml")).split(os.pathsep) == \
         [str(tmp_path / "mine"), str(tmp_path / "lab")]
-    rc, out, err = cli("sweep", f, "--workers", "2", "--store", tmp_path / "s.sqlite", "--json", "-", cwd=tmp_path)
+    rc, out, err = cli_process("sweep", f, "--workers", "2", "--store", tmp_path / "s.sqlite", "--json", "-", cwd=tmp_path)
     assert rc == 0 and [r["status"] for r in json.loads(out)] == ["ok", "ok"], err
 
 
