@@ -26,7 +26,8 @@ from linmotor.plant.stage import Stage
 from linmotor.reference import InitializationFilter, Sinusoid
 from linmotor.reference.base import Reference, as_times
 from linmotor.sim import SimOptions
-from linmotor.sim.engine import SimulationDiverged, StepFailed, check, simulate
+from linmotor.sim.diagnosis import SimulationDiverged, StepFailed
+from linmotor.sim.engine import check, simulate
 
 
 def linmotor(*args, cwd):
@@ -364,9 +365,9 @@ def test_a_run_checks_the_reference_grid_too(ref, expected):
 
 def test_a_long_check_names_the_first_bad_time_exactly():
     """A check evaluates at most CHECK_TIMES times, spread over the run, then finds the first bad one."""
-    from linmotor.sim import engine
+    from linmotor.sim import checks
 
-    n = 10 * engine.CHECK_TIMES
+    n = 10 * checks.CHECK_TIMES
     with pytest.raises(ValueError, match=r"velocity = nan at t = 0.1002 s"):
         check(stage_with(), PIDFF(kp=16000.0, kd=50.0), NanLate(), n * 2e-4, SimOptions(Ts=2e-4, substeps=1))
 

@@ -59,7 +59,7 @@ class Scenario:
 
         src = source or self.name
         d = self.duration if duration is None else duration
-        from ..sim.engine import check_reference, check_timing
+        from ..sim.checks import check_reference, check_timing
 
         with at(src, "duration and sim"):
             n = check_timing(self.stage, d, self.options)

@@ -1,7 +1,9 @@
 """The sampled-data engine and its result."""
 
-from .engine import Prepared, SimulationDiverged, assemble, check, prepare, run, simulate
+from .diagnosis import SimulationDiverged
+from .engine import assemble, check, prepare, run, simulate
 from .options import SimOptions
+from .prepared import Prepared
 from .result import Result
 from .run_info import Failure, RunInfo
 
