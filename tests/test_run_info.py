@@ -117,10 +117,10 @@ def test_bad_labels_are_named(kw, word):
 
 
 def test_scenario_run_labels_its_result_without_patching_it(tmp_path):
-    from linmotor.scenarios.builtin import _builtin_dir
+    from linmotor.scenarios.builtin import builtin_dir
 
     f = tmp_path / "win.toml"
-    f.write_text((_builtin_dir() / "demo.toml").read_text() + '\n[[windows]]\nname = "w"\nt0 = 0.5\nt1 = 1.0\n')
+    f.write_text((builtin_dir() / "demo.toml").read_text() + '\n[[windows]]\nname = "w"\nt0 = 0.5\nt1 = 1.0\n')
     sc = scenarios.load(str(f))
     r = sc.run("PID", duration=1.0)
     assert r.info.scenario == sc.name and r.info.title == f"{sc.name}: PID"

@@ -9,7 +9,7 @@ import pytest
 from linmotor import scenarios
 from linmotor.scenarios import ScenarioError, builtin_names, load, load_config, to_toml
 
-DEMO = (scenarios.builtin._builtin_dir() / "demo.toml").read_text(encoding="utf-8")
+DEMO = (scenarios.builtin.builtin_dir() / "demo.toml").read_text(encoding="utf-8")
 
 
 def write(tmp_path, text, name="s.toml"):

@@ -20,7 +20,7 @@ from pydantic import ValidationError
 from ..sim import Result, SimOptions, check, simulate
 from ..plant.stage import Stage
 from . import schema as S
-from .builtin import _builtin_dir, builtin_names
+from .builtin import builtin_dir, builtin_names
 from .build import (ScenarioError, build_controllers, build_options, build_reference, build_stage,
                     import_plugins)
 
@@ -121,13 +121,13 @@ def _read_text(spec: str) -> tuple[str, str, str, str]:
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
         return text, str(p), os.path.dirname(spec), f"file:{p.resolve()}"
-    f = _builtin_dir() / f"{spec}.toml"
+    f = builtin_dir() / f"{spec}.toml"
     if not f.is_file():
         raise ScenarioError(
             f"scenario = {spec!r} is invalid: accepted is a TOML file path or a built-in scenario ("
             + ", ".join(builtin_names()) + ")"
         )
-    here = Path(str(_builtin_dir()))
+    here = Path(str(builtin_dir()))
     return f.read_text(encoding="utf-8"), f"{spec} (built-in)", str(here), f"file:{(here / f'{spec}.toml').resolve()}"
 
 
@@ -233,7 +233,7 @@ def _extended(text: str, source: str, here: str, ident: str) -> tuple[dict, str,
         if _is_path(ref):
             base_spec = os.path.join(here, ref)  # as the extending file was named: labels stay relative
         else:
-            if not (_builtin_dir() / f"{ref}.toml").is_file():
+            if not (builtin_dir() / f"{ref}.toml").is_file():
                 raise ScenarioError(f"{source}: extends = {ref!r} is invalid: accepted is a built-in scenario ("
                                     + ", ".join(builtin_names()) + ") or a TOML file path relative to this file "
                                     "(ending in .toml or containing '/')")
