@@ -14,8 +14,9 @@ import pytest
 
 from linmotor import scenarios, sweeps
 from linmotor.scenarios import ScenarioError, builtin_names, load, load_config, to_toml
-from linmotor.scenarios.builtin import _builtin_dir, description
-from linmotor.scenarios.loader import MAX_EXTENDS, _validate, resolved_text
+from linmotor.scenarios.builtin import builtin_dir, description
+from linmotor.scenarios.extends import MAX_EXTENDS, resolved
+from linmotor.scenarios.validation import validate
 
 from helpers import ROOT
 
@@ -38,9 +39,9 @@ def cli(*args, stdin: str | None = None, cwd=ROOT):
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in FLAT.glob("*.toml")))
 def test_each_builtin_variant_equals_its_former_full_copy(name):
-    text = (_builtin_dir() / f"{name}.toml").read_text(encoding="utf-8")
+    text = (builtin_dir() / f"{name}.toml").read_text(encoding="utf-8")
     assert "extends" in tomllib.loads(text)  # it is written as a difference
-    want = _validate(tomllib.loads((FLAT / f"{name}.toml").read_text(encoding="utf-8")), name)
+    want = validate(tomllib.loads((FLAT / f"{name}.toml").read_text(encoding="utf-8")), name)
     got, _ = load_config(name)
     assert got.model_dump() == want.model_dump()
     assert to_toml(got) == to_toml(want)  # `linmotor show` prints the same text
@@ -59,7 +60,7 @@ def test_the_variants_are_the_documented_differences():
 @pytest.mark.parametrize("name", builtin_names())
 def test_each_builtin_names_and_describes_itself(name):
     """`linmotor list` reads each file's own description; a variant must not inherit its base's."""
-    raw = tomllib.loads((_builtin_dir() / f"{name}.toml").read_text(encoding="utf-8"))
+    raw = tomllib.loads((builtin_dir() / f"{name}.toml").read_text(encoding="utf-8"))
     assert raw["name"] == name == load_config(name)[0].name
     assert description(name) == raw["description"] == load_config(name)[0].description != ""
 
@@ -252,7 +253,7 @@ def test_the_command_says_it_in_one_line(tmp_path):
 # ---- a sweep ships a self-contained base ---------------------------------------------------------
 
 def test_resolved_text_is_self_contained(tmp_path):
-    assert resolved_text("dcarc-case1-set1") == (_builtin_dir() / "dcarc-case1-set1.toml").read_text(encoding="utf-8")
+    assert resolved("dcarc-case1-set1").text == (builtin_dir() / "dcarc-case1-set1.toml").read_text(encoding="utf-8")
     write(tmp_path / "lab" / "base.toml", BASE)
     f = write(tmp_path / "lab" / "mine.toml", 'extends = "base.toml"\nname = "mine"\n[plant.motor]\npayload = 2.0\n')
     text = sweeps._base_text(str(f))
@@ -284,7 +285,7 @@ def _doc_blocks():
 
 def test_the_documented_extends_examples(tmp_path):
     set2, heavier = _doc_blocks()
-    assert tomllib.loads(set2) == tomllib.loads((_builtin_dir() / "dcarc-case1-set2.toml").read_text(encoding="utf-8"))
+    assert tomllib.loads(set2) == tomllib.loads((builtin_dir() / "dcarc-case1-set2.toml").read_text(encoding="utf-8"))
     assert load_config(str(write(tmp_path / "set2.toml", set2)))[0] == load_config("dcarc-case1-set2")[0]
     sc = load(str(write(tmp_path / "heavier.toml", heavier)))
     assert sc.stage.plant.motor.payload == 2.0 and sc.stage.plant.motor.mass == 0.1 * 69.0

@@ -113,10 +113,10 @@ def plugin_dir(spec: str) -> str | None:
     p = Path(spec)
     if not p.is_file():
         return None
-    from ..scenarios.loader import plugin_dirs
+    from ..scenarios.extends import resolved
 
     try:
-        return plugin_dirs(spec)
+        return resolved(spec).plugin_dir
     except ValueError:  # the base's own error is reported where it is loaded
         return str(p.resolve().parent)
 
@@ -124,10 +124,15 @@ def plugin_dir(spec: str) -> str | None:
 def _base_text(spec: str) -> str:
     """The base scenario's TOML text, self-contained (an ``extends`` chain merged in): the workers
     read it from a temporary file, possibly on another machine."""
-    from ..scenarios.loader import resolved_text
+    return _resolved(spec).text
+
+
+def _resolved(spec: str):
+    """The base scenario's text (see :func:`_base_text`) and :func:`plugin_dir`, from one reading."""
+    from ..scenarios.extends import resolved
 
     try:
-        return resolved_text(spec)
+        return resolved(spec)
     except ValueError as exc:
         raise SweepError(str(exc)) from None
 
@@ -312,8 +317,9 @@ def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None,
         digest = hashlib.sha256(scenarios.to_toml(s.config).encode()).hexdigest()[:20]
         cases.append(Case(i, params, overrides, digest, s.name))
     name = cfg.name or (Path(source).stem if source not in ("<sweep>", "<stdin>") else base.name)
-    return Sweep(name=name, source=source, base=spec, base_text=_base_text(spec),
-                 plugin_dir=plugin_dir(spec), controllers=tuple(names),
+    shipped = _resolved(spec)
+    return Sweep(name=name, source=source, base=spec, base_text=shipped.text,
+                 plugin_dir=shipped.plugin_dir, controllers=tuple(names),
                  cases=tuple(cases), paths=paths, fixed=fixed, metrics=tuple(cfg.metrics), config=cfg)
 
 
