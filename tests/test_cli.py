@@ -22,7 +22,7 @@ from linmotor.scenarios import builtin_names
 from helpers import command, reproduced_all
 
 FIELDS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
-          "e_max_per_period_um", "u_rms", "u_max", "u_peak", "saturated_fraction", "duration_s", "sim_wall_s",
+          "e_max_per_period_um", "u_rms", "u_peak", "saturated_fraction", "duration_s", "sim_wall_s",
           "e_meas_max_um", "e_meas_rms_um", "e_meas_final_um", "e_meas_rms_final_um", "u_unit")
 
 

@@ -120,7 +120,7 @@ def test_saturation_clips_applied_records_commanded():
     frac = res.metrics()["saturated_fraction"]
     assert frac == pytest.approx(np.mean(np.abs(u) > 1.0), abs=0)
     assert 0.6 < frac < 0.74  # 2/3 expected
-    assert res.metrics()["u_max"] == pytest.approx(np.max(np.abs(u)))
+    assert res.metrics()["u_peak"] == pytest.approx(np.max(np.abs(u)))
 
 
 def test_external_force_sampled_on_half_substep_grid():

@@ -82,7 +82,7 @@ def test_summary_of_sinusoid_result():
     mf = (t >= f0 - 1e-12) & (t <= f1 + 1e-12)
     assert s["e_final_um"] == pytest.approx(np.max(np.abs(e[mf])) * 1e6, rel=1e-9)
     assert s["e_final_um"] < s["e_max_um"]
-    assert s["u_max"] == pytest.approx(12.0, rel=1e-6)
+    assert s["u_peak"] == pytest.approx(12.0, rel=1e-6)
     assert s["saturated_fraction"] == pytest.approx(np.mean(np.abs(u_cmd) > 10.0))
     assert s["u_rms"] == pytest.approx(M.rms(np.clip(u_cmd, -10, 10)))
     assert len(s["e_max_per_period_um"]) == 3

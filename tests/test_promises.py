@@ -176,10 +176,10 @@ def test_records_carry_the_measured_error_and_per_period_rms(tmp_path):
 
 # ---- 7. names that do not mislead ---------------------------------------------------------------
 
-def test_u_peak_with_u_max_alias_and_units_per_run(tmp_path):
+def test_u_peak_and_units_per_run(tmp_path):
     rc, out, err = run("run", "padob-case1", "-c", "DOB", "--duration", "0.5", "--json", "-", "--out", tmp_path)
     rec = json.loads(out)[0]
-    assert rec["u_peak"] == rec["u_max"] > 0 and rec["u_unit"] == "N"
+    assert rec["u_peak"] > 0 and rec["u_unit"] == "N"
     html = (tmp_path / "report.html").read_text()
     assert "inputs in N" in html and "inputs in V" not in html
     rec = json.loads(run("run", "demo", "--duration", "0.2", "--json", "-")[1])[0]

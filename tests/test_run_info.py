@@ -154,15 +154,6 @@ def test_a_result_saved_with_the_former_meta_dict_loads(tmp_path):
     assert r.status == "ok" and r.info.failure is None and r.duration == n * 2e-4
 
 
-def test_deprecated_meta_is_a_read_only_copy_of_the_info():
-    r = simulate(Stage(Plant(Motor(1.0)), Encoder(0.0)), Sequence(np.zeros(1)), ZERO_REF, 0.01)
-    with pytest.warns(DeprecationWarning, match="Result.info"):
-        m = r.meta
-    assert m["u_max"] == r.info.u_max and m["controller"] == "sequence" and m["duration"] == r.duration
-    m["title"] = "changed"
-    assert r.info.title == "sequence"
-
-
 def test_the_loop_takes_named_bundles_of_fixed_types():
     from linmotor.sim import loop as L
 

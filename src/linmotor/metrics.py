@@ -108,8 +108,7 @@ def summary(result) -> dict:
     """The standard metrics of a result (keys as in the command line's JSON records).
 
     ``e_*``: the true error x - y_d; ``e_meas_*``: the measured error y - y_d. ``u_peak`` is the
-    peak commanded input (``u_max`` is the same number under its former name, kept for one
-    release: it is not the actuator limit ``actuator.u_max``).
+    peak commanded input.
     """
     t = result.t
     u, uc = result.u, result.u_cmd
@@ -124,7 +123,6 @@ def summary(result) -> dict:
         out[f"{key}_rms_final_um"] = l2(e[mf]) * 1e6
     out["u_rms"] = rms(u)
     out["u_peak"] = peak(uc)
-    out["u_max"] = out["u_peak"]
     out["saturated_fraction"] = saturated_fraction(uc, result.info.u_max)
     out["chattering"] = chattering_index(u)
     out["duration_s"] = duration

@@ -21,7 +21,7 @@ def record(result: Result, scenario: str | None = None) -> dict:
     Fields: scenario, controller, e_max_um, e_rms_um, e_final_um, e_rms_final_um (true error
     x - y_d), e_meas_max_um, e_meas_rms_um, e_meas_final_um, e_meas_rms_final_um (measured
     error y - y_d), e_max_per_period_um and e_rms_per_period_um (and their e_meas_ twins) for
-    periodic references, u_rms, u_peak (u_max: the same, former name), u_unit,
+    periodic references, u_rms, u_peak, u_unit,
     saturated_fraction, chattering, duration_s, sim_wall_s, and ``<window>_e_max_um`` /
     ``<window>_e_rms_um`` / ``<window>_e_meas_max_um``.
     """

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -84,14 +83,6 @@ class Result:
     def status(self) -> str:
         """'ok' or the reason the run stopped (``info.status``)."""
         return self.info.status
-
-    @property
-    def meta(self) -> dict:
-        """Deprecated (to be removed in the next release): a dict copy of :attr:`info`
-        (``info.to_dict()``); read the typed fields, e.g. ``res.info.u_max``."""
-        warnings.warn("Result.meta is deprecated: read the typed Result.info (e.g. res.info.u_max)",
-                      DeprecationWarning, stacklevel=2)
-        return self.info.to_dict()
 
     def metrics(self, window: tuple | None = None) -> dict:
         """Standard metrics (see :func:`linmotor.metrics.summary`), or over a window."""

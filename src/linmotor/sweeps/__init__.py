@@ -61,7 +61,7 @@ class Sweep:
 
 #: scalar metrics of a run's record (``run --json``) that a sweep can report and tune
 METRICS = ("e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um", "e_meas_max_um", "e_meas_rms_um",
-           "e_meas_final_um", "e_meas_rms_final_um", "u_rms", "u_peak", "u_max", "saturated_fraction", "chattering")
+           "e_meas_final_um", "e_meas_rms_final_um", "u_rms", "u_peak", "saturated_fraction", "chattering")
 
 
 def flatten(d: dict, prefix: str = "") -> dict:

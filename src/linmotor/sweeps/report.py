@@ -16,7 +16,7 @@ PERCENTILES = (50, 90, 99)
 BAND = (10, 90)
 
 _LABELS = {"e_max_um": "e_M [µm]", "e_rms_um": "L2[e] [µm]", "e_final_um": "e_F [µm]",
-           "e_rms_final_um": "L2[e] last period [µm]", "u_rms": "u rms [V]", "u_max": "u max [V]",
+           "e_rms_final_um": "L2[e] last period [µm]", "u_rms": "u rms [V]", "u_peak": "u peak [V]",
            "saturated_fraction": "saturated fraction", "chattering": "chattering index"}
 
 
