@@ -37,7 +37,8 @@ from .result import Result
 from .run_info import RunInfo
 from .status import OK
 
-__all__ = ["assemble", "check", "loop_inputs", "prepare", "run", "simulate"]
+# the exceptions run() raises (defined with the diagnosis) are part of this module's interface
+__all__ = ["SimulationDiverged", "StepFailed", "assemble", "check", "loop_inputs", "prepare", "run", "simulate"]
 
 
 def _ext_grid(stage: Stage, n: int, opt: SimOptions) -> np.ndarray:
