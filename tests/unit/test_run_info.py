@@ -117,10 +117,10 @@ def test_bad_labels_are_named(kw, word):
 
 
 def test_scenario_run_labels_its_result_without_patching_it(tmp_path):
-    from linmotor.scenarios.builtin import _builtin_dir
+    from linmotor.scenarios.builtin import builtin_dir
 
     f = tmp_path / "win.toml"
-    f.write_text((_builtin_dir() / "demo.toml").read_text() + '\n[[windows]]\nname = "w"\nt0 = 0.5\nt1 = 1.0\n')
+    f.write_text((builtin_dir() / "demo.toml").read_text() + '\n[[windows]]\nname = "w"\nt0 = 0.5\nt1 = 1.0\n')
     sc = scenarios.load(str(f))
     r = sc.run("PID", duration=1.0)
     assert r.info.scenario == sc.name and r.info.title == f"{sc.name}: PID"
@@ -152,15 +152,6 @@ def test_a_result_saved_with_the_former_meta_dict_loads(tmp_path):
     r = Result.load(tmp_path / "old.npz")
     assert r.info.controller == "PID" and r.info.u_max == 10.0 and r.info.title == "demo: PID"
     assert r.status == "ok" and r.info.failure is None and r.duration == n * 2e-4
-
-
-def test_deprecated_meta_is_a_read_only_copy_of_the_info():
-    r = simulate(Stage(Plant(Motor(1.0)), Encoder(0.0)), Sequence(np.zeros(1)), ZERO_REF, 0.01)
-    with pytest.warns(DeprecationWarning, match="Result.info"):
-        m = r.meta
-    assert m["u_max"] == r.info.u_max and m["controller"] == "sequence" and m["duration"] == r.duration
-    m["title"] = "changed"
-    assert r.info.title == "sequence"
 
 
 def test_the_loop_takes_named_bundles_of_fixed_types():
