@@ -1,22 +1,35 @@
 """Fixtures shared by tests/unit (the library, in-process, fast) and tests/e2e (the command as a
 user runs it, the papers' reproductions, the browser, packaging).
 
-``reproduction`` is `linmotor reproduce all --duration 2`, run once per test run, whichever
-process of a parallel run asks first (the others wait for it and read its files).
+``reproduction`` is `linmotor reproduce all --duration 2`, run once per test run. When the run
+includes tests/e2e, the process that starts the session (pytest itself, or pytest-xdist's
+controller, which otherwise waits) starts it in the background at once, so it overlaps the other
+tests; a test that needs it waits for it to finish. Otherwise (LINMOTOR_TEST_NO_PREFETCH=1, or
+paths outside tests/e2e) the first test that asks runs it.
 """
 
 from __future__ import annotations
 
-import fcntl
 import json
+import os
+import shlex
+import shutil
 import subprocess
 import sys
+import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
 from helpers import REPRODUCE_DURATION, ROOT, command
+
+TESTS = Path(__file__).resolve().parent
+#: where the session's background reproduction writes (inherited by pytest-xdist's workers)
+SHARED = "LINMOTOR_TEST_REPRODUCTION"
+#: the background reproduction of this session (in the process that started the session)
+_background: list = []
 
 
 @dataclass(frozen=True)
@@ -33,23 +46,58 @@ class Reproduction:
         return json.loads(self.json.read_text())
 
 
+def _script(base: Path) -> str:
+    """One shell line: the reproduction, its outputs, and its exit code written last (atomically)."""
+    cmd = " ".join(shlex.quote(str(a)) for a in command(
+        "reproduce", "all", "--out", base / "results", "--duration", REPRODUCE_DURATION,
+        "--json", base / "all.json", "--quiet"))
+    q = {k: shlex.quote(str(base / k)) for k in ("stdout.txt", "stderr.txt", "rc.part", "returncode.txt")}
+    return f"{cmd} > {q['stdout.txt']} 2> {q['stderr.txt']}; echo $? > {q['rc.part']} && mv {q['rc.part']} " \
+           f"{q['returncode.txt']}"
+
+
+def _needs_reproduction(config) -> bool:
+    if os.environ.get("LINMOTOR_TEST_NO_PREFETCH"):
+        return False
+    args = [a for a in config.args if not a.startswith("-")] or [str(TESTS)]
+    for a in args:
+        p = Path(a.split("::")[0]).resolve()
+        if p == TESTS or p == TESTS.parent or p == TESTS / "e2e" or TESTS / "e2e" in p.parents:
+            return True
+    return False
+
+
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist starts its workers, which inherit SHARED
+def pytest_sessionstart(session):
+    config = session.config
+    if hasattr(config, "workerinput") or SHARED in os.environ or not _needs_reproduction(config):
+        return  # a worker, a nested run, or a run without the end-to-end tests
+    base = Path(tempfile.mkdtemp(prefix="linmotor-reproduction-"))
+    os.environ[SHARED] = str(base)
+    _background.append((base, subprocess.Popen(["sh", "-c", _script(base)], cwd=ROOT, stdin=subprocess.DEVNULL,
+                                               start_new_session=True)))
+
+
+def pytest_sessionfinish(session):
+    for base, p in _background:
+        if p.poll() is None:  # e.g. stopped early by -x: do not leave it running
+            os.killpg(p.pid, 9)
+            p.wait()
+        shutil.rmtree(base, ignore_errors=True)
+        os.environ.pop(SHARED, None)
+
+
 @pytest.fixture(scope="session")
 def reproduction(tmp_path_factory) -> Reproduction:
-    shared = tmp_path_factory.getbasetemp()
-    if shared.name.startswith("popen-gw"):  # a pytest-xdist worker: its parent is shared by all
-        shared = shared.parent
-    base = shared / "reproduce-all"
-    base.mkdir(parents=True, exist_ok=True)
-    with open(base / "lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        done = base / "returncode.txt"
-        if not done.exists():
-            p = subprocess.run(command("reproduce", "all", "--out", base / "results", "--duration",
-                                       REPRODUCE_DURATION, "--json", base / "all.json", "--quiet"),
-                               capture_output=True, text=True, timeout=1200, cwd=ROOT)
-            (base / "stdout.txt").write_text(p.stdout)
-            (base / "stderr.txt").write_text(p.stderr)
-            done.write_text(str(p.returncode))
+    base = Path(os.environ.get(SHARED) or tmp_path_factory.mktemp("reproduce-all"))
+    done = base / "returncode.txt"
+    if SHARED in os.environ:  # the session started it in the background
+        deadline = time.monotonic() + 1200
+        while not done.exists():
+            assert time.monotonic() < deadline, "the background reproduction did not finish in 20 minutes"
+            time.sleep(0.5)
+    else:  # run without tests/e2e in its paths, or with LINMOTOR_TEST_NO_PREFETCH set
+        subprocess.run(["sh", "-c", _script(base)], cwd=ROOT, timeout=1200)
     return Reproduction(int(done.read_text()), (base / "stdout.txt").read_text(),
                         (base / "stderr.txt").read_text(), base / "results", base / "all.json")
 
