@@ -106,14 +106,3 @@ def test_case3_short_runs():
     r = sc.run("DCARC1", duration=5.3)
     m = r.metrics()
     assert m["e_max_um"] < 10.0 and m["constant_speed_e_max_um"] < 3.0
-
-
-def test_reproduce_quick(tmp_path):
-    msgs = []
-    rep = paper.reproduce(tmp_path, duration=0.3, progress=msgs.append)
-    assert rep.paper == "dcarc" and len(rep.records) >= 20 and msgs
-    t1 = rep.sections[0].tables[0].frame
-    assert t1.loc["PID", "L2[e] paper [um]"] == 5.5050 and t1.loc["DCARC1", "e_M paper [um]"] == 7.5479
-    for s in rep.sections:
-        for f in s.figures:
-            assert f.png.exists()

@@ -80,3 +80,10 @@ def test_the_report_has_the_loop_analysis(reproduced):
     for f in ("dcarc/dcarc_loop_set1.png", "dcarc/dcarc_loop_set2.svg", "padob/padob_loop_case1.png",
               "padob/padob_loop_q_study.png"):
         assert (reproduced / f).stat().st_size > 10_000, f
+
+
+def test_the_dcarc_tables_stand_beside_the_papers_numbers(reproduced):
+    """Table I and II of the DCARC paper beside ours: the paper's own values, as it prints them."""
+    html = (reproduced / "report.html").read_text(encoding="utf-8")
+    for paper_value in ("5.505", "7.5479", "14.753", "2.1967"):  # Table I/II: PID L2, DCARC1 e_M, ...
+        assert paper_value in html, paper_value
