@@ -5,6 +5,10 @@
   file gets under the user's umask (or keeps the mode of the file it replaces). A target
   that is not a regular file (a device such as /dev/null, a FIFO) is written through, never
   replaced; a symbolic link is followed (the file it points to is replaced, the link stays).
+* :func:`write_json` and :func:`write_csv` write records (lists of dicts) through it, every
+  value made JSON-safe by :func:`json_safe` (non-finite floats become null, numpy scalars plain
+  numbers); :func:`print_text` writes text to standard output or error, naming the stream when
+  the write fails.
 * :class:`OutputSet` writes a whole output directory: every file goes into a private staging
   directory beside it, and :meth:`OutputSet.publish` swaps the staging directory with the
   output directory in one atomic ``renameat2(RENAME_EXCHANGE)`` (files of the old directory
@@ -20,15 +24,18 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import json
+import math
 import os
 import shutil
 import stat
+import sys
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 __all__ = ["OutputSet", "atomic_write", "check_input_file", "check_writable_dir", "check_writable_file", "file_stem",
-           "read_text"]
+           "json_safe", "print_text", "read_text", "write_csv", "write_json"]
 
 #: the largest input file read: scenario and sweep files are kilobytes, logs and maps megabytes
 MAX_INPUT_BYTES = 2 * 1024**3
@@ -99,6 +106,69 @@ def atomic_write(path, mode: str = "w"):
             pass
         raise
 
+
+
+# ---- records as JSON and CSV ------------------------------------------------------------------
+
+def json_safe(v):
+    """JSON-safe values: non-finite floats become null, numpy scalars plain numbers (in dicts,
+    lists and tuples too)."""
+    if isinstance(v, dict):
+        return {k: json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_safe(x) for x in v]
+    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+        try:
+            v = v.item()
+        except (TypeError, ValueError):
+            pass
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def print_text(text: str, stream) -> None:
+    """``text`` and a newline on ``stream``, flushed; an OSError other than a broken pipe names
+    the stream (standard output or standard error) as its file."""
+    try:
+        stream.write(text + "\n")
+        stream.flush()
+    except OSError as exc:
+        if exc.filename is None and not isinstance(exc, BrokenPipeError):
+            exc.filename = "standard output" if stream is sys.stdout else "standard error"
+        raise
+
+
+def write_json(records, dest) -> None:
+    """Records (or any JSON-safe value) as indented JSON into ``dest`` (``-``: standard output),
+    written atomically; an OSError names ``dest``."""
+    text = json.dumps(json_safe(records), indent=2)
+    if str(dest) == "-":
+        print_text(text, sys.stdout)
+        return
+    try:
+        with atomic_write(Path(dest)) as f:
+            f.write(text + "\n")
+    except OSError as exc:
+        if exc.filename is None:
+            exc.filename = str(dest)
+        raise
+
+
+def write_csv(records: list, dest) -> None:
+    """Records as CSV, one column per key in order of appearance (lists and dicts as JSON text),
+    written atomically."""
+    import csv
+
+    cols: list = []
+    for r in records:
+        cols += [k for k in r if k not in cols]
+    with atomic_write(dest) as f:
+        w = csv.DictWriter(f, fieldnames=cols, lineterminator="\n")
+        w.writeheader()
+        for r in records:
+            w.writerow({k: json.dumps(json_safe(v)) if isinstance(v, (list, tuple, dict)) else json_safe(v)
+                        for k, v in r.items()})
 
 # ---- inputs -------------------------------------------------------------------------------------
 

@@ -1,6 +1,9 @@
-"""Metrics records: one per (scenario, controller), the fields of the JSON output."""
+"""Metrics records: one per (scenario, controller), the fields of the JSON output; their summary
+table as text (the table ``linmotor run`` and ``reproduce`` print)."""
 
 from __future__ import annotations
+
+import math
 
 from ..sim import Result
 
@@ -34,3 +37,32 @@ def record(result: Result, scenario: str | None = None) -> dict:
     rec["u_unit"] = input_unit(float(result.info.kf))
     rec["sim_wall_s"] = float(result.info.sim_wall_s)
     return rec
+
+
+def _cell(v) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def table_text(records: list) -> str:
+    """The summary table of records as fixed-width text: the :data:`TABLE_COLUMNS`, then every
+    windowed maximum (``<window>_e_max_um``), then ``status`` when a run did not end ``ok``
+    (numbers right-aligned with 4 significant digits, text left-aligned, ``-`` for a missing value)."""
+    if not records:
+        return "(no runs)"
+    cols = list(TABLE_COLUMNS)
+    for r in records:  # windowed maxima (e.g. constant_speed_e_max_um) after the standard columns
+        cols += [k for k in r if k.endswith("_e_max_um") and k not in cols]
+    if any(r.get("status", "ok") != "ok" for r in records):
+        cols.append("status")
+    rows = [[_cell(r.get(c, "ok" if c == "status" else None)) for c in cols] for r in records]
+    widths = [max(len(c), *(len(row[j]) for row in rows)) for j, c in enumerate(cols)]
+    left = [c == "status" or isinstance(records[0].get(c), str) for c in cols]  # text left, numbers right
+
+    def line(cells):
+        return "  ".join(f"{x:<{w}}" if lt else f"{x:>{w}}" for x, w, lt in zip(cells, widths, left)).rstrip()
+
+    return "\n".join([line(cols), *(line(row) for row in rows)])
