@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from linmotor import cli
+from linmotor.commands import reproduce
 from linmotor.scenarios import builtin_names
 
 from helpers import command, reproduced_all
@@ -197,7 +198,7 @@ def test_reproduce_says_clearly_when_a_paper_module_is_missing(tmp_path, monkeyp
     # one paper module present (a stand-in), the other missing: nothing runs, exit 2
     m = stand_in_paper("dcarc")
     monkeypatch.setitem(sys.modules, m.__name__, m)
-    monkeypatch.setattr(cli, "PAPERS", {"dcarc": m.__name__, "padob": "linmotor.papers.no_such_paper_module"})
+    monkeypatch.setattr(reproduce, "PAPERS", {"dcarc": m.__name__, "padob": "linmotor.papers.no_such_paper_module"})
     rc, out, err = in_process(["reproduce", "all", "--out", tmp_path / "r"])
     assert rc == 2 and out == ""
     assert "linmotor.papers.no_such_paper_module is not installed" in err and "nothing was run" in err
@@ -273,10 +274,10 @@ def stand_in_paper(paper: str, payloads=(0.0, 2.0)):
 
 @pytest.fixture
 def stand_ins(monkeypatch):
-    mods = {p: stand_in_paper(p) for p in cli.PAPERS}
+    mods = {p: stand_in_paper(p) for p in reproduce.PAPERS}
     for p, m in mods.items():
         monkeypatch.setitem(sys.modules, m.__name__, m)
-    monkeypatch.setattr(cli, "PAPERS", {p: m.__name__ for p, m in mods.items()})
+    monkeypatch.setattr(reproduce, "PAPERS", {p: m.__name__ for p, m in mods.items()})
     return mods
 
 

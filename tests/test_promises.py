@@ -85,7 +85,7 @@ def test_an_unexpected_error_is_one_line_and_asks_for_a_report(monkeypatch, caps
     def boom(args):
         raise ZeroDivisionError("float division by zero")
 
-    monkeypatch.setattr(cli, "cmd_list", boom)
+    monkeypatch.setattr("linmotor.commands.list.cmd_list", boom)
     assert cli.main(["list"]) == 1
     err = capsys.readouterr().err
     assert one_line_error(err) and "please report" in err and "ZeroDivisionError" in err

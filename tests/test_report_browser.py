@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from linmotor import cli
+from linmotor.commands import reproduce
 
 from helpers import reproduced_all
 
@@ -87,20 +88,20 @@ def stand_in(paper: str, payloads):
 def report(tmp_path_factory):
     """report.html from `reproduce all`: the real papers when present, else stand-ins."""
     out = tmp_path_factory.mktemp("report")
-    if all(importlib_spec(m) for m in cli.PAPERS.values()):
+    if all(importlib_spec(m) for m in reproduce.PAPERS.values()):
         rc, so, se, results, _ = reproduced_all(tmp_path_factory)
         assert rc == 0, se[-3000:]
         return results / "report.html"
     mods = {"dcarc": stand_in("dcarc", (0.0, 2.0)), "padob": stand_in("padob", (1.0,))}
-    old = dict(cli.PAPERS)
+    old = dict(reproduce.PAPERS)
     try:
         for p, m in mods.items():
             sys.modules[m.__name__] = m
-            cli.PAPERS[p] = m.__name__
+            reproduce.PAPERS[p] = m.__name__
         rc = cli.main(["reproduce", "all", "--out", str(out), "--duration", "0.05", "--quiet"])
     finally:
-        cli.PAPERS.clear()
-        cli.PAPERS.update(old)
+        reproduce.PAPERS.clear()
+        reproduce.PAPERS.update(old)
         for m in mods.values():
             sys.modules.pop(m.__name__, None)
     assert rc == 0

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import sys
 
-from .args import number
+from .common import UsageError, check_json_dest, check_out_dir, info, number, overrides
 
 #: the table's columns (every field is in the JSON records)
 COLUMNS = ("controller", "closed_loop_stable", "crossover_hz", "phase_margin_deg", "gain_margin_db",
@@ -72,25 +72,25 @@ def analyze_controller(s, c, velocity: float, measure: bool) -> tuple[dict, obje
     return rec, model, meas
 
 
-def _json_info(info: dict) -> dict:
-    return {k: (_json_info(v) if isinstance(v, dict) else v) for k, v in info.items()}
+def _json_info(d: dict) -> dict:
+    return {k: (_json_info(v) if isinstance(v, dict) else v) for k, v in d.items()}
 
 
 def cmd_analyze(args) -> int:
     from .. import scenarios
     from ..analysis import NoLinearPart
-    from ..cli import RunFailed, UsageError, _check_json_dest, _check_out_dir, _info, _overrides, write_csv, write_json
-    from ..files import OutputSet, file_stem
+    from ..errors import RunFailed
+    from ..files import OutputSet, file_stem, write_csv, write_json
     from ..sim.engine import SimulationDiverged
 
-    s = scenarios.load(args.scenario, _overrides(args.set))
+    s = scenarios.load(args.scenario, overrides(args.set))
     named = args.controller or []
     for n in named:
         s.controller(n)  # ScenarioError naming the accepted controllers
     if len(set(named)) != len(named):
         raise UsageError("--controller: a controller is named twice")
-    out = _check_out_dir(args.out)
-    _check_json_dest(args.json)
+    out = check_out_dir(args.out)
+    check_json_dest(args.json)
     records, items, notes = [], [], []
     for c in ([s.controller(n) for n in named] or list(s.controllers)):
         try:
@@ -116,7 +116,7 @@ def cmd_analyze(args) -> int:
                          + ", ".join(c.name for c in s.controllers)
                          + ") has a linear part; accepted are PID-FF, DOB/PI-DOB, ARC and DCARC")
     for note in notes:
-        _info(note, args.quiet)
+        info(note, args.quiet)
     table = _table(records)
     print(table, file=sys.stderr if args.json == "-" else sys.stdout)
     if args.json:
@@ -145,6 +145,6 @@ def cmd_analyze(args) -> int:
                     write_csv(rows, d / f"{file_stem(s.name, c.name)}_frf.csv")
             write_json(records, d / "analysis.json")
             staged.publish()
-        _info(f"wrote {out}/: <scenario>_<controller>_bode.png/.svg, _nyquist.png/.svg"
+        info(f"wrote {out}/: <scenario>_<controller>_bode.png/.svg, _nyquist.png/.svg"
               + (", _frf.csv" if args.measure else "") + ", analysis.json", args.quiet)
     return 0

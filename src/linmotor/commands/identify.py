@@ -11,17 +11,12 @@ import math
 import sys
 from pathlib import Path
 
-from .args import finite as _number
-from .args import nonnegative as _nonneg
-from .args import positive as _positive
+from .common import UsageError, overrides
+from .common import finite as _number
+from .common import nonnegative as _nonneg
+from .common import positive as _positive
 
 DCARC_PRESETS = ("DCARC1", "DCARC2", "DCARC1-fast")
-
-
-def _usage(msg):
-    from ..cli import UsageError
-
-    return UsageError(msg)
 
 
 def _pitch(text):
@@ -72,11 +67,11 @@ def _read_table(path: str, columns: dict, what: str):
     try:
         p = check_input_file(path, f"a CSV file of {what}")
     except ValueError as exc:
-        raise _usage(str(exc)) from None
+        raise UsageError(str(exc)) from None
     try:
         df = pd.read_csv(p, skipinitialspace=True, comment="#")
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
-        raise _usage(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
+        raise UsageError(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
     df.columns = [str(c).strip() for c in df.columns]
     heads = list(df.columns)
 
@@ -96,15 +91,15 @@ def _read_table(path: str, columns: dict, what: str):
     fields = [c.strip() for c in first.split(",")]
     dup = sorted({c for c in fields if fields.count(c) > 1 and c and not numeric(c)})
     if dup:
-        raise _usage(f"{path}: column {dup[0]!r} appears twice in the header: accepted is a CSV whose columns "
+        raise UsageError(f"{path}: column {dup[0]!r} appears twice in the header: accepted is a CSV whose columns "
                      "have distinct names")
     if fields and all(numeric(c) for c in fields):
-        raise _usage(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "
+        raise UsageError(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "
                      f"names the columns ({', '.join(columns.values())})")
     out = {}
     for role, col in columns.items():
         if col not in df.columns:
-            raise _usage(f"{path}: column {col!r} ({role}) is missing: the file has {', '.join(heads) or 'none'}; "
+            raise UsageError(f"{path}: column {col!r} ({role}) is missing: the file has {', '.join(heads) or 'none'}; "
                          f"name the {role} column with --{role} NAME")
         s = pd.to_numeric(df[col], errors="coerce")
         bad = s.isna().to_numpy()
@@ -112,15 +107,15 @@ def _read_table(path: str, columns: dict, what: str):
             i = int(np.argmax(bad))
             raw = df[col].iloc[i]
             raw = float(raw) if isinstance(raw, (int, float, np.number)) else str(raw)
-            raise _usage(f"{path}: row {i + 2}, column {col!r}: {raw!r} is not a number: accepted are finite "
+            raise UsageError(f"{path}: row {i + 2}, column {col!r}: {raw!r} is not a number: accepted are finite "
                          "numbers in every row (remove or fill the row)")
         a = s.to_numpy(dtype=float)
         if not np.all(np.isfinite(a)):
             i = int(np.argmax(~np.isfinite(a)))
-            raise _usage(f"{path}: row {i + 2}, column {col!r}: {float(a[i])!r} is not finite: accepted are finite numbers")
+            raise UsageError(f"{path}: row {i + 2}, column {col!r}: {float(a[i])!r} is not finite: accepted are finite numbers")
         out[role] = a
     if len(df) == 0:
-        raise _usage(f"{path}: has no data rows")
+        raise UsageError(f"{path}: has no data rows")
     return out
 
 
@@ -129,13 +124,13 @@ def _read_log(args):
     p = Path(args.data)
     if p.suffix == ".npz":
         if not p.is_file():
-            raise _usage(f"{args.data}: no such file")
+            raise UsageError(f"{args.data}: no such file")
         from ..sim.result import Result
 
         try:
             r = Result.load(p)
         except Exception as exc:  # noqa: BLE001 - any unreadable archive is bad input
-            raise _usage(f"{args.data}: not a linmotor result (.npz written by linmotor run --out): "
+            raise UsageError(f"{args.data}: not a linmotor result (.npz written by linmotor run --out): "
                          f"{' '.join(str(exc).split())[:120]}") from None
         return r.t, r.y, r.u, {"u_max": r.info.u_max, "resolution": r.info.resolution}
     cols = _read_table(args.data, {"time": args.time, "position": args.position, "input": args.input},
@@ -149,11 +144,11 @@ def _check_dest(opt: str, dest: str | None, allow_stdout: bool = True):
     from ..files import check_writable_file
 
     if dest == "-":
-        raise _usage(f"{opt} -: is invalid here: accepted is a file path")
+        raise UsageError(f"{opt} -: is invalid here: accepted is a file path")
     try:
         check_writable_file(Path(dest), opt)  # the same checks as every output of the command
     except ValueError as exc:
-        raise _usage(str(exc)) from None
+        raise UsageError(str(exc)) from None
 
 
 def _write_text(dest: str, text: str):
@@ -170,9 +165,9 @@ def _write_text(dest: str, text: str):
 def _json_text(obj) -> str:
     import json
 
-    from ..cli import _clean
+    from ..files import json_safe
 
-    return json.dumps(_clean(obj), indent=2) + "\n"
+    return json.dumps(json_safe(obj), indent=2) + "\n"
 
 
 def _scenario_text(data: dict, dest: str) -> str:
@@ -191,7 +186,7 @@ def _scenario_text(data: dict, dest: str) -> str:
         try:
             scenarios.load(str(f))
         except scenarios.ScenarioError as exc:
-            raise _usage(f"--scenario-out {dest}: the identified plant is not a valid scenario: "
+            raise UsageError(f"--scenario-out {dest}: the identified plant is not a valid scenario: "
                          f"{str(exc).split(': ', 1)[-1]}") from None
     return text
 
@@ -216,9 +211,9 @@ def cmd_identify_motion(args) -> int:
     _check_dest("--json", args.json)
     _check_dest("--scenario-out", args.scenario_out, allow_stdout=False)
     if args.controller and args.controller not in DCARC_PRESETS:
-        raise _usage(f"--controller {args.controller!r} is invalid: accepted is one of {', '.join(DCARC_PRESETS)}")
+        raise UsageError(f"--controller {args.controller!r} is invalid: accepted is one of {', '.join(DCARC_PRESETS)}")
     if args.harmonics is not None and args.pitch is None:
-        raise _usage("--harmonics needs --pitch P (the cogging basis is harmonics of the magnet pitch)")
+        raise UsageError("--harmonics needs --pitch P (the cogging basis is harmonics of the magnet pitch)")
     t, x, u, meta = _read_log(args)
     kf = 1.0 if args.kf is None else args.kf
     try:
@@ -226,7 +221,7 @@ def cmd_identify_motion(args) -> int:
                               kf=kf, cutoff=args.cutoff, min_speed=args.min_speed,
                               input_timing=args.input_timing)
     except ValueError as exc:
-        raise _usage(f"{args.data}: {exc}") from None
+        raise UsageError(f"{args.data}: {exc}") from None
     u_max = args.u_max if args.u_max is not None else meta.get("u_max")
     rec = est.to_json()
     theta = None
@@ -241,7 +236,7 @@ def cmd_identify_motion(args) -> int:
             data, warns = scenario_dict(est, Path(args.scenario_out).stem, resolution=res, u_max=u_max,
                                         controller=args.controller)
         except ValueError as exc:
-            raise _usage(f"--scenario-out {args.scenario_out}: {exc}") from None
+            raise UsageError(f"--scenario-out {args.scenario_out}: {exc}") from None
         if warns:
             import dataclasses
 
@@ -303,7 +298,7 @@ def cmd_identify_cogging(args) -> int:
     try:
         est = identify_cogging(cols["position"], cols["force"], pitch=args.pitch, harmonics=args.harmonics)
     except ValueError as exc:
-        raise _usage(f"{args.map}: {exc}") from None
+        raise UsageError(f"{args.map}: {exc}") from None
     scen_text = None
     if base is not None:
         data = base.model_dump(mode="python", exclude_none=True)
@@ -348,9 +343,8 @@ def cmd_identify_cogging(args) -> int:
 
 def _load_scenario(args):
     from .. import scenarios
-    from ..cli import _overrides
 
-    return scenarios.load(args.scenario, _overrides(args.set))
+    return scenarios.load(args.scenario, overrides(args.set))
 
 
 def cmd_blocked_force(args) -> int:
@@ -359,12 +353,12 @@ def cmd_blocked_force(args) -> int:
     _check_dest("--out", args.out)
     s = _load_scenario(args)
     if abs(args.stop - args.start) / args.step > 10_000_000:
-        raise _usage(f"--step {args.step:g} is invalid for --start {args.start:g} --stop {args.stop:g}: accepted is "
+        raise UsageError(f"--step {args.step:g} is invalid for --start {args.start:g} --stop {args.stop:g}: accepted is "
                      "at most 1e7 map points (a force sensor reads at most a few thousand)")
     try:
         x = map_positions(args.start, args.stop, args.step)
     except ValueError as exc:
-        raise _usage(f"--start/--stop/--step: {exc}") from None
+        raise UsageError(f"--start/--stop/--step: {exc}") from None
     f = blocked_force_map(s.stage.plant, x, args.noise, args.seed)
     lines = [f"# blocked-force map of {s.name}: force [N] holding the mover at zero input; "
              f"sensor noise {args.noise:g} N, seed {args.seed}", "position,force"]
@@ -393,11 +387,11 @@ def cmd_excitation(args) -> int:
         r = excitation_run(stage, s.options, speeds=args.speeds, stroke=args.stroke, accel=args.accel,
                            bandwidth=args.bandwidth)
     except SimulationDiverged as exc:
-        from ..cli import RunFailed
+        from ..errors import RunFailed
 
         raise RunFailed(f"excitation of {s.name}: {exc}") from None
     except ValueError as exc:
-        raise _usage(f"experiment excitation: {exc}") from None
+        raise UsageError(f"experiment excitation: {exc}") from None
     sat = float(np.mean(np.abs(r.u_cmd) >= stage.actuator.u_max))
     from ..report.records import input_unit
 

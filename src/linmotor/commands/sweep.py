@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-from .args import integer
+from .common import check_json_dest, check_out_dir, info, integer, show_progress
 
 
 _workers = integer(1)
@@ -39,12 +39,13 @@ def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
     from .. import sweeps
-    from ..cli import RunFailed, _check_json_dest, _check_out_dir, _info, _show_progress, write_json
+    from ..errors import RunFailed
+    from ..files import write_json
     from ..sweeps import report, runner
     from ..sweeps.store import Store
 
-    out = _check_out_dir(args.out)
-    _check_json_dest(args.json)
+    out = check_out_dir(args.out)
+    check_json_dest(args.json)
     if args.dask is not None:
         runner.check_dask_address(args.dask)
     sweep = sweeps.load(args.file)
@@ -56,11 +57,11 @@ def cmd_sweep(args) -> int:
     if args.dask is not None and runner.tasks(sweep, store.done()):
         dask = runner.DaskSession(args.dask, args.workers)  # a scheduler that does not answer: exit 2 now
     n_runs = len(sweep.cases) * len(sweep.controllers)
-    _info(f"sweep {sweep.name}: {len(sweep.cases)} cases x {len(sweep.controllers)} controllers = {n_runs} runs"
+    info(f"sweep {sweep.name}: {len(sweep.cases)} cases x {len(sweep.controllers)} controllers = {n_runs} runs"
           + ("" if args.store or out is not None else " (no --store: nothing is kept for resuming)"), args.quiet)
 
     bar = tqdm(total=0, desc=f"sweep {sweep.name}", unit="run", file=sys.stderr, leave=False,
-               disable=not _show_progress(args.quiet), dynamic_ncols=True)
+               disable=not show_progress(args.quiet), dynamic_ncols=True)
     failed = [0]
 
     def progress(row):
@@ -85,7 +86,7 @@ def cmd_sweep(args) -> int:
     where = (f"{outcome.workers} Dask workers ({args.dask})" if outcome.executor == "dask"
              else f"{outcome.workers} local process" + ("es" if outcome.workers != 1 else ""))
     rate = outcome.ran / outcome.wall_s if outcome.wall_s > 0 and outcome.ran else 0.0
-    _info(f"sweep {sweep.name}: {outcome.ran} runs done now ({outcome.failed} diverged or failed) on {where} "
+    info(f"sweep {sweep.name}: {outcome.ran} runs done now ({outcome.failed} diverged or failed) on {where} "
           f"in {outcome.wall_s:.1f} s ({rate:.2f} runs/s), {outcome.skipped} already in the store"
           + (f" {store_path}" if store_path != ':memory:' else ""), args.quiet)
     dest = sys.stderr if args.json == "-" else sys.stdout
@@ -105,6 +106,6 @@ def cmd_sweep(args) -> int:
         with OutputSet(out) as staged:  # the report set is published whole (the store stays beside it)
             path = report.write(sweep, records, staged.path)
             staged.publish()
-        _info(f"wrote {out}/: report.html, metrics.json, metrics.csv, results.parquet, worst_cases.txt, "
+        info(f"wrote {out}/: report.html, metrics.json, metrics.csv, results.parquet, worst_cases.txt, "
               f"figures ({Path(path).name})", args.quiet)
     return 0

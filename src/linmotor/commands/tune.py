@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import sys
 
-from .args import integer, nonnegative
+from .common import UsageError, check_json_dest, info, integer, nonnegative, overrides
 
 
 _positive_int = integer(1)
@@ -56,8 +56,6 @@ def register(sub) -> None:
 
 
 def _ranges(args, params, start) -> dict:
-    from ..cli import UsageError
-
     out = {}
     for r in args.range or []:
         key, eq, val = r.partition("=")
@@ -96,10 +94,9 @@ def _summary(rows: list, metrics=("e_meas_rms_um", "e_rms_um", "e_max_um", "satu
 
 def cmd_tune(args) -> int:
     from .. import scenarios, sweeps
-    from ..cli import UsageError, _check_json_dest, _info, _overrides
     from ..sweeps import METRICS, tune
 
-    _check_json_dest(args.json)
+    check_json_dest(args.json)
     if not 0 <= args.seed < 2**32:
         raise UsageError(f"--seed {args.seed} is invalid: accepted is an integer from 0 to 2**32 - 1")
     if args.aggregate != "mean" and not args.robust:
@@ -114,7 +111,7 @@ def cmd_tune(args) -> int:
         raise UsageError(f"--objective {args.objective!r} is invalid: accepted is one of {', '.join(METRICS)}")
     if args.storage is not None:
         _check_storage(args.storage)
-    over = _overrides(args.set)
+    over = overrides(args.set)
     if args.duration is not None:
         if args.duration <= 0:
             raise UsageError(f"--duration {args.duration!r} is invalid: accepted is a number of seconds > 0")
@@ -157,7 +154,7 @@ def cmd_tune(args) -> int:
             except scenarios.ScenarioError as exc:
                 raise UsageError(f"--range {p}: {v!r}: {exc}") from None
 
-    _info(f"tune {args.controller} on {label}: {', '.join(f'{p} in [{lo:g}, {hi:g}]' for p, (lo, hi) in ranges.items())}; "
+    info(f"tune {args.controller} on {label}: {', '.join(f'{p} in [{lo:g}, {hi:g}]' for p, (lo, hi) in ranges.items())}; "
           f"minimize {(problem.aggregate + ' ') if args.robust else ''}{args.objective} with saturated fraction <= "
           f"{args.max_saturated:g}" + (f", chattering <= {args.max_chattering:g}" if args.max_chattering is not None else "")
           + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "") + f"; {args.trials} trials", args.quiet)
@@ -171,7 +168,7 @@ def cmd_tune(args) -> int:
         out = tune.tune(problem, args.trials, storage=args.storage, workers=args.workers, seed=args.seed,
                         progress=progress)
     except tune.NoFeasibleTrial as exc:
-        from ..cli import RunFailed
+        from ..errors import RunFailed
 
         raise RunFailed(str(exc)) from None
     if not args.quiet and sys.stderr.isatty():
@@ -208,28 +205,14 @@ def cmd_tune(args) -> int:
                   + ", ".join(f"{m} p50 {v['p50']:.4g} max {v['max']:.4g}" for m, v in summ.items()
                               if isinstance(v, dict)), file=dest)
     if args.json:
-        _write_one(result, args.json)
+        from ..files import write_json
+
+        write_json(result, args.json)
     return 0
-
-
-def _write_one(result: dict, dest) -> None:
-    import json
-    from pathlib import Path
-
-    from ..cli import _clean
-    from ..files import atomic_write
-
-    text = json.dumps(_clean(result), indent=2) + "\n"
-    if str(dest) == "-":
-        sys.stdout.write(text)
-        return
-    with atomic_write(Path(dest)) as f:
-        f.write(text)
 
 
 def _check_storage(path: str) -> None:
     """The same checks as the sweep store: a writable SQLite file or a new one."""
-    from ..cli import UsageError
     from ..sweeps.store import SweepError, check_sqlite_path
 
     try:

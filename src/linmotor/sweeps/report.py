@@ -176,10 +176,9 @@ def _describe(v) -> str:
 def write(sweep, records: list, out_dir) -> Path:
     """The sweep report in ``out_dir``: report.html, figures (PNG, SVG), metrics.json/.csv,
     results.parquet, worst_cases.txt. Returns the report's path."""
-    from ..cli import write_csv, write_json
+    from ..files import atomic_write, write_csv, write_json
     from ..report import html
     from ..report.base import PaperReport
-    from ..files import atomic_write
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -201,9 +200,8 @@ def _parquet(records: list, path: Path) -> None:
     """Records as Parquet (lists kept as lists), written atomically."""
     import pandas as pd
 
-    from ..cli import _clean
-    from ..files import atomic_write
+    from ..files import atomic_write, json_safe
 
-    df = pd.DataFrame([_clean(r) for r in records])
+    df = pd.DataFrame([json_safe(r) for r in records])
     with atomic_write(path, "wb") as f:
         df.to_parquet(f, index=False)

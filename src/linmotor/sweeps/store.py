@@ -23,6 +23,7 @@ import stat
 import time
 from pathlib import Path
 
+from ..files import json_safe
 from . import SweepError
 
 FORMAT = "linmotor-sweep-store"
@@ -52,9 +53,7 @@ _COLUMNS = ("scenario_hash", "controller", "sweep", "case_index", "params", "sta
 
 
 def _json(v) -> str:
-    from ..cli import _clean
-
-    return json.dumps(_clean(v), allow_nan=False)
+    return json.dumps(json_safe(v), allow_nan=False)
 
 
 def check_sqlite_path(path: str, option: str, what: str) -> None:

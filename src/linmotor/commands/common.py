@@ -1,0 +1,149 @@
+"""What the subcommands share: the bad-input error, one checked conversion for every numeric
+option, the checks of the options many commands take (``--set``, ``--out``, ``--json``), loading
+a scenario, and the notes and errors on stderr.
+
+Every check raises :class:`UsageError` with one line naming the option, the bad value and what is
+accepted; the command (linmotor.cli.main) prints it and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from ..files import check_writable_dir, check_writable_file, file_stem
+
+
+class UsageError(ValueError):
+    """Bad input on the command line (exit code 2)."""
+
+
+# ---- argument types ----------------------------------------------------------------------
+
+def number(accepted: str, ok=lambda v: True):
+    """An argparse ``type``: a finite float for which ``ok(v)``; else the one-line error naming
+    the value and ``accepted`` (e.g. ``number("a number > 0", lambda v: v > 0)``)."""
+
+    def convert(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and ok(v)):
+            raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is {accepted}")
+        return v
+
+    return convert
+
+
+def integer(minimum: int = 1):
+    """An argparse ``type``: an integer >= ``minimum``."""
+
+    def convert(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            n = None
+        if n is None or n < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= {minimum}")
+        return n
+
+    return convert
+
+
+positive = number("a number > 0", lambda v: v > 0)
+nonnegative = number("a number >= 0", lambda v: v >= 0)
+finite = number("a finite number")
+duration = number("a number of seconds > 0", lambda v: v > 0)
+
+
+def quiet_option(sp, help: str = "no progress bars or notes on stderr") -> None:  # noqa: A002 - argparse's name
+    """The ``-q/--quiet`` option of a subcommand."""
+    sp.add_argument("-q", "--quiet", action="store_true", help=help)
+
+
+# ---- option checks -----------------------------------------------------------------------
+
+def overrides(sets: list | None) -> dict:
+    """``--set KEY.PATH=VALUE`` options as ``{key path: value text}``."""
+    out = {}
+    for s in sets or []:
+        key, eq, value = s.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise UsageError(f"--set {s!r} is invalid: accepted is key.path=value (e.g. sim.Ts=1e-4)")
+        out[key] = value.strip()
+    return out
+
+
+def check_out_dir(out: str | None) -> Path | None:
+    """The ``--out`` directory, checked to be writable (None when not given)."""
+    if out is None:
+        return None
+    if out == "":
+        raise UsageError("--out '': is an empty path; accepted is a directory path")
+    p = Path(out)
+    try:
+        check_writable_dir(p, "--out")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return p
+
+
+def check_json_dest(dest: str | None) -> None:
+    """``--json FILE|-``: a writable file, or standard output when it is open."""
+    if dest is None or dest == "-":
+        if dest == "-" and sys.stdout is None:
+            raise UsageError("--json -: standard output is closed; accepted is a file path")
+        return
+    if dest == "":
+        raise UsageError("--json '': is an empty path; accepted is a file path or - (standard output)")
+    try:
+        check_writable_file(Path(dest), "--json")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def check_stems(names: list, scenario: str) -> None:
+    """Refuse controller names whose result files would overwrite each other."""
+    seen: dict = {}
+    for n in names:
+        stem = file_stem(scenario, n)
+        if stem in seen and seen[stem] != n:
+            raise UsageError(f"controller names {seen[stem]!r} and {n!r} of {scenario!r} are invalid together: "
+                             f"both are written as {stem}.npz; accepted are names that differ in more than "
+                             "case and punctuation")
+        seen[stem] = n
+
+
+# ---- scenarios ---------------------------------------------------------------------------
+
+def load_scenario(spec: str, sets, quiet: bool):
+    """Load a scenario with ``--set`` overrides; say so when a local file shadows the built-in
+    scenario of the same name."""
+    from .. import scenarios
+
+    if spec != "-" and Path(spec).exists() and spec in scenarios.builtin_names():
+        info(f"linmotor: note: {spec!r} is the file ./{spec}, not the built-in scenario {spec!r} "
+             f"(name the built-in one from another directory, or the file as ./{spec})", quiet)
+    return scenarios.load(spec, overrides(sets))
+
+
+# ---- stderr ------------------------------------------------------------------------------
+
+def error(msg) -> None:
+    """The one-line error of the command on stderr (whitespace runs made single spaces)."""
+    print(f"linmotor: error: {' '.join(str(msg).split())}", file=sys.stderr)
+
+
+def info(msg: str, quiet: bool) -> None:
+    """A note on stderr, unless ``--quiet``."""
+    if not quiet:
+        print(msg, file=sys.stderr)
+
+
+def show_progress(quiet: bool) -> bool:
+    """Whether to draw progress bars: on a terminal, unless ``--quiet``."""
+    return not quiet and sys.stderr.isatty()

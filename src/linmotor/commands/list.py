@@ -1,0 +1,30 @@
+"""``linmotor list``: the built-in scenarios and the controller presets, one line each."""
+
+from __future__ import annotations
+
+from .common import quiet_option
+
+
+def register(sub) -> None:
+    sp = sub.add_parser("list", help="the built-in scenarios and controllers, one line each")
+    quiet_option(sp)
+    sp.set_defaults(func=cmd_list)
+
+
+def cmd_list(args) -> int:
+    from ..control import registry
+    from ..scenarios import builtin
+
+    names = builtin.builtin_names()
+    w = max([len(n) for n in names] + [len(n) for n in registry.presets()] + [8])
+    print("Scenarios (linmotor show NAME / linmotor run NAME):")
+    for n in names:
+        try:
+            desc = builtin.description(n)
+        except (ValueError, OSError) as exc:  # a broken built-in must not hide the others
+            desc = f"(invalid: {exc})"
+        print(f"  {n:<{w}}  {' '.join(desc.split())}")
+    print("Controllers (preset = NAME in a scenario's [[controllers]]; --controller picks among a scenario's):")
+    for n, p in sorted(registry.presets().items()):
+        print(f"  {n:<{w}}  {' '.join(p.description.split())}")
+    return 0

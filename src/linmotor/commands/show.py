@@ -1,0 +1,23 @@
+"""``linmotor show FILE|NAME``: a scenario resolved (every default filled in) as TOML."""
+
+from __future__ import annotations
+
+import sys
+
+from .common import overrides, quiet_option
+
+
+def register(sub) -> None:
+    sp = sub.add_parser("show", help="a scenario resolved (every default filled in) as TOML")
+    sp.add_argument("scenario", metavar="FILE|NAME")
+    sp.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a value (repeatable)")
+    quiet_option(sp)
+    sp.set_defaults(func=cmd_show)
+
+
+def cmd_show(args) -> int:
+    from .. import scenarios
+
+    cfg, _ = scenarios.load_config(args.scenario, overrides(args.set))  # imports its plugins too
+    sys.stdout.write(scenarios.to_toml(cfg))
+    return 0
