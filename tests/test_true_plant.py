@@ -8,7 +8,7 @@ import math
 import pytest
 
 from linmotor import scenarios
-from linmotor.papers import dcarc
+from linmotor.papers import dcarc_truth
 
 
 def _former_true_theta(payload_kg: float) -> dict:
@@ -23,19 +23,19 @@ def _former_true_theta(payload_kg: float) -> dict:
 
 @pytest.mark.parametrize("name, payload", [("dcarc-case1-set1", 0.0), ("dcarc-case1-set2", 5.0)])
 def test_true_theta_is_bit_identical_to_the_former_values(name, payload):
-    got = dcarc.true_theta(scenarios.load(name))
+    got = dcarc_truth.true_theta(scenarios.load(name))
     want = _former_true_theta(payload)
     assert list(got) == list(want)
     for k in want:
         assert got[k] == want[k], (k, got[k], want[k])  # ==, not approx: the report's numbers stay
-    assert dcarc.true_theta(name) == got
+    assert dcarc_truth.true_theta(name) == got
 
 
 @pytest.mark.parametrize("name", [n for n in scenarios.builtin_names() if n.startswith("dcarc-")])
 def test_true_plant_is_the_files_normalized_values(name):
     cfg = scenarios.load_config(name)[0].plant
     assert cfg.units == "V"
-    t = dcarc.true_plant(name)
+    t = dcarc_truth.true_plant(name)
     m = cfg.motor
     assert t["M"] == m.mass + m.payload / m.kf and t["B"] == m.viscous
     assert t["Af"] == cfg.forces[1].fc and t["d"] == cfg.external.bias
@@ -47,6 +47,6 @@ def test_true_plant_is_the_files_normalized_values(name):
 def test_a_plant_change_reaches_the_reproduction():
     sc = scenarios.load("dcarc-case1-set1", {"plant.motor.payload": 2.0, "plant.forces[0].amplitudes": [0.05],
                                                  "plant.forces[0].phases": [0.3]})
-    t = dcarc.true_theta(sc)
+    t = dcarc_truth.true_theta(sc)
     assert t["M"] == 0.1 + 2.0 / 69.0
     assert t["Ar1s"] == 0.05 * math.cos(0.3) and t["Ar2s"] == t["Ar2c"] == t["Ar3s"] == 0.0

@@ -21,6 +21,7 @@ from ..report.base import Figure, Section, Table
 from ..report.figures import error_panels, plt, save
 from ..report.records import record
 from ..sim import simulate
+from .dcarc_truth import true_plant
 
 MAP_NOISE_N = 0.05
 PAPER_THETA0 = {"M": 0.1, "B": 0.2, "Af": 0.1}
@@ -55,8 +56,6 @@ def _map_figure(x, f, est, kf):
 
 def identification_section(out_dir, duration, progress, report) -> None:
     """Append the identification section (figures into ``out_dir``) and its records to ``report``."""
-    from .dcarc import true_plant
-
     sc = scenarios.load("dcarc-case1-set1")
     kf = sc.stage.plant.motor.kf
     true = true_plant(sc)  # the simulated plant in volts (force / kf)
