@@ -255,11 +255,11 @@ def test_resolved_text_is_self_contained(tmp_path):
     assert resolved_text("dcarc-case1-set1") == (_builtin_dir() / "dcarc-case1-set1.toml").read_text(encoding="utf-8")
     write(tmp_path / "lab" / "base.toml", BASE)
     f = write(tmp_path / "lab" / "mine.toml", 'extends = "base.toml"\nname = "mine"\n[plant.motor]\npayload = 2.0\n')
-    text = sweeps._base_text(str(f))
+    text = sweeps.scenario_text(str(f))
     assert "extends" not in tomllib.loads(text)
     elsewhere = write(tmp_path / "elsewhere" / "base.toml", text)  # e.g. a worker's temporary file
     assert load_config(str(elsewhere))[0] == load_config(str(f))[0]
-    assert load_config(str(write(tmp_path / "b2.toml", sweeps._base_text("dcarc-case1-set2"))))[0] == \
+    assert load_config(str(write(tmp_path / "b2.toml", sweeps.scenario_text("dcarc-case1-set2"))))[0] == \
         load_config("dcarc-case1-set2")[0]
 
 

@@ -43,6 +43,8 @@ _EXPORTS = {
     # scenarios
     "load_scenario": ("linmotor.scenarios", "load"), "Scenario": "linmotor.scenarios",
     "ScenarioError": "linmotor.errors", "builtin_scenarios": ("linmotor.scenarios", "builtin_names"),
+    # sweeps: many runs of one scenario with key paths varied
+    "Sweep": "linmotor.sweeps",
 }
 
 __all__ = sorted(_EXPORTS)

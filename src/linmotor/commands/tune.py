@@ -129,9 +129,8 @@ def cmd_tune(args) -> int:
     start = {p: float(fields[p]) for p in params}
     ranges = _ranges(args, params, start)
 
-    base_spec = sweeps._base_spec(args.scenario, None)
-    base_text, cases, label = sweeps._base_text(base_spec), [dict(over)], s.name
-    plugins_at = sweeps.plugin_dir(base_spec)
+    base_text, cases, label = sweeps.scenario_text(args.scenario), [dict(over)], s.name
+    plugins_at = sweeps.plugin_dir(args.scenario)
     if args.robust:
         sw = sweeps.load(args.robust)
         try:
@@ -149,7 +148,7 @@ def cmd_tune(args) -> int:
     for p, (lo, hi) in ranges.items():
         for v in (lo, hi):
             try:
-                scenarios.load(base_spec if not args.robust else sw.base,
+                scenarios.load(args.scenario if not args.robust else sw.base,
                                {**cases[0], f"controllers[{args.controller}].params.{p}": v})
             except scenarios.ScenarioError as exc:
                 raise UsageError(f"--range {p}: {v!r}: {exc}") from None

@@ -23,29 +23,36 @@ from ..sweeps import runner
 from ..sweeps import tune as tuning
 from ..sweeps.store import Store
 
-def payload_friction_sweep(controllers, samples: int, *, design: str = "lhs", seed: int = 7,
-                           fixed: dict | None = None, name: str | None = "dcarc-case1-payload-friction",
-                           metrics=("e_rms_um", "e_max_um", "saturated_fraction", "chattering")) -> str:
-    """The text of the Case 1 robustness sweep: payload U[0, 10] kg, viscous B x U[0.7, 1.3]."""
-    import tomli_w
 
+def payload_friction(controllers, samples: int, *, design: str = "lhs", seed: int = 7, fixed: dict | None = None,
+                     name: str | None = "dcarc-case1-payload-friction",
+                     metrics=("e_rms_um", "e_max_um", "saturated_fraction", "chattering")) -> dict:
+    """The keys of the Case 1 robustness sweep (a sweep file's keys, the arguments of
+    :class:`linmotor.sweeps.Sweep`): payload U[0, 10] kg, viscous B x U[0.7, 1.3]."""
     head = {"base": "dcarc-case1-set1", "controllers": list(controllers), "design": design,
             "samples": samples, "seed": seed}
     if name is not None:
         head = {"name": name, **head}
     if metrics:
         head["metrics"] = list(metrics)
-    body = {**head, "set": dict(fixed or {}),
+    return {**head, "set": dict(fixed or {}),
             "vary": [{"path": "plant.motor.payload", "uniform": [0.0, 10.0]},
                      {"path": "plant.motor.viscous", "uniform": [0.7, 1.3], "relative": True}]}
-    return tomli_w.dumps(body)
+
+
+def payload_friction_sweep(controllers, samples: int, **options) -> str:
+    """The same sweep as the text of a sweep file (for ``linmotor sweep FILE``); ``options`` as for
+    :func:`payload_friction`."""
+    import tomli_w
+
+    return tomli_w.dumps(payload_friction(controllers, samples, **options))
 
 
 CONTROLLERS = ["PID", "DCARC1", "DCARC1-fast"]
 
 
 def _mc(controllers, samples, fixed: dict):
-    return sweeps.load_text(payload_friction_sweep(controllers, samples, fixed=fixed), "dcarc-case1-payload-friction")
+    return sweeps.Sweep(**payload_friction(controllers, samples, fixed=fixed), source="dcarc-case1-payload-friction")
 
 
 def _run(sw, inline: bool):
@@ -75,7 +82,7 @@ def sections(out_dir, duration=None, progress=None) -> list:
         progress(f"tuning PID on dcarc-case1-set2 ({trials} trials)")
     from .. import scenarios
 
-    base2 = sweeps._base_text("dcarc-case1-set2")
+    base2 = sweeps.scenario_text("dcarc-case1-set2")
     s2 = scenarios.load("dcarc-case1-set2", fixed)
     start = {k: float(v) for k, v in tuning.controller_fields(s2, "PID").items() if k in ("kp", "ki", "kd")}
     problem = tuning.Problem(base_text=base2, base_label="dcarc-case1-set2", controller="PID",

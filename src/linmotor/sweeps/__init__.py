@@ -1,9 +1,10 @@
 """Sweeps: many runs of one base scenario with some key paths varied.
 
-A sweep file (TOML, :mod:`linmotor.sweeps.schema`) names a base scenario, its controllers,
-fixed overrides and what varies; :func:`load` validates it and every case it expands to
-(each case is the base scenario with ``--set``-style overrides, built exactly as
-``linmotor validate`` would) before anything runs. :func:`linmotor.sweeps.runner.run`
+A sweep names a base scenario, its controllers, fixed overrides and what varies: as a file
+(TOML, :mod:`linmotor.sweeps.schema`) read by :func:`load`, or in Python,
+``Sweep(base=..., vary=[...], ...)`` with the file's keys as arguments. Either way the same
+code validates it and every case it expands to (each case is the base scenario with
+``--set``-style overrides, built exactly as ``linmotor validate`` would) before anything runs. :func:`linmotor.sweeps.runner.run`
 maps the (case, controller) runs through a process pool or a Dask cluster into a
 resumable SQLite store (:mod:`linmotor.sweeps.store`). See docs/sweeps.md.
 """
@@ -20,7 +21,7 @@ from pydantic import ValidationError
 
 from ..scenarios import ScenarioError
 
-__all__ = ["Case", "Sweep", "SweepError", "load", "load_text", "set_line", "flatten"]
+__all__ = ["Case", "Sweep", "SweepError", "flatten", "load", "load_text", "plugin_dir", "scenario_text", "set_line"]
 
 
 class SweepError(ScenarioError):
@@ -38,21 +39,50 @@ class Case:
     scenario: str         # the scenario's name
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Sweep:
-    """A validated sweep: its cases and the controllers run on each."""
+    """A validated sweep: its cases and the controllers run on each.
+
+    ``Sweep(base=..., vary=[...], ...)`` takes the keys of a sweep file (docs/sweeps.md) as
+    arguments: ``vary`` is a list of dicts with the keys of ``[[vary]]`` entries, ``set`` the fixed
+    overrides (``{"duration": 2.0}``), and ``name``, ``description``, ``controllers``, ``design``,
+    ``samples``, ``seed``, ``metrics`` as in a file. It checks them and every case they expand to
+    exactly as :func:`load_text` checks a file (a file is built through this constructor), and
+    raises :class:`SweepError` with the same one-line messages, which begin with ``source``.
+    ``sweep_dir`` is the directory a relative ``base`` file is found in (a sweep file's own
+    directory; default: the working directory); more than ``max_cases`` cases are refused before
+    one is drawn.
+    """
 
     name: str
-    source: str           # file label for messages
-    base: str             # the base scenario as given (a built-in name or a file path)
+    source: str           # label of the sweep in messages (its file)
+    base: str             # the base scenario: a built-in name or a file path (found from sweep_dir)
     base_text: str        # its TOML text (shipped to the workers, which may be other machines)
     plugin_dir: str | None  # where the base's ``plugins`` are found first (its file's directory)
     controllers: tuple
     cases: tuple
-    paths: tuple          # the varied key paths, in file order
-    fixed: dict           # the [set] overrides
+    paths: tuple          # the varied key paths, in order
+    fixed: dict           # the [set] overrides, flattened to key paths
     metrics: tuple        # metrics of the report (figures, worst cases)
     config: object        # the SweepCfg
+
+    def __init__(self, base: str, vary: list, *, name: str | None = None, description: str = "",
+                 controllers: list | None = None, design: str = "grid", samples: int | None = None,
+                 seed: int = 0, set: dict | None = None, metrics: list | None = None,  # noqa: A002 - the file's key
+                 source: str = "<sweep>", sweep_dir: Path | None = None, max_cases: int = 1_000_000):
+        keys = {"name": name, "description": description, "base": base, "controllers": controllers,
+                "design": design, "samples": samples, "seed": seed, "vary": vary}
+        if set is not None:
+            keys["set"] = set
+        if metrics is not None:
+            keys["metrics"] = metrics
+        for field, value in _expand(_config(keys, source), source, sweep_dir, max_cases).items():
+            object.__setattr__(self, field, value)
+
+    def __repr__(self) -> str:
+        return (f"Sweep({self.name!r}: base {self.base!r}, {len(self.cases)} cases x "
+                f"{len(self.controllers)} controllers ({', '.join(self.controllers)}), "
+                f"varied {', '.join(self.paths)})")
 
     def runs(self) -> list[tuple]:
         """Every (case, controller) of the sweep."""
@@ -121,9 +151,10 @@ def plugin_dir(spec: str) -> str | None:
         return str(p.resolve().parent)
 
 
-def _base_text(spec: str) -> str:
-    """The base scenario's TOML text, self-contained (an ``extends`` chain merged in): the workers
-    read it from a temporary file, possibly on another machine."""
+def scenario_text(spec: str) -> str:
+    """A scenario's TOML text, self-contained (an ``extends`` chain merged in): what the workers of
+    a sweep or a tuning study read from a temporary file, possibly on another machine. ``spec`` is
+    a built-in name or a file path; SweepError when it cannot be read."""
     from ..scenarios.loader import resolved_text
 
     try:
@@ -235,23 +266,23 @@ def _check(cfg, source: str) -> None:
                              f"is a power of 2 (a Sobol' sequence is balanced only then), e.g. {lo} or {2 * lo}")
 
 
-def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None, max_cases: int = 1_000_000) -> Sweep:
-    """Validate a sweep file's text and every case it expands to."""
-    from .. import scenarios
-    from .design import count, draw
+def _config(keys: dict, source: str):
+    """The SweepCfg of a sweep's keys; SweepError naming the first wrong key."""
     from .schema import SweepCfg
 
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{source}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise SweepError(f"{source}: is nested too deeply to be a sweep file") from None
-    try:
-        cfg = SweepCfg.model_validate(data)
+        cfg = SweepCfg.model_validate(keys)
     except ValidationError as exc:
         raise SweepError(_pydantic_message(exc, source)) from None
     _check(cfg, source)
+    return cfg
+
+
+def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
+    """The fields of the Sweep of ``cfg``: the base scenario and every case, each validated."""
+    from .. import scenarios
+    from .design import count, draw
+
     fixed = flatten(cfg.set)
     spec = _base_spec(cfg.base, sweep_dir)
     try:
@@ -312,9 +343,21 @@ def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None,
         digest = hashlib.sha256(scenarios.to_toml(s.config).encode()).hexdigest()[:20]
         cases.append(Case(i, params, overrides, digest, s.name))
     name = cfg.name or (Path(source).stem if source not in ("<sweep>", "<stdin>") else base.name)
-    return Sweep(name=name, source=source, base=spec, base_text=_base_text(spec),
-                 plugin_dir=plugin_dir(spec), controllers=tuple(names),
-                 cases=tuple(cases), paths=paths, fixed=fixed, metrics=tuple(cfg.metrics), config=cfg)
+    return {"name": name, "source": source, "base": spec, "base_text": scenario_text(spec),
+            "plugin_dir": plugin_dir(spec), "controllers": tuple(names), "cases": tuple(cases), "paths": paths,
+            "fixed": fixed, "metrics": tuple(cfg.metrics), "config": cfg}
+
+
+def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None, max_cases: int = 1_000_000) -> Sweep:
+    """Validate a sweep file's text and every case it expands to (see :class:`Sweep`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SweepError(f"{source}: is nested too deeply to be a sweep file") from None
+    _config(data, source)  # a missing, unknown or mistyped key is named as the file's, before Python's own check
+    return Sweep(**data, source=source, sweep_dir=sweep_dir, max_cases=max_cases)
 
 
 def load(path: str | Path, max_cases: int = 1_000_000) -> Sweep:
