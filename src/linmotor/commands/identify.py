@@ -92,15 +92,15 @@ def _read_table(path: str, columns: dict, what: str):
     dup = sorted({c for c in fields if fields.count(c) > 1 and c and not numeric(c)})
     if dup:
         raise UsageError(f"{path}: column {dup[0]!r} appears twice in the header: accepted is a CSV whose columns "
-                     "have distinct names")
+                          "have distinct names")
     if fields and all(numeric(c) for c in fields):
         raise UsageError(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "
-                     f"names the columns ({', '.join(columns.values())})")
+                          f"names the columns ({', '.join(columns.values())})")
     out = {}
     for role, col in columns.items():
         if col not in df.columns:
             raise UsageError(f"{path}: column {col!r} ({role}) is missing: the file has {', '.join(heads) or 'none'}; "
-                         f"name the {role} column with --{role} NAME")
+                              f"name the {role} column with --{role} NAME")
         s = pd.to_numeric(df[col], errors="coerce")
         bad = s.isna().to_numpy()
         if bad.any():
@@ -108,11 +108,12 @@ def _read_table(path: str, columns: dict, what: str):
             raw = df[col].iloc[i]
             raw = float(raw) if isinstance(raw, (int, float, np.number)) else str(raw)
             raise UsageError(f"{path}: row {i + 2}, column {col!r}: {raw!r} is not a number: accepted are finite "
-                         "numbers in every row (remove or fill the row)")
+                              "numbers in every row (remove or fill the row)")
         a = s.to_numpy(dtype=float)
         if not np.all(np.isfinite(a)):
             i = int(np.argmax(~np.isfinite(a)))
-            raise UsageError(f"{path}: row {i + 2}, column {col!r}: {float(a[i])!r} is not finite: accepted are finite numbers")
+            raise UsageError(f"{path}: row {i + 2}, column {col!r}: {float(a[i])!r} is not finite: accepted are "
+                             "finite numbers")
         out[role] = a
     if len(df) == 0:
         raise UsageError(f"{path}: has no data rows")
@@ -131,7 +132,7 @@ def _read_log(args):
             r = Result.load(p)
         except Exception as exc:  # noqa: BLE001 - any unreadable archive is bad input
             raise UsageError(f"{args.data}: not a linmotor result (.npz written by linmotor run --out): "
-                         f"{' '.join(str(exc).split())[:120]}") from None
+                              f"{' '.join(str(exc).split())[:120]}") from None
         return r.t, r.y, r.u, {"u_max": r.info.u_max, "resolution": r.info.resolution}
     cols = _read_table(args.data, {"time": args.time, "position": args.position, "input": args.input},
                        "time, position and input")
@@ -187,7 +188,7 @@ def _scenario_text(data: dict, dest: str) -> str:
             scenarios.load(str(f))
         except scenarios.ScenarioError as exc:
             raise UsageError(f"--scenario-out {dest}: the identified plant is not a valid scenario: "
-                         f"{str(exc).split(': ', 1)[-1]}") from None
+                              f"{str(exc).split(': ', 1)[-1]}") from None
     return text
 
 
@@ -354,7 +355,7 @@ def cmd_blocked_force(args) -> int:
     s = _load_scenario(args)
     if abs(args.stop - args.start) / args.step > 10_000_000:
         raise UsageError(f"--step {args.step:g} is invalid for --start {args.start:g} --stop {args.stop:g}: accepted is "
-                     "at most 1e7 map points (a force sensor reads at most a few thousand)")
+                          "at most 1e7 map points (a force sensor reads at most a few thousand)")
     try:
         x = map_positions(args.start, args.stop, args.step)
     except ValueError as exc:

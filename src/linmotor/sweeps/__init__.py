@@ -1,12 +1,12 @@
 """Sweeps: many runs of one base scenario with some key paths varied.
 
 A sweep names a base scenario, its controllers, fixed overrides and what varies: as a file
-(TOML, :mod:`linmotor.sweeps.schema`) read by :func:`load`, or in Python,
-``Sweep(base=..., vary=[...], ...)`` with the file's keys as arguments. Either way the same
-code validates it and every case it expands to (each case is the base scenario with
-``--set``-style overrides, built exactly as ``linmotor validate`` would) before anything runs. :func:`linmotor.sweeps.runner.run`
-maps the (case, controller) runs through a process pool or a Dask cluster into a
-resumable SQLite store (:mod:`linmotor.sweeps.store`). See docs/sweeps.md.
+(TOML, :mod:`linmotor.sweeps.schema`) read by :func:`load`, or in Python as
+``Sweep(base=..., vary=[...], ...)`` with the file's keys as arguments. Either way the same code
+validates it and every case it expands to (each case is the base scenario with ``--set``-style
+overrides, built exactly as ``linmotor validate`` would) before anything runs.
+:func:`linmotor.sweeps.runner.run` maps the (case, controller) runs through a process pool or a
+Dask cluster into a resumable SQLite store (:mod:`linmotor.sweeps.store`). See docs/sweeps.md.
 """
 
 from __future__ import annotations
@@ -25,7 +25,8 @@ __all__ = ["Case", "Sweep", "SweepError", "flatten", "load", "load_text", "plugi
 
 
 class SweepError(ScenarioError):
-    """A sweep file is wrong; the message names the file, key and value (exit code 2)."""
+    """A sweep (a file, or the arguments of :class:`Sweep`) is wrong; the message names the file,
+    key and value (exit code 2)."""
 
 
 @dataclass(frozen=True)
