@@ -146,5 +146,5 @@ def cmd_analyze(args) -> int:
             write_json(records, d / "analysis.json")
             staged.publish()
         info(f"wrote {out}/: <scenario>_<controller>_bode.png/.svg, _nyquist.png/.svg"
-              + (", _frf.csv" if args.measure else "") + ", analysis.json", args.quiet)
+             + (", _frf.csv" if args.measure else "") + ", analysis.json", args.quiet)
     return 0

@@ -58,7 +58,7 @@ def cmd_sweep(args) -> int:
         dask = runner.DaskSession(args.dask, args.workers)  # a scheduler that does not answer: exit 2 now
     n_runs = len(sweep.cases) * len(sweep.controllers)
     info(f"sweep {sweep.name}: {len(sweep.cases)} cases x {len(sweep.controllers)} controllers = {n_runs} runs"
-          + ("" if args.store or out is not None else " (no --store: nothing is kept for resuming)"), args.quiet)
+         + ("" if args.store or out is not None else " (no --store: nothing is kept for resuming)"), args.quiet)
 
     bar = tqdm(total=0, desc=f"sweep {sweep.name}", unit="run", file=sys.stderr, leave=False,
                disable=not show_progress(args.quiet), dynamic_ncols=True)
@@ -87,8 +87,8 @@ def cmd_sweep(args) -> int:
              else f"{outcome.workers} local process" + ("es" if outcome.workers != 1 else ""))
     rate = outcome.ran / outcome.wall_s if outcome.wall_s > 0 and outcome.ran else 0.0
     info(f"sweep {sweep.name}: {outcome.ran} runs done now ({outcome.failed} diverged or failed) on {where} "
-          f"in {outcome.wall_s:.1f} s ({rate:.2f} runs/s), {outcome.skipped} already in the store"
-          + (f" {store_path}" if store_path != ':memory:' else ""), args.quiet)
+         f"in {outcome.wall_s:.1f} s ({rate:.2f} runs/s), {outcome.skipped} already in the store"
+         + (f" {store_path}" if store_path != ':memory:' else ""), args.quiet)
     dest = sys.stderr if args.json == "-" else sys.stdout
     table = report.percentiles(records, sweep.metrics)
     with __import__("pandas").option_context("display.width", 200, "display.max_columns", 20):
@@ -107,5 +107,5 @@ def cmd_sweep(args) -> int:
             path = report.write(sweep, records, staged.path)
             staged.publish()
         info(f"wrote {out}/: report.html, metrics.json, metrics.csv, results.parquet, worst_cases.txt, "
-              f"figures ({Path(path).name})", args.quiet)
+             f"figures ({Path(path).name})", args.quiet)
     return 0

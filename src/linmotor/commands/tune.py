@@ -154,9 +154,9 @@ def cmd_tune(args) -> int:
                 raise UsageError(f"--range {p}: {v!r}: {exc}") from None
 
     info(f"tune {args.controller} on {label}: {', '.join(f'{p} in [{lo:g}, {hi:g}]' for p, (lo, hi) in ranges.items())}; "
-          f"minimize {(problem.aggregate + ' ') if args.robust else ''}{args.objective} with saturated fraction <= "
-          f"{args.max_saturated:g}" + (f", chattering <= {args.max_chattering:g}" if args.max_chattering is not None else "")
-          + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "") + f"; {args.trials} trials", args.quiet)
+         f"minimize {(problem.aggregate + ' ') if args.robust else ''}{args.objective} with saturated fraction <= "
+         f"{args.max_saturated:g}" + (f", chattering <= {args.max_chattering:g}" if args.max_chattering is not None else "")
+         + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "") + f"; {args.trials} trials", args.quiet)
 
     def progress(number, j):
         if not args.quiet and sys.stderr.isatty():
