@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed
 
-.PHONY: demo test bench clean clean-cache browser
+.PHONY: demo test test-fast bench clean clean-cache browser
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -19,8 +19,13 @@ demo: $(STAMP)
 browser:
 	@sh scripts/ensure_browser.sh
 
+# every test, on every core (pytest-xdist); the papers' reproduction runs meanwhile (tests/conftest.py)
 test: $(STAMP) browser
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
+
+# the edit-and-test loop: the library's tests (tests/unit) without the ones marked slow
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -n auto tests/unit -m "not slow"
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_engine.py

@@ -87,6 +87,13 @@ def zoh_propagate(motor: Motor, x0, u, Ts):
     return x
 
 
+def write(path: Path, text: str) -> Path:
+    """``text`` into ``path`` (UTF-8), its directories made first."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
 def command(*args) -> list:
     """The installed console script if present, else the module (same code)."""
     exe = Path(sys.executable).with_name("linmotor")

@@ -1,4 +1,4 @@
-"""Scenario texts shared by tests: the README's own stage (a 3 kg stage, SI units)."""
+"""Scenario texts shared by tests: the README's own stage (a 3 kg stage, SI units) and a base in volts."""
 
 README_STAGE = """
 name = "my-stage"
@@ -21,4 +21,29 @@ omega = 6.0
 [[controllers]]
 name = "PID"
 params = { kp = 36000.0, kd = 112.0, ki = 675000.0 }
+"""
+
+#: a scenario in volts (the DCARC paper's units) that variants extend
+BASE = """
+name = "base"
+description = "a base"
+duration = 1.0
+[sim]
+Ts = 2e-4
+substeps = 10
+[plant]
+units = "V"
+motor = { mass = 0.1, viscous = 0.2, kf = 69.0 }
+forces = [{ type = "friction", fc = 0.1 }, { type = "cogging_harmonics", pitch = 0.05, amplitudes = [0.02] }]
+external = { bias = 0.02 }
+[encoder]
+resolution = 0.5e-6
+[reference]
+type = "sinusoid"
+amplitude = 0.1
+omega = 5.0
+[[controllers]]
+name = "PID"
+[[controllers]]
+name = "DCARC1"
 """

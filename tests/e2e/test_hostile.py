@@ -104,6 +104,7 @@ def check_one(name: str, path: str, value: str) -> str | None:
     return None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_every_key_with_hostile_values_validate_equals_run(scenario):
     mine = [c for c in CASES if c[0] == scenario]
@@ -272,6 +273,7 @@ def previous_set(tmp_path_factory):
     return d, complete_set(d)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_an_interrupted_run_leaves_the_old_set_or_the_new_one(previous_set, sig):
     d, _ = previous_set
@@ -298,6 +300,7 @@ def test_an_interrupted_run_leaves_the_old_set_or_the_new_one(previous_set, sig)
     complete_set(d)
 
 
+@pytest.mark.slow
 def test_two_concurrent_runs_into_one_directory_leave_one_complete_set(tmp_path):
     d = tmp_path / "out"
     a = start(d, "duration=0.4", "plant.external.bias=0.5")

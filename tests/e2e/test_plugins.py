@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 import json
 import os
 
@@ -113,6 +115,7 @@ def linmotor(*args, cwd, pythonpath=None):
     return cli_process(*args, cwd=cwd, env=env)
 
 
+@pytest.mark.slow
 def test_an_installed_plugin_controller_is_listed_and_runs_by_name(tmp_path):
     site = tmp_path / "site"
     site.mkdir()
@@ -162,6 +165,7 @@ def e_max(p) -> float:
     return json.loads(p.stdout)[0]["e_max_um"]
 
 
+@pytest.mark.slow
 def test_an_installed_plugin_force_term_runs_from_a_scenario_file(tmp_path):
     site = tmp_path / "site"
     site.mkdir()
@@ -242,6 +246,7 @@ def test_a_broken_installed_force_plugin_is_one_line_naming_it(tmp_path):
     assert "force plugin 'bad' (bad_forces) cannot be loaded: RuntimeError: broken on purpose" in p.stderr
 
 
+@pytest.mark.slow
 def test_a_sweep_runs_a_local_plugin_controller_on_worker_processes(tmp_path):
     """The workers (spawned processes) load the base from a copy elsewhere, yet find its plugins."""
     (tmp_path / "my_law.py").write_text(PLUGIN.replace("{name}", "PDV"))

@@ -194,6 +194,7 @@ def test_dask_address_that_does_not_answer(tmp_path):
 
 
 # ---------------------------------------------------------------- running, store, report
+@pytest.mark.slow
 def test_sweep_rows_equal_single_runs_and_worst_case_command_reproduces(tmp_path, capsys):
     f = small_sweep(tmp_path, duration=0.5, samples=3)
     out = tmp_path / "out"
@@ -251,6 +252,7 @@ values = [10.0, 0.001, 5.0]
     assert (again.ran, again.skipped) == (0, 3) and store.count() == 3
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_equals_local_pool_bit_for_bit(tmp_path):
     sw = sweeps.load(small_sweep(tmp_path, duration=0.5, samples=3))
     a, b = Store(":memory:"), Store(":memory:")
@@ -285,6 +287,7 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+@pytest.mark.slow
 def test_sigkill_mid_sweep_then_resume(tmp_path):
     """Kill the sweep (parent and workers) at a random moment, rerun, compare with one uninterrupted run."""
     f = small_sweep(tmp_path, duration=2.0, samples=24)

@@ -30,6 +30,7 @@ def run_pid(params: dict, payload: float | None = None) -> dict:
     return record(scenarios.load("dcarc-case1-set2", over).run("PID"))
 
 
+@pytest.mark.slow
 def test_tuned_pid_beats_the_papers_pid_and_holds_on_a_payload_sweep(tmp_path, capsys):
     sweep = tmp_path / "payloads.toml"
     sweep.write_text(PAYLOADS)
@@ -60,6 +61,7 @@ def test_tuned_pid_beats_the_papers_pid_and_holds_on_a_payload_sweep(tmp_path, c
         ev["best"]["e_rms_um"]["max"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_study_resumes_from_its_storage(tmp_path, capsys):
     st = tmp_path / "s.sqlite"
     args = ["tune", "dcarc-case1-set2", "-c", "PID", "--params", "kp,kd", "--duration", "0.3", "--storage", str(st),

@@ -105,6 +105,7 @@ def test_cogging_recovery_from_blocked_force_map(name):
             assert est.ci95[w][0] <= 0.0 <= est.ci95[w][1], (w, est.ci95[w])
 
 
+@pytest.mark.slow
 def test_interval_covers_the_truth_in_about_95_percent_of_50_seeds():
     cog = CoggingHarmonics(0.04, (1.5, 0.8, 0.4), (0.7, -1.9, 2.6))
     x = np.arange(0.02, 0.30 + 1e-12, 2e-3)
@@ -133,6 +134,7 @@ def coverage_run(seed, harmonics=3):
 MOTION_TRUTH = {"mass": 3.0, "viscous": 8.0, "coulomb": 6.0, "bias": 2.0}
 
 
+@pytest.mark.slow
 def test_motion_intervals_cover_the_truth_over_50_seeds_of_encoder_noise():
     hits = dict.fromkeys(MOTION_TRUTH, 0)
     est, half = {k: [] for k in MOTION_TRUTH}, {k: [] for k in MOTION_TRUTH}

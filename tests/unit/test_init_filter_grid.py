@@ -15,7 +15,8 @@ DCARC = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
 
 
 @pytest.mark.parametrize("beta", [(150.0, 7500.0, 125000.0), (30.0, 300.0, 1000.0), (12.0, 100.0, 400.0)])
-@pytest.mark.parametrize("t", [np.arange(50500) * 2e-4, np.arange(3001) * 1e-4 + 0.3, np.linspace(0, 1.2, 1201)])
+@pytest.mark.parametrize("t", [pytest.param(np.arange(50500) * 2e-4, marks=pytest.mark.slow, id="10s-at-5kHz"),
+                               np.arange(3001) * 1e-4 + 0.3, np.linspace(0, 1.2, 1201)])
 def test_uniform_grid_equals_direct(beta, t):
     f = InitializationFilter(DCARC, beta, y0=0.02, v0=0.5, a0=-3.0)
     a, e0 = f.companion(), f.initial_error()

@@ -155,6 +155,7 @@ def test_presets():
     assert d.learning_cutoff == 150.0 and d.name == "PADOB"
 
 
+@pytest.mark.slow
 def test_robust_memory_does_not_grow_where_the_paper_update_does():
     """40 periods with a one-sample computation delay: the default PADOB settles, while the
     paper's pure periodic integrator collects high-frequency content (input chatter grows).
