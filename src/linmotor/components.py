@@ -25,9 +25,6 @@ Kinds: ``"force"`` and ``"reference"`` are open (any number of type tags, the sc
 tables of a scenario (``"encoder"``, ``"actuator"``, ``"sim"``, ``"flexible"``, ``"amplifier"``,
 ``"external"``, ``"init_filter"``), one class each.
 
-The compiled plant kernel tells its branches apart by an integer code; :data:`KERNEL_CODES` is
-the one table of those codes (a force term's ``encode`` returns ``code("karnopp")`` etc.).
-
 This module imports neither numba nor pydantic: plant modules import it at start-up.
 """
 
@@ -40,13 +37,8 @@ from dataclasses import dataclass
 
 from . import validate as V
 
-__all__ = ["ENTRY_POINTS", "KERNEL_CODES", "Entry", "Spec", "check_fields", "code", "describe", "entries", "entry",
+__all__ = ["ENTRY_POINTS", "Entry", "Spec", "check_fields", "describe", "entries", "entry",
            "load_group", "field_specs", "load_entry_points", "register", "spec", "tag_of", "version"]
-
-#: the compiled kernel's branch codes: force terms, the dynamics rows and ``law`` (a registered
-#: force term's own compiled force function, :class:`linmotor.plant.forces.ForceLaw`)
-KERNEL_CODES = {"harmonic": 0, "table": 1, "smooth_friction": 2, "lugre": 3, "karnopp": 4,
-                "flexible": 5, "amplifier": 6, "law": 7}
 
 #: entry-point groups of installed plugins: each entry names a module whose import registers
 #: components (with :func:`register`), or a function that does
@@ -55,24 +47,6 @@ ENTRY_POINTS = {"force": "linmotor.forces", "reference": "linmotor.references"}
 #: the kinds with many type tags (a scenario's ``type`` key) and the fixed tables
 OPEN_KINDS = ("force", "reference")
 FIXED_KINDS = ("encoder", "actuator", "sim", "flexible", "amplifier", "external", "init_filter")
-
-
-#: positions and lengths [m] a scenario may give: a stage travels metres; beyond 1 km a value is a
-#: typo (and a double would still resolve 1e-13 m there, so the bound is not a numerical one)
-LENGTH = 1e3
-#: speeds [m/s] and accelerations [m/s^2] beyond these are not a linear-motor stage's
-SPEED, ACCEL = 1e3, 1e6
-#: the largest cogging harmonic number: a magnet pitch has a few harmonics of any size
-MAX_HARMONIC = 1000
-#: the most repeats of a point-to-point move (the move table is built for every repeat)
-MAX_REPEATS = 100_000
-#: the scenario limit of a length field: spec("m", limit=LENGTH_LIMIT)
-LENGTH_LIMIT = {"ge": -LENGTH, "le": LENGTH}
-
-
-def code(name: str) -> int:
-    """The kernel code of a branch (see :data:`KERNEL_CODES`)."""
-    return KERNEL_CODES[name]
 
 
 @dataclass(frozen=True)

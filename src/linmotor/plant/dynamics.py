@@ -27,10 +27,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..components import check_fields, code, register, spec
+from ..components import check_fields, register, spec
 from ..layout import Layout
+from .codes import code
 
-# row codes of the compiled kernel (one table: linmotor.components.KERNEL_CODES)
+# row codes of the compiled kernel (one table: linmotor.plant.codes.KERNEL_CODES)
 FLEXIBLE, AMPLIFIER = code("flexible"), code("amplifier")
 #: the kernel's parameters of each row: load-side mass, spring, damper, 1.0 when the encoder reads the load
 FLEXIBLE_PARAMS = Layout("FlexibleParams", "m2", "k", "c", "sensor")

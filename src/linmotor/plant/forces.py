@@ -8,7 +8,7 @@ convention of both papers (DCARC eq (1): ``M x'' = u - F``; PADOB eq (1): ``- F_
 Each term is registered (:mod:`linmotor.components`): its fields' units, ranges and which of them
 are forces are declared once, in the field metadata, and the scenario schema and builder are derived
 from that. Each term encodes itself for the compiled plant kernel (:mod:`linmotor.plant.kernel`) as
-a kernel code (from :data:`linmotor.components.KERNEL_CODES`), a float parameter vector laid out by
+a kernel code (from :data:`linmotor.plant.codes.KERNEL_CODES`), a float parameter vector laid out by
 the term's :class:`~linmotor.layout.Layout` and a number of internal states (LuGre has one bristle
 state). A new force law is a :class:`ForceLaw`: its own compiled force function, called by the
 kernel (see docs/architecture.md, "How to add a force term").
@@ -22,10 +22,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validate as V
-from ..components import LENGTH, MAX_HARMONIC, check_fields, code, register, spec
+from ..bounds import LENGTH, MAX_HARMONIC
+from ..components import check_fields, register, spec
 from ..layout import Block, Layout
+from .codes import code
 
-# term type codes of the compiled kernel (one table: linmotor.components.KERNEL_CODES)
+# term type codes of the compiled kernel (one table: linmotor.plant.codes.KERNEL_CODES)
 HARMONIC, TABLE, SMOOTH_FRICTION, LUGRE, KARNOPP = (code(n) for n in ("harmonic", "table", "smooth_friction", "lugre",
                                                                       "karnopp"))
 #: a registered term's own force function (ForceLaw)

@@ -2,7 +2,7 @@
 
 The plant is encoded as a float vector ``pf`` and an integer term table ``ti`` (rows of
 ``(type code, offset into pf, state index)``) by :meth:`linmotor.plant.Plant.compile`. The codes are
-:data:`linmotor.components.KERNEL_CODES`; a row's parameters start at its offset, laid out by the
+:data:`linmotor.plant.codes.KERNEL_CODES`; a row's parameters start at its offset, laid out by the
 term's :class:`~linmotor.layout.Layout` (``pf[o + K.fc]``; declared in forces.py and dynamics.py). A
 :class:`~linmotor.plant.forces.ForceLaw` row calls the law's own compiled function (law_call.py);
 an unknown code raises.

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from linmotor import validate
-from linmotor.components import ACCEL, LENGTH_LIMIT, MAX_REPEATS, SPEED, register, spec
+from linmotor.bounds import ACCEL, LENGTH_LIMIT, MAX_REPEATS, SPEED
+from linmotor.components import register, spec
 from linmotor.reference.base import Reference, Window, as_times
 
 

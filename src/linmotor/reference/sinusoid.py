@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from linmotor import validate
-from linmotor.components import LENGTH_LIMIT, register, spec
+from linmotor.bounds import LENGTH_LIMIT
+from linmotor.components import register, spec
 from linmotor.reference.base import Reference, as_times
 
 

@@ -20,7 +20,7 @@ from typing import Annotated, Any, Literal, Optional, Union
 from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator
 
 from .. import components as C
-from ..components import ACCEL, LENGTH, MAX_HARMONIC, MAX_REPEATS, SPEED  # noqa: F401 - the scenario bounds
+from ..bounds import LENGTH, SPEED
 from ..plant import Motor
 
 
