@@ -37,8 +37,9 @@ from dataclasses import dataclass
 
 from . import validate as V
 
-__all__ = ["ENTRY_POINTS", "Entry", "Spec", "check_fields", "describe", "entries", "entry",
-           "load_group", "field_specs", "load_entry_points", "register", "spec", "tag_of", "version"]
+__all__ = ["BUILTIN_MODULES", "ENTRY_POINTS", "Entry", "Spec", "base_of", "check_fields", "describe", "entries",
+           "entry", "field_specs", "load_builtins", "load_entry_points", "load_group", "register", "spec", "tag_of",
+           "version"]
 
 #: entry-point groups of installed plugins: each entry names a module whose import registers
 #: components (with :func:`register`), or a function that does
@@ -157,29 +158,6 @@ def check_fields(obj) -> None:
             object.__setattr__(obj, f.name, out)
 
 
-def _check_law(cls) -> None:
-    """A ForceLaw declares a layout of scalar slots and a static ``law(x, v, p)``."""
-    from .layout import Layout
-    from .plant.forces import ForceLaw
-
-    if not issubclass(cls, ForceLaw):
-        return
-    lay = getattr(cls, "layout", None)
-    if not isinstance(lay, Layout) or lay.blocks:
-        raise ValueError(f"{cls.__name__}.layout = {lay!r} is invalid: accepted is a linmotor.layout.Layout of "
-                         "scalar slots")
-    law = cls.__dict__.get("law")
-    if not isinstance(law, staticmethod) and not callable(getattr(law, "py_func", None)):
-        raise ValueError(f"{cls.__name__}.law is invalid: accepted is a @staticmethod law(x, v, p) -> float")
-    if cls.params is ForceLaw.params:  # the slots are read from the fields of the same names
-        names = [f.name for f in dataclasses.fields(cls)]
-        for slot in lay.scalars:
-            if slot not in names:
-                raise ValueError(f"{cls.__name__}.layout slot {slot!r} is not a field of {cls.__name__}: accepted "
-                                 f"are slots named as its fields ({', '.join(names)}), or a params() method that "
-                                 "gives every slot its value")
-
-
 #: the keys every table of an open kind has besides its fields: a field may not take them
 RESERVED = {"force": {"type": "the key that picks the term"},
             "reference": {"type": "the key that picks the reference",
@@ -206,27 +184,52 @@ class Entry:
     description: str = ""
 
     def make(self, **values):
-        """The component of these field values; a force law is compiled here, so that a law that does
-        not compile is an error of the scenario table that names it (imports numba then)."""
+        """The component of these field values, its ``built()`` hook called (a force law compiles
+        its law there, so that a law that does not compile is an error of the table that names it)."""
         obj = (self.factory or self.cls)(**values)
-        if self.kind == "force":
-            from .plant.forces import ForceLaw, compile_law
-
-            if isinstance(obj, ForceLaw):
-                compile_law(type(obj).law)
+        hook = getattr(obj, "built", None)
+        if callable(hook):
+            hook()
         return obj
 
 
 _REGISTRY: dict[str, dict[str, Entry]] = {k: {} for k in OPEN_KINDS + FIXED_KINDS}
 _version = 0
+#: kind -> (the class its components subclass, what one is called in a message)
+_BASES: dict[str, tuple[type, str]] = {}
+
+
+def base_of(kind: str, what: str):
+    """Class decorator: every component registered as ``kind`` is a subclass of this class
+    (``what`` names one in the message, "a force term"). The class may give two hooks the
+    registry calls: a classmethod ``check_declaration()`` when a subclass is registered (ValueError
+    for a declaration it cannot run) and a method ``built()`` when a scenario builds one."""
+    if kind not in _REGISTRY:
+        raise ValueError(f"kind = {kind!r} is invalid: accepted is one of {', '.join(_REGISTRY)}")
+
+    def deco(cls):
+        _BASES[kind] = (cls, what)
+        return cls
+
+    return deco
+
+
+def _base(kind: str, cls: type) -> tuple[type, str] | None:
+    """The base class of ``kind``. The built-in modules declare the bases: for a class of another
+    package they are imported first (a built-in module being imported registers its own classes
+    after the base it declares, and must not start importing the others halfway)."""
+    if kind not in _BASES and not cls.__module__.startswith("linmotor."):
+        load_builtins()
+    return _BASES.get(kind)
 
 
 def register(kind: str, tag: str, *, factory: Callable | None = None, description: str = ""):
     """Class decorator: register a frozen dataclass as component ``tag`` of ``kind``.
 
-    ``factory(**fields)`` builds the object a scenario gets (default: the class). A force term
-    must be a :class:`linmotor.plant.forces.ForceTerm`; a reference a
-    :class:`linmotor.reference.Reference` (or have a factory that returns one).
+    ``factory(**fields)`` builds the object a scenario gets (default: the class). A kind with a
+    declared base (:func:`base_of`: a force term is a :class:`linmotor.plant.forces.ForceTerm`)
+    takes its subclasses only, and the base's ``check_declaration()`` runs on the class here. A
+    reference is a :class:`linmotor.reference.Reference` (or has a factory that returns one).
     """
     if kind not in _REGISTRY:
         raise ValueError(f"kind = {kind!r} is invalid: accepted is one of {', '.join(_REGISTRY)}")
@@ -237,12 +240,13 @@ def register(kind: str, tag: str, *, factory: Callable | None = None, descriptio
         global _version
         if not dataclasses.is_dataclass(cls):
             raise ValueError(f"{cls.__name__}: accepted is a dataclass (a component is declared by its fields)")
-        if kind == "force":
-            from .plant.forces import ForceTerm
-
-            if not issubclass(cls, ForceTerm):
-                raise ValueError(f"{cls.__name__}: a force term is a subclass of linmotor.plant.ForceTerm")
-            _check_law(cls)
+        base = _base(kind, cls)
+        if base is not None and not issubclass(cls, base[0]):
+            name = f"{base[0].__module__.rsplit('.', 1)[0]}.{base[0].__qualname__}"
+            raise ValueError(f"{cls.__name__}: {base[1]} is a subclass of {name}")
+        check = getattr(cls, "check_declaration", None)
+        if callable(check):
+            check()
         _check_reserved(kind, cls)
         old = _REGISTRY[kind].get(tag)
         if old is not None and (old.cls.__module__, old.cls.__qualname__) != (cls.__module__, cls.__qualname__):
@@ -263,18 +267,31 @@ def version() -> int:
     return _version
 
 
-_BUILTIN = ("linmotor.plant.forces", "linmotor.plant.dynamics", "linmotor.plant.sensors", "linmotor.plant.actuator",
-            "linmotor.sim.options", "linmotor.reference")
+#: the modules that register the built-in components (tests/test_registries.py checks that every
+#: module of the package that registers one is here)
+BUILTIN_MODULES = ("linmotor.plant.forces", "linmotor.plant.dynamics", "linmotor.plant.sensors",
+                   "linmotor.plant.actuator", "linmotor.sim.options", "linmotor.reference.sinusoid",
+                   "linmotor.reference.point_to_point", "linmotor.reference.init_filter")
+_builtins_loaded = False
 _entry_points_loaded = False
+
+
+def load_builtins() -> None:
+    """Import the modules of the built-in components (:data:`BUILTIN_MODULES`), once."""
+    global _builtins_loaded
+    if _builtins_loaded:
+        return
+    _builtins_loaded = True  # first: a built-in module registering its components comes back here
+    import importlib
+
+    for mod in BUILTIN_MODULES:
+        importlib.import_module(mod)
 
 
 def load_entry_points() -> None:
     """Import the built-in component modules and, once, the installed plugins (:data:`ENTRY_POINTS`)."""
     global _entry_points_loaded
-    import importlib
-
-    for mod in _BUILTIN:
-        importlib.import_module(mod)
+    load_builtins()
     if _entry_points_loaded:
         return
     _entry_points_loaded = True

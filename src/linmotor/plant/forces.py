@@ -16,6 +16,7 @@ kernel (see docs/architecture.md, "How to add a force term").
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -23,7 +24,7 @@ import numpy as np
 
 from .. import validate as V
 from ..bounds import LENGTH, MAX_HARMONIC
-from ..components import check_fields, register, spec
+from ..components import base_of, check_fields, register, spec
 from ..layout import Block, Layout
 from .codes import code
 
@@ -49,10 +50,22 @@ LUGRE_PARAMS = Layout("LuGreParams", "sigma0", "sigma1", "sigma2", "fc", "fs", "
 LAW_PARAMS = Layout("ForceLawParams", "address", Block("params"), header=False)
 
 
+@base_of("force", "a force term")
 class ForceTerm:
-    """Base class of resisting force terms."""
+    """Base class of resisting force terms (every registered ``"force"`` is one).
+
+    The registry calls :meth:`check_declaration` when a subclass is registered and :meth:`built`
+    when a scenario builds a term.
+    """
 
     n_states = 0
+
+    @classmethod
+    def check_declaration(cls) -> None:
+        """ValueError if the class cannot be run as declared (called by ``register``)."""
+
+    def built(self) -> None:
+        """Called when a scenario has built the term (before the run)."""
 
     def encode(self) -> tuple[int, np.ndarray]:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -136,6 +149,29 @@ class ForceLaw(ForceTerm):
 
     layout: Layout
     law: Callable
+
+    @classmethod
+    def check_declaration(cls) -> None:
+        """A layout of scalar slots, a static ``law(x, v, p)`` and a value for every slot."""
+        lay = getattr(cls, "layout", None)
+        if not isinstance(lay, Layout) or lay.blocks:
+            raise ValueError(f"{cls.__name__}.layout = {lay!r} is invalid: accepted is a linmotor.layout.Layout of "
+                             "scalar slots")
+        law = cls.__dict__.get("law")
+        if not isinstance(law, staticmethod) and not callable(getattr(law, "py_func", None)):
+            raise ValueError(f"{cls.__name__}.law is invalid: accepted is a @staticmethod law(x, v, p) -> float")
+        if cls.params is ForceLaw.params:  # the slots are read from the fields of the same names
+            names = [f.name for f in dataclasses.fields(cls)]
+            for slot in lay.scalars:
+                if slot not in names:
+                    raise ValueError(f"{cls.__name__}.layout slot {slot!r} is not a field of {cls.__name__}: accepted "
+                                     f"are slots named as its fields ({', '.join(names)}), or a params() method "
+                                     "that gives every slot its value")
+
+    def built(self) -> None:
+        """Compiles the law (imports numba): a law that does not compile is an error of the scenario
+        table that names the term."""
+        compile_law(type(self).law)
 
     def params(self) -> dict:
         """The values of the layout's slots (by default the fields of the same names)."""
