@@ -9,10 +9,7 @@ full nonlinear simulation. See docs/analysis.md.
 The names are loaded on first use, so that ``linmotor --help`` does not import numba.
 """
 
-#: default operating velocity [m/s] of the linearization and the measurement: a constant
-#: speed far above the friction shape's 1/sf_gain = 1 mm/s (DCARC paper's S_f) and the
-#: Karnopp band, so that the Coulomb level is a constant force there
-DEFAULT_VELOCITY = 0.05
+from .operating import DEFAULT_VELOCITY
 
 __all__ = ["DEFAULT_VELOCITY", "LoopModel", "NoLinearPart", "loop_model", "margins"]
 

@@ -24,7 +24,8 @@ import numpy as np
 from .. import validate as V
 from ..control.base import CompiledController, Controller
 from ..layout import Block, Layout, block
-from .model import DEFAULT_VELOCITY, loop_model
+from .model import loop_model
+from .operating import DEFAULT_VELOCITY
 from .signals import Ramp
 
 _STEPS: dict = {}

@@ -41,9 +41,9 @@ from ..control.base import Controller
 from ..plant import Friction, LuGre
 from ..plant.stage import Stage
 
-REF = ("r0", "r1", "r2")   # reference row y_d, y_d', y_d'' (no linear part reads the jerk)
+from .operating import DEFAULT_VELOCITY
 
-from . import DEFAULT_VELOCITY  # noqa: E402  (a constant of the package)
+REF = ("r0", "r1", "r2")   # reference row y_d, y_d', y_d'' (no linear part reads the jerk)
 
 
 class NoLinearPart(ValueError):
