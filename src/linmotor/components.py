@@ -38,8 +38,8 @@ from dataclasses import dataclass
 from . import validate as V
 
 __all__ = ["BUILTIN_MODULES", "ENTRY_POINTS", "Entry", "Spec", "base_of", "check_fields", "describe", "entries",
-           "entry", "field_specs", "load_builtins", "load_entry_points", "load_group", "register", "spec", "tag_of",
-           "version"]
+           "entry", "field_specs", "is_boolean", "is_optional", "load_builtins", "load_entry_points", "load_group",
+           "register", "spec", "tag_of", "version"]
 
 #: entry-point groups of installed plugins: each entry names a module whose import registers
 #: components (with :func:`register`), or a function that does
@@ -59,7 +59,10 @@ class Spec:
     gt: float | None = None
     le: float | None = None
     lt: float | None = None
-    #: a force [N] (or a force per unit: N/m, N/(m/s)): multiplied by kf in a scenario in volts
+    #: a force [N] (or a force per unit: N/m, N/(m/s)): multiplied by kf in a scenario in volts.
+    #: A controller's parameter with ``force=True`` is in units of the plant input it commands (V,
+    #: V/m, ...: a design in newtons divided by kf); a controller is never rescaled, since its input
+    #: is in volts whatever the scenario's units
     force: bool = False
     #: accepted strings
     choices: tuple | None = None
@@ -77,6 +80,7 @@ class Spec:
     scenario: bool = True
     #: checked by check_fields (False: the class checks it itself)
     check: bool = True
+    #: what the field is, in a few words (the generated parameter tables print it)
     doc: str = ""
 
 
@@ -145,14 +149,34 @@ def _in_bounds(v: float, s) -> bool:
             and (s.lt is None or v < s.lt))
 
 
+def _annotation(f: dataclasses.Field) -> list[str]:
+    """The parts of a field's annotation (``float | None``: ``["float", "None"]``)."""
+    ann = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+    return [p.strip() for p in ann.split("|")]
+
+
+def is_optional(f: dataclasses.Field) -> bool:
+    """Whether the field accepts None (annotated ``X | None``, or None by default)."""
+    return f.default is None or "None" in _annotation(f)
+
+
+def is_boolean(f: dataclasses.Field) -> bool:
+    """Whether the field is annotated ``bool``."""
+    return "bool" in _annotation(f)
+
+
 def check_fields(obj) -> None:
-    """Check every field of the frozen dataclass ``obj`` that its spec checks (in field order)."""
+    """Check every field of the frozen dataclass ``obj`` that its spec checks (in field order); a
+    field annotated ``bool`` is true or false, a field annotated ``X | None`` may be None."""
     for f, s in field_specs(type(obj)):
         if not s.check or f.metadata.get("linmotor") is None:
             continue
         value = getattr(obj, f.name)
-        if value is None and f.default is None:
+        if value is None and is_optional(f):
             continue  # an optional field left out
+        if is_boolean(f):
+            object.__setattr__(obj, f.name, V.boolean(f.name, value))
+            continue
         out = check_value(f.name, value, s)
         if s.integer or s.item is not None:
             object.__setattr__(obj, f.name, out)

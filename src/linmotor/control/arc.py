@@ -40,11 +40,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from ..jit import njit
 
 from .. import validate as V
-from ..reference.base import RF
+from ..bounds import LENGTH
+from ..components import check_fields, spec
+from ..jit import njit
 from ..layout import Block, Layout, block
+from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 from .projection import check_bounds, projected_update
@@ -63,6 +65,8 @@ SIGNALS = Layout("ARCSignals", "p", "u_a", "u_s", "u_s2", "de", Block("theta"), 
 P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 
 FRICTION_SHAPES = ("arctan", "tanh")
+#: the most cogging harmonics of S_r (eq (38)): a magnet pitch has a few harmonics of any size
+MAX_HARMONICS = 100
 ADAPTATIONS = ("p", "integration_by_parts")
 VELOCITIES = ("raw", "error_difference")
 
@@ -216,43 +220,50 @@ def _as_tuple(name, value):
         raise ValueError(f"{name} = {value!r} is invalid: accepted is a list of numbers") from None
 
 
+#: the doc of the regressor field (DCARC: phi_d of the desired trajectory, ARC: phi of the state)
+_REGRESSOR = spec(choices=("state", "desired"), doc="phi of the measured state (ARC, eq (13)) or phi_d of the "
+                  "desired trajectory (DCARC, eq (24))")
+
+
 @dataclass(frozen=True)
 class _AdaptiveRobust(Controller):
     """Common description of ARC and DCARC (see the subclasses)."""
 
-    k1: float = 300.0
-    ks1: float = 50.0
-    gamma: tuple = PAPER_GAMMA
-    theta0: tuple = PAPER_THETA0
-    theta_min: tuple = PAPER_THETA_MIN
-    theta_max: tuple = PAPER_THETA_MAX
-    harmonics: int = 3
-    pitch: float = 0.05
-    sf_gain: float = 1000.0
-    friction_shape: str = "arctan"
-    epsilon: float = 2.0
-    delta_d: float = 0.15
-    robust: bool = True
-    adaptation: str = "p"
-    velocity: str = "raw"
+    k1: float = field(default=300.0, metadata=spec("1/s", gt=0.0, doc="gain of p = e' + k1 e, eq (12)"))
+    ks1: float = field(default=50.0, metadata=spec("V/(m/s)", ge=0.0, force=True,
+                                                   doc="linear robust gain of u_s1 = -ks1 p, eqs (16), (27)"))
+    gamma: tuple = field(default=PAPER_GAMMA, metadata=spec(
+        item=float, force=True, check=False,
+        doc="adaptation rates, the diagonal of Gamma: 4 + 2 harmonics entries >= 0 (0 freezes an estimate)"))
+    theta0: tuple = field(default=PAPER_THETA0, metadata=spec(
+        item=float, force=True, check=False, doc="theta_hat(0) = [M, B, Af, Ar (2 harmonics), dn], eq (6), "
+                                                 "inside the bounds"))
+    theta_min: tuple = field(default=PAPER_THETA_MIN, metadata=spec(
+        item=float, force=True, check=False, doc="lower bounds of theta, eq (7)"))
+    theta_max: tuple = field(default=PAPER_THETA_MAX, metadata=spec(
+        item=float, force=True, check=False, doc="upper bounds of theta, eq (7), above theta_min"))
+    harmonics: int = field(default=3, metadata=spec(integer=True, ge=0, le=MAX_HARMONICS,
+                                                    doc="number q of cogging harmonics in S_r, eqs (3), (38)"))
+    pitch: float = field(default=0.05, metadata=spec("m", gt=0.0, limit={"gt": 0.0, "le": LENGTH},
+                                                     doc="magnet pitch P of S_r"))
+    sf_gain: float = field(default=1000.0, metadata=spec("s/m", gt=0.0, doc="gain of the friction shape S_f"))
+    friction_shape: str = field(default="arctan", metadata=spec(
+        choices=FRICTION_SHAPES, doc="S_f(v) = (2/pi) arctan(sf_gain v) (the paper's) or tanh(sf_gain v)"))
+    epsilon: float = field(default=2.0, metadata=spec("V m/s", gt=0.0, force=True,
+                                                      doc="epsilon of u_s2 = -h^2 p / (4 epsilon), eqs (22), (30)"))
+    delta_d: float = field(default=0.15, metadata=spec("V", ge=0.0, force=True,
+                                                       doc="bound delta_d of the disturbance, eq (8)"))
+    robust: bool = field(default=True, metadata=spec(doc="include u_s2, eqs (22), (30) (false: u_s = -ks1 p)"))
+    adaptation: str = field(default="p", metadata=spec(
+        choices=ADAPTATIONS, doc="eq (35) with tau = phi p, or eq (37) (DCARC only, free of the velocity)"))
+    velocity: str = field(default="raw", metadata=spec(
+        choices=VELOCITIES, doc="e' = v - y_d'(t_k), or the tracking error differenced (e_k - e_(k-1))/Ts"))
     name: str = "DCARC"
-    regressor: str = field(default="desired", repr=False)
+    regressor: str = field(default="desired", repr=False, metadata=_REGRESSOR)
 
     def __post_init__(self):
-        V.positive("k1", self.k1)
-        V.boolean("robust", self.robust)
-        V.nonnegative("ks1", self.ks1)
-        q = V.integer("harmonics", self.harmonics, minimum=0)
-        if q > 100:  # the cogging basis (38): a magnet pitch has a few harmonics of any size
-            raise ValueError(f"harmonics = {q!r} is invalid: accepted is an integer from 0 to 100")
-        V.positive("pitch", self.pitch)
-        V.positive("sf_gain", self.sf_gain)
-        V.choice("friction_shape", self.friction_shape, FRICTION_SHAPES)
-        V.positive("epsilon", self.epsilon)
-        V.nonnegative("delta_d", self.delta_d)
-        V.choice("adaptation", self.adaptation, ADAPTATIONS)
-        V.choice("velocity", self.velocity, VELOCITIES)
-        V.choice("regressor", self.regressor, ("state", "desired"))
+        check_fields(self)
+        q = self.harmonics
         if self.regressor == "state" and self.adaptation == "integration_by_parts":
             raise ValueError(
                 "adaptation = 'integration_by_parts' is invalid for the state regressor (ARC): "
@@ -274,8 +285,6 @@ class _AdaptiveRobust(Controller):
                     f"gamma[{i}] ({names[i]}) = {g!r} is invalid: accepted is a finite adaptation rate >= 0"
                 )
         check_bounds(self.theta0, self.theta_min, self.theta_max, names)
-        object.__setattr__(self, "harmonics", q)
-        object.__setattr__(self, "robust", bool(self.robust))
 
     # ---- description -----------------------------------------------------------------
     @property
@@ -359,7 +368,7 @@ class DCARC(_AdaptiveRobust):
     theta entries (M, B, Af, Ar1s, Ar1c, ..., dn).
     """
 
-    regressor: str = field(default="desired", repr=False)
+    regressor: str = field(default="desired", repr=False, metadata=_REGRESSOR)
 
 
 @dataclass(frozen=True)
@@ -375,7 +384,7 @@ class ARC(_AdaptiveRobust):
     """
 
     name: str = "ARC"
-    regressor: str = field(default="state", repr=False)
+    regressor: str = field(default="state", repr=False, metadata=_REGRESSOR)
 
 
 # ---- helpers -----------------------------------------------------------------------------

@@ -39,15 +39,16 @@ interval.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from ..jit import njit
 
 from .. import validate as V
+from ..components import check_fields, spec
+from ..jit import njit
 from ..kernels import iir_step
-from ..reference.base import RF
 from ..layout import Block, Layout, block
+from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 
@@ -58,6 +59,15 @@ __all__ = ["FILTER", "FILTER_STATE", "QFilter", "DOBController", "design_dob_fil
 # --------------------------------------------------------------------------------------
 # Q-filter design
 # --------------------------------------------------------------------------------------
+#: the kinds of Q-filter
+Q_KINDS = ("binomial", "butterworth", "custom")
+#: the highest Q-filter order: polynomial (transfer-function) coefficients of higher orders
+#: lose most of their digits when discretized
+MAX_Q_ORDER = 8
+#: the accepted values of ``velocity`` (DOB, PI-DOB, PADOB)
+VELOCITY_MODES = ("half_sample", "raw")
+
+
 @dataclass(frozen=True)
 class QFilter:
     """Low-pass Q-filter of the DOB.
@@ -83,7 +93,7 @@ class QFilter:
     den: tuple | None = None
 
     def __post_init__(self):
-        V.choice("q_kind", self.kind, ("binomial", "butterworth", "custom"))
+        V.choice("q_kind", self.kind, Q_KINDS)
         if self.kind == "custom":
             if self.num is None or self.den is None:
                 raise ValueError("q_num/q_den = None is invalid: accepted is two coefficient lists for kind='custom'")
@@ -224,11 +234,6 @@ PARAMS = Layout("DOBParams", "Ts", "Mn", "Bn", "K0", "lam", "KI", "half_sample",
 STATE = Layout("DOBState", "int_S", Block("dob"))
 SIGNALS = Layout("DOBSignals", "tau_hat", "S", "int_S", header=False)
 P, S, G = PARAMS.at, STATE.at, SIGNALS.at
-#: the highest Q-filter order: polynomial (transfer-function) coefficients of higher orders
-#: lose most of their digits when discretized
-MAX_Q_ORDER = 8
-#: the accepted values of ``velocity`` (DOB, PI-DOB, PADOB)
-VELOCITY_MODES = ("half_sample", "raw")
 
 
 @njit(cache=True)
@@ -272,24 +277,31 @@ class DOBLaw(Controller):
         """1/2 with ``velocity = 'half_sample'``, else 0 (the factor of Ts xd'' in e')."""
         return 0.5 if self.velocity == "half_sample" else 0.0
 
-    Mn: float = 12.0
-    Bn: float = 72.68
-    K0: float = 2400.0
-    lam: float = 60.0
-    q_kind: str = "binomial"
-    q_order: int = 3
-    q_bandwidth: float = 100.0
-    q_num: tuple | None = None
-    q_den: tuple | None = None
-    velocity: str = "half_sample"
+    Mn: float = field(default=12.0, metadata=spec("V/(m/s^2)", gt=0.0, force=True,
+                                                  doc="nominal mass, eq (4) (kg where kf = 1 N/V)"))
+    Bn: float = field(default=72.68, metadata=spec("V/(m/s)", ge=0.0, force=True,
+                                                   doc="nominal viscous coefficient, eq (4)"))
+    K0: float = field(default=2400.0, metadata=spec("V/(m/s)", gt=0.0, force=True, doc="gain K0 on S, eq (14)"))
+    lam: float = field(default=60.0, metadata=spec("1/s", gt=0.0, doc="lambda of S = e' + lambda e, eq (14)"))
+    q_kind: str = field(default="binomial", metadata=spec(choices=Q_KINDS, check=False,
+                                                          doc="the Q-filter: 1/(tau s + 1)^order, Butterworth, "
+                                                              "or q_num/q_den"))
+    q_order: int = field(default=3, metadata=spec(integer=True, ge=2, le=MAX_Q_ORDER, check=False,
+                                                  doc="order (relative degree) of a binomial or Butterworth Q"))
+    q_bandwidth: float = field(default=100.0, metadata=spec("Hz", gt=0.0, check=False,
+                                                            doc="pole (binomial) or -3 dB (Butterworth) frequency of "
+                                                                "Q, below Nyquist"))
+    q_num: tuple | None = field(default=None, metadata=spec(item=float, check=False,
+                                                            doc="numerator of a custom Q(s), descending powers"))
+    q_den: tuple | None = field(default=None, metadata=spec(item=float, check=False,
+                                                            doc="denominator of a custom Q(s): DC gain 1, relative "
+                                                                "degree >= 2"))
+    velocity: str = field(default="half_sample", metadata=spec(
+        choices=VELOCITY_MODES, doc="compare v with y_d' at t_k - Ts/2 (half_sample) or at t_k (raw)"))
 
     def __post_init__(self):
-        V.choice("velocity", self.velocity, VELOCITY_MODES)
-        V.positive("Mn", self.Mn)
-        V.nonnegative("Bn", self.Bn)
-        V.positive("K0", self.K0)
-        V.positive("lam", self.lam)
-        self.qfilter  # validates
+        check_fields(self)
+        self.qfilter  # the Q-filter checks its fields (q_kind, ...) with messages of its own
 
     @property
     def qfilter(self) -> QFilter:
@@ -319,12 +331,9 @@ class DOBController(DOBLaw):
     Signals: ``tau_hat`` [N], ``S`` [m/s], ``int_S`` [m].
     """
 
-    KI: float = 0.0
+    KI: float = field(default=0.0, metadata=spec("V/m", ge=0.0, force=True,
+                                                 doc="integral gain on S (0: DOB, > 0: PI-DOB)"))
     name: str = "DOB"
-
-    def __post_init__(self):
-        super().__post_init__()
-        V.nonnegative("KI", self.KI)
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         pb, sb = self.dob_arrays(ctx)

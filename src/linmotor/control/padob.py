@@ -36,14 +36,15 @@ over one period (``int_0^P |xd'| dt``, 0.4 m for ``0.1 - 0.1 cos(pi t)``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from ..jit import njit
 
 from .. import validate as V
-from ..reference.base import RF
+from ..components import spec
+from ..jit import njit
 from ..layout import Block, Layout, block
+from ..reference.base import RF
 from .base import CompiledController, ControlContext
 from .dob import DOBLaw, dob_block
 from .registry import preset
@@ -193,30 +194,27 @@ class PADOB(DOBLaw):
     ``x_s`` [m].
     """
 
-    K1: float = 1200.0
-    K2: float = 1200.0
-    period: float | None = None
-    learning_cutoff: float | None = 150.0
-    learning_taps: int = 81
-    forgetting: float = 1.0
-    switch: str = "travel"
-    switch_periods: float = 2.0
+    K1: float = field(default=1200.0, metadata=spec("V/(m/s)", gt=0.0, force=True,
+                                                    doc="adaptation gain of a_M, eq (17)"))
+    K2: float = field(default=1200.0, metadata=spec("V/(m/s)", gt=0.0, force=True,
+                                                    doc="adaptation gain of b_B, eq (18)"))
+    period: float | None = field(default=None, metadata=spec("s", gt=0.0, doc="task period P_t (none: the "
+                                                                               "reference's period)"))
+    learning_cutoff: float | None = field(default=150.0, metadata=spec(
+        "Hz", gt=0.0, doc="cut-off of the zero-phase low-pass on the memory (none: the paper's update)"))
+    learning_taps: int = field(default=81, metadata=spec(integer=True, ge=1, doc="FIR taps of that low-pass, odd"))
+    forgetting: float = field(default=1.0, metadata=spec(gt=0.0, le=1.0, doc="factor on the stored estimates "
+                                                                            "(1: none)"))
+    switch: str = field(default="travel", metadata=spec(
+        choices=SWITCH_MODES, doc="the learning law takes over after switch_periods periods of travel x_s "
+                                  "(Property 1) or of samples"))
+    switch_periods: float = field(default=2.0, metadata=spec(ge=1.0, le=1e6, doc="periods before the switch"))
     name: str = "PADOB"
 
     def __post_init__(self):
         super().__post_init__()
-        for nm in ("K1", "K2"):
-            V.positive(nm, getattr(self, nm))
-        if self.period is not None:
-            V.positive("period", self.period)
-        if self.learning_cutoff is not None:
-            V.positive("learning_cutoff", self.learning_cutoff)
-        V.integer("learning_taps", self.learning_taps, minimum=1)
         if self.learning_taps % 2 != 1:
             raise ValueError(f"learning_taps = {self.learning_taps!r} is invalid: accepted is an odd integer >= 1")
-        V.in_range("forgetting", self.forgetting, 0.0, 1.0, lo_open=True)
-        V.choice("switch", self.switch, SWITCH_MODES)
-        V.in_range("switch_periods", self.switch_periods, 1.0, 1e6)
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         Ts = ctx.Ts

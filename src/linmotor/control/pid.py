@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from ..components import check_fields, spec
 from ..jit import njit
-
-from .. import validate as V
-from ..reference.base import RF
 from ..layout import Layout
+from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
 from .registry import preset
 from .friction_shape import sf
@@ -47,22 +46,25 @@ class PIDFF(Controller):
     Signals: ``u_ff`` (feedforward part), ``integral`` (int e dt).
     """
 
-    kp: float
-    kd: float
-    ki: float = 0.0
-    mass_ff: float = 0.0
-    viscous_ff: float = 0.0
-    coulomb_ff: float = 0.0
-    disturbance_ff: float = 0.0
-    sf_gain: float = 1000.0
-    friction_on_desired: bool = False
+    kp: float = field(metadata=spec("V/m", ge=0.0, force=True, doc="proportional gain Kp"))
+    kd: float = field(metadata=spec("V/(m/s)", ge=0.0, force=True, doc="derivative gain Kd"))
+    ki: float = field(default=0.0, metadata=spec("V/(m s)", ge=0.0, force=True, doc="integral gain Ki (0: PD)"))
+    mass_ff: float = field(default=0.0, metadata=spec("V/(m/s^2)", ge=0.0, force=True,
+                                                      doc="mass feedforward M_ff on y_d''"))
+    viscous_ff: float = field(default=0.0, metadata=spec("V/(m/s)", ge=0.0, force=True,
+                                                         doc="viscous feedforward B_ff on y_d'"))
+    coulomb_ff: float = field(default=0.0, metadata=spec("V", ge=0.0, force=True,
+                                                         doc="friction feedforward Af_ff on S_f"))
+    disturbance_ff: float = field(default=0.0, metadata=spec("V", force=True,
+                                                             doc="constant disturbance feedforward d_ff (subtracted)"))
+    sf_gain: float = field(default=1000.0, metadata=spec("s/m", ge=0.0,
+                                                         doc="gain of S_f(v) = (2/pi) arctan(sf_gain v)"))
+    friction_on_desired: bool = field(default=False, metadata=spec(
+        doc="S_f of the desired velocity y_d' (false: of the measured velocity, eq (39))"))
     name: str = "PID"
 
     def __post_init__(self):
-        for n in ("kp", "kd", "ki", "mass_ff", "viscous_ff", "coulomb_ff", "sf_gain"):
-            V.nonnegative(n, getattr(self, n))
-        V.finite("disturbance_ff", self.disturbance_ff)
-        V.boolean("friction_on_desired", self.friction_on_desired)
+        check_fields(self)
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         p = PARAMS.pack(Ts=ctx.Ts, kp=self.kp, ki=self.ki, kd=self.kd, mass_ff=self.mass_ff,
