@@ -181,16 +181,14 @@ def measure_frf(stage, controller, options, *, velocity: float = DEFAULT_VELOCIT
 
 
 def cogging_lines(stage, velocity: float, f_max: float) -> list:
-    """(frequency [Hz], label) of the cogging harmonics at the speed ``velocity`` below ``f_max``."""
-    from ..plant import CoggingHarmonics
-
+    """(frequency [Hz], label) of the position-periodic forces' harmonics (cogging:
+    ``ForceTerm.position_harmonics``) at the speed ``velocity`` below ``f_max``."""
     out = []
     for t in stage.plant.forces:
-        if isinstance(t, CoggingHarmonics) and velocity:
-            for h in (t.harmonics or range(1, len(t.amplitudes) + 1)):
-                fk = abs(velocity) * h / t.pitch
-                if fk < f_max:
-                    out.append((fk, f"cogging ×{h}"))
+        for h, period in (t.position_harmonics() if velocity else ()):
+            fk = abs(velocity) * h / period
+            if fk < f_max:
+                out.append((fk, f"cogging ×{h}"))
     return out
 
 

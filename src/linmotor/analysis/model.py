@@ -31,23 +31,20 @@ The loop gain ``L`` is broken at the plant input (the controller keeps its own `
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import validate as V
 from ..control.base import Controller
-from ..plant import Friction, LuGre
+from ..control.linear import LinearPart, NoLinearPart, gain, zinv, ztf
 from ..plant.stage import Stage
-
 from .operating import DEFAULT_VELOCITY
 
+__all__ = ["LoopModel", "NoLinearPart", "controller_blocks", "forces_left_out", "friction_slope", "loop_model",
+           "plant_continuous", "plant_discrete"]
+
 REF = ("r0", "r1", "r2")   # reference row y_d, y_d', y_d'' (no linear part reads the jerk)
-
-
-class NoLinearPart(ValueError):
-    """The controller has no linear time-invariant part this analysis can model."""
 
 
 @dataclass
@@ -91,57 +88,32 @@ def _ss_eval(sys, z) -> np.ndarray:
     return out
 
 
-# ---- small builders ----------------------------------------------------------------------
-
 def _ct():
     import control as ct
 
     return ct
 
 
-def gain(inputs, gains, output, Ts):
-    """Static block ``output = sum gains_i inputs_i``."""
-    ct = _ct()
-    D = np.atleast_2d(np.asarray(gains, float))
-    return ct.ss(np.zeros((0, 0)), np.zeros((0, D.shape[1])), np.zeros((1, 0)), D, Ts,
-                 inputs=list(inputs), outputs=[output])
-
-
-def ztf(num, den, inp, out, Ts):
-    """SISO block from polynomials in z (descending powers), as state space."""
-    ct = _ct()
-    return ct.ss(ct.tf(np.asarray(num, float), np.asarray(den, float), Ts), inputs=[inp], outputs=[out])
-
-
-def zinv(num_zinv, den_zinv):
-    """Polynomials in z^-1 (``b0 + b1 z^-1 + ...``) as polynomials in z of the same degree."""
-    b = np.asarray(num_zinv, float)
-    a = np.asarray(den_zinv, float)
-    n = max(b.size, a.size)
-    return np.concatenate((b, np.zeros(n - b.size))), np.concatenate((a, np.zeros(n - a.size)))
-
-
 # ---- the plant ------------------------------------------------------------------------------
 
 def friction_slope(plant, velocity: float) -> float:
-    """d(friction force)/dv [N/(m/s)] of the plant's friction terms at ``velocity`` (steady sliding)."""
-    v = float(velocity)
+    """d(force)/dv [N/(m/s)] of the plant's force terms at ``velocity`` (steady sliding): the sum of
+    their :meth:`~linmotor.plant.forces.ForceTerm.slope` (a term without one is left out, and named
+    by :func:`forces_left_out`)."""
     total = 0.0
     for t in plant.forces:
-        if isinstance(t, Friction):
-            def f(w, t=t):
-                return float(t.force(0.0, w))
-        elif isinstance(t, LuGre):   # steady state: z = g(v) sgn(v), force g sigma0 sgn v + sigma2 v
-            def f(w, t=t):
-                return float(np.sign(w) * (t.fc + t.fs * np.exp(-(w / t.vs) ** 2)) + t.sigma2 * w)
-        else:
-            continue
-        if v == 0.0:     # Coulomb step at v = 0: only the viscous part is linear
-            total += float(t.b if isinstance(t, Friction) else t.sigma2)
-            continue
-        h = 1e-6 * max(abs(v), 1e-3)
-        total += (f(v + h) - f(v - h)) / (2 * h)
+        k = t.slope(float(velocity))
+        if k is not None:
+            total += float(k)
     return total
+
+
+def forces_left_out(plant, velocity: float) -> list[str]:
+    """The force terms the linear plant leaves out: those whose ``slope`` is None."""
+    from ..components import describe
+
+    return [f"forces[{i}] {describe('force', t)}" for i, t in enumerate(plant.forces)
+            if t.slope(float(velocity)) is None]
 
 
 def plant_continuous(plant, velocity: float = DEFAULT_VELOCITY):
@@ -192,125 +164,23 @@ def plant_discrete(plant, Ts: float, velocity: float = DEFAULT_VELOCITY):
     return ct.ss(P.A, P.B, P.C, P.D, Ts, inputs=["up"], outputs=["x"])
 
 
-# ---- the controllers' linear parts -------------------------------------------------------
-
-def _sf_slope(gain_: float, v: float, shape: str = "arctan") -> float:
-    gv = gain_ * v
-    if shape == "arctan":
-        return 2.0 / math.pi * gain_ / (1.0 + gv * gv)
-    th = math.tanh(gv)
-    return gain_ * (1.0 - th * th)
-
-
-def _integrator(inp, out, Ts):
-    """Rectangular sum including the current sample: ``s_k = s_{k-1} + Ts e_k``."""
-    return ztf([Ts, 0.0], [1.0, -1.0], inp, out, Ts)
-
-
-def _pid_blocks(c, Ts, velocity):
-    sfs = c.coulomb_ff * _sf_slope(c.sf_gain, velocity)
-    blocks = [
-        gain(["y", "r0"], [1, -1], "e", Ts),
-        gain(["v", "r1"], [1, -1], "de", Ts),
-        # without integral action no integrator state (it would be an unobservable pole at z = 1)
-        _integrator("e", "ie", Ts) if c.ki else gain(["e"], [0.0], "ie", Ts),
-    ]
-    if c.friction_on_desired:
-        g = gain(["e", "ie", "de", "r2", "r1"], [-c.kp, -c.ki, -c.kd, c.mass_ff, c.viscous_ff + sfs], "u", Ts)
-    else:
-        g = gain(["e", "ie", "de", "r2", "r1", "v"], [-c.kp, -c.ki, -c.kd, c.mass_ff, c.viscous_ff, sfs], "u", Ts)
-    info = {"kp": c.kp, "ki": c.ki, "kd": c.kd, "friction_ff_slope": sfs,
-            "left_out": "the constant disturbance_ff; the friction feedforward enters by its slope at the operating velocity"}
-    return blocks + [g], info
-
-
-def _dob_blocks(c, Ts, velocity):
-    from ..control.dob import design_dob_filters
-
-    f = design_dob_filters(c.qfilter, c.Mn, c.Bn, Ts)
-    n = f["n"]
-    # u path: the step advances the ZOH filter with u_prev and reads its next output, z Hu(z)
-    bu = f["bu"]
-    numu = np.concatenate((bu[1:], [0.0]))
-    blocks = [
-        gain(["y", "r0"], [1, -1], "e", Ts),
-        gain(["v", "r1", "r2"], [1, -1, 0.5 * Ts], "de", Ts),   # desired velocity at t_k - Ts/2
-        gain(["de", "e"], [1, c.lam], "S", Ts),
-        _integrator("S", "iS", Ts) if c.KI else gain(["S"], [0.0], "iS", Ts),
-        ztf(numu, f["au"], "uprev", "qu", Ts) if n else gain(["uprev"], [1.0], "qu", Ts),
-        ztf(*zinv(f["bx"], f["ax"]), "y", "qx", Ts) if n else gain(["y"], [0.0], "qx", Ts),
-        gain(["r2", "r1", "S", "de", "iS", "qu", "qx"],
-             [c.Mn, c.Bn, -c.K0, -c.Mn * c.lam, -c.KI, 1.0, -1.0], "u", Ts),
-    ]
-    info = {"Mn": c.Mn, "Bn": c.Bn, "K0": c.K0, "lam": c.lam, "KI": c.KI,
-            "q_filter": f"{c.q_kind} order {c.q_order}, {c.q_bandwidth:g} Hz"}
-    return blocks, info
-
-
-def _arc_blocks(c, Ts, velocity):
-    from ..control.arc import pid_gains_from_dcarc
-
-    th = np.asarray(c.theta0, float)
-    n = c.n_params
-    g5 = float(c.gamma[n - 1])
-    sfs = _sf_slope(c.sf_gain, velocity, c.friction_shape)
-    q = c.harmonics
-    # robust gain h^2/(4 eps) of u_s2 (eqs (21)-(22), (30)-(31)) at the operating point:
-    # ||phi|| with y_d' = v, y_d'' = 0, the cogging sin/cos pairs of unit norm each
-    phin = math.sqrt(velocity ** 2 + (2 / math.pi * math.atan(c.sf_gain * velocity)) ** 2 + q + 1.0)
-    g2 = c.robust_gain(phin)
-    ks = c.ks1 + g2
-    blocks = [gain(["y", "r0"], [1, -1], "e", Ts)]
-    if c.velocity == "raw":
-        blocks.append(gain(["v", "r1"], [1, -1], "de", Ts))
-    else:  # the tracking error differenced
-        blocks.append(ztf([1.0 / Ts, -1.0 / Ts], [1.0, 0.0], "e", "de", Ts))
-    blocks += [
-        gain(["de", "e"], [1, c.k1], "p", Ts),                                   # eq (12)
-    ]
-    if not g5:            # gamma_5 = 0 freezes theta_5 too
-        blocks.append(gain(["p"], [0.0], "th5", Ts))
-    elif c.adaptation == "integration_by_parts":
-        # eq (37) with phi_5 = 1: theta_5 = gamma_5 (k1 trapezoidal int e + e), int e' dt = e exactly
-        h = 0.5 * Ts * c.k1
-        blocks.append(ztf([g5 * (h + 1.0), g5 * (h - 1.0)], [1.0, -1.0], "e", "th5", Ts))
-    else:                 # eq (35) with tau = phi p: theta_5 integrates p by the trapezoidal rule
-        blocks.append(ztf([0.5 * Ts * g5, 0.5 * Ts * g5], [1.0, -1.0], "p", "th5", Ts))
-    if c.regressor == "desired":   # DCARC, eq (24): -phi_d^T theta with theta_1..3 frozen
-        blocks.append(gain(["r2", "r1", "th5", "p"], [th[0], th[1] + th[2] * sfs, -1.0, -ks], "u", Ts))
-    else:                          # ARC, eq (13)-(14): phi from the measured velocity x2 = y_d' + e'
-        a = th[1] + th[2] * sfs
-        blocks.append(gain(["r2", "de", "r1", "th5", "p"], [th[0], -th[0] * c.k1 + a, a, -1.0, -ks], "u", Ts))
-    eq = pid_gains_from_dcarc(c.k1, ks, g5)
-    info = {"k1": c.k1, "ks1": c.ks1, "robust_gain": g2, "ks_effective": ks, "gamma5": g5,
-            "pid_equivalent": eq,
-            "frozen": "theta_1..theta_4 (M, B, Af, cogging) at theta(0); projection inactive"}
-    return blocks, info
-
+# ---- the controller's linear part --------------------------------------------------------
 
 def controller_blocks(controller: Controller, Ts: float, velocity: float = DEFAULT_VELOCITY):
-    """The linear part of ``controller`` as python-control blocks (inputs y, v, r0..r3, uprev;
-    output u) and a dict describing it. Raises :class:`NoLinearPart` for any other controller."""
-    from ..control.arc import _AdaptiveRobust
-    from ..control.dob import DOBController
-    from ..control.pid import PIDFF
-
-    if isinstance(controller, PIDFF):
-        return _pid_blocks(controller, Ts, velocity)
-    if isinstance(controller, DOBController):
-        return _dob_blocks(controller, Ts, velocity)
-    if isinstance(controller, _AdaptiveRobust):
-        return _arc_blocks(controller, Ts, velocity)
-    from ..control.padob import PADOB
-
-    if isinstance(controller, PADOB):
+    """The linear part of ``controller`` (its ``linear_model(Ts, velocity)``) as python-control blocks
+    (inputs y, v, r0..r2, uprev; output u) and a dict describing it. :class:`NoLinearPart` for a
+    controller without one."""
+    model = getattr(controller, "linear_model", None)
+    if model is None:
         raise NoLinearPart(
-            f"controller = {controller.name!r} is invalid for the loop analysis: its periodic adaptation "
-            "(17)-(18) is a one-period memory, not a linear part; accepted are PID-FF, DOB/PI-DOB, ARC and "
-            "DCARC (analyze DOB for PADOB's first phase)")
-    raise NoLinearPart(
-        f"controller = {getattr(controller, 'name', controller)!r} ({type(controller).__name__}) is invalid for "
-        "the loop analysis: it has no linear part this analysis models; accepted are PID-FF, DOB/PI-DOB, ARC and DCARC")
+            f"controller = {getattr(controller, 'name', controller)!r} ({type(controller).__name__}) is invalid for "
+            "the loop analysis: it has no linear part this analysis models; accepted is a "
+            "linmotor.control.base.Controller whose class gives linear_model(Ts, velocity)")
+    part = model(Ts, velocity)
+    if not isinstance(part, LinearPart):
+        raise ValueError(f"{type(controller).__name__}.linear_model returned {type(part).__name__}: accepted is a "
+                         "linmotor.control.linear.LinearPart(blocks, info)")
+    return list(part.blocks), dict(part.info)
 
 
 def _velocity_blocks(encoder, Ts):
@@ -336,6 +206,10 @@ def loop_model(stage: Stage, controller: Controller, options=None, velocity: flo
     Ts = opt.Ts
     stage.plant.check_sampling(Ts, Ts / opt.substeps)
     cblocks, info = controller_blocks(controller, Ts, velocity)
+    used = {name for b in cblocks for name in b.input_labels}
+    unread = [r for r in REF if r not in used]   # the loop's inputs must exist: a law may not read them all
+    if unread:
+        cblocks.append(gain(unread, [0.0] * len(unread), "reference_unread", Ts))
     P = plant_discrete(stage.plant, Ts, velocity)
     delay = ztf([1.0], [1.0, 0.0], "u", "ua", Ts) if opt.delay else gain(["u"], [1.0], "ua", Ts)
     uprev = ztf([1.0], [1.0, 0.0], "ua", "uprev", Ts)
@@ -362,6 +236,9 @@ def _plant_info(plant, velocity) -> dict:
     m = plant.motor
     out = {"total_mass": m.total_mass, "kf": m.kf, "viscous": m.viscous,
            "friction_slope": friction_slope(plant, velocity)}
+    left = forces_left_out(plant, velocity)
+    if left:
+        out["forces_left_out"] = left
     if plant.flexible is not None:
         f = plant.flexible
         out["flexible"] = {"frequency": f.frequency, "antiresonance": f.antiresonance if f.sensor == "motor" else None,

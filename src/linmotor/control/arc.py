@@ -48,8 +48,9 @@ from ..jit import njit
 from ..layout import Block, Layout, block
 from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
-from .registry import preset
+from .linear import LinearPart, gain, sf_slope, ztf
 from .projection import check_bounds, projected_update
+from .registry import preset
 
 # ---- array layouts: n = 4 + 2q entries in every block ------------------------------------
 #: flags are 1.0 / 0.0; friction_shape is the index in FRICTION_SHAPES; omega = 2 pi / pitch;
@@ -236,8 +237,8 @@ class _AdaptiveRobust(Controller):
         item=float, force=True, check=False,
         doc="adaptation rates, the diagonal of Gamma: 4 + 2 harmonics entries >= 0 (0 freezes an estimate)"))
     theta0: tuple = field(default=PAPER_THETA0, metadata=spec(
-        item=float, force=True, check=False, doc="theta_hat(0) = [M, B, Af, Ar (2 harmonics), dn], eq (6), "
-                                                 "inside the bounds"))
+        item=float, force=True, check=False, doc="theta_hat(0) = [M, B, Af, Ar (2 harmonics), dn], eq (6), in "
+                                                 "V/(m/s^2), V/(m/s), V, V, V; inside the bounds"))
     theta_min: tuple = field(default=PAPER_THETA_MIN, metadata=spec(
         item=float, force=True, check=False, doc="lower bounds of theta, eq (7)"))
     theta_max: tuple = field(default=PAPER_THETA_MAX, metadata=spec(
@@ -321,6 +322,44 @@ class _AdaptiveRobust(Controller):
                        phi=zero, dphi=zero, inc=zero)
         return CompiledController(arc_step, p, s, SIGNALS.names(theta=self.theta_names), params_layout=PARAMS,
                                   state_layout=STATE, signals_layout=SIGNALS)
+
+    def linear_model(self, Ts: float, velocity: float) -> LinearPart:
+        """The law with the physical-parameter estimates frozen at theta(0), the disturbance
+        estimate's adaptation as the integral of p that eqs (40)-(41) identify with a PID's integral,
+        and the robust gain at the operating point (``y_d' = velocity``, ``y_d'' = 0``)."""
+        th = np.asarray(self.theta0, float)
+        n = self.n_params
+        g5 = float(self.gamma[n - 1])
+        sfs = sf_slope(self.sf_gain, velocity, self.friction_shape)
+        q = self.harmonics
+        # robust gain h^2/(4 eps) of u_s2 (eqs (21)-(22), (30)-(31)) at the operating point:
+        # ||phi|| with y_d' = v, y_d'' = 0, the cogging sin/cos pairs of unit norm each
+        phin = math.sqrt(velocity ** 2 + (2 / math.pi * math.atan(self.sf_gain * velocity)) ** 2 + q + 1.0)
+        g2 = self.robust_gain(phin)
+        ks = self.ks1 + g2
+        blocks = [gain(["y", "r0"], [1, -1], "e", Ts)]
+        if self.velocity == "raw":
+            blocks.append(gain(["v", "r1"], [1, -1], "de", Ts))
+        else:  # the tracking error differenced
+            blocks.append(ztf([1.0 / Ts, -1.0 / Ts], [1.0, 0.0], "e", "de", Ts))
+        blocks.append(gain(["de", "e"], [1, self.k1], "p", Ts))                     # eq (12)
+        if not g5:            # gamma_5 = 0 freezes theta_5 too
+            blocks.append(gain(["p"], [0.0], "th5", Ts))
+        elif self.adaptation == "integration_by_parts":
+            # eq (37) with phi_5 = 1: theta_5 = gamma_5 (k1 trapezoidal int e + e), int e' dt = e exactly
+            h = 0.5 * Ts * self.k1
+            blocks.append(ztf([g5 * (h + 1.0), g5 * (h - 1.0)], [1.0, -1.0], "e", "th5", Ts))
+        else:                 # eq (35) with tau = phi p: theta_5 integrates p by the trapezoidal rule
+            blocks.append(ztf([0.5 * Ts * g5, 0.5 * Ts * g5], [1.0, -1.0], "p", "th5", Ts))
+        if self.regressor == "desired":   # DCARC, eq (24): -phi_d^T theta with theta_1..3 frozen
+            blocks.append(gain(["r2", "r1", "th5", "p"], [th[0], th[1] + th[2] * sfs, -1.0, -ks], "u", Ts))
+        else:                             # ARC, eq (13)-(14): phi from the measured velocity x2 = y_d' + e'
+            a = th[1] + th[2] * sfs
+            blocks.append(gain(["r2", "de", "r1", "th5", "p"], [th[0], -th[0] * self.k1 + a, a, -1.0, -ks], "u", Ts))
+        info = {"k1": self.k1, "ks1": self.ks1, "robust_gain": g2, "ks_effective": ks, "gamma5": g5,
+                "pid_equivalent": pid_gains_from_dcarc(self.k1, ks, g5),
+                "frozen": "theta_1..theta_4 (M, B, Af, cogging) at theta(0); projection inactive"}
+        return LinearPart(blocks, info)
 
 
 @dataclass(frozen=True)

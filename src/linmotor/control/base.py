@@ -36,6 +36,7 @@ import numpy as np
 
 from ..layout import Layout
 from ..reference.base import Reference
+from .linear import LinearPart, NoLinearPart
 
 
 @dataclass(frozen=True)
@@ -100,10 +101,20 @@ def _check_packed(layout: Layout | None, arr: np.ndarray, what: str) -> None:
 
 
 class Controller:
-    """Base class of every controller: subclass it and implement :meth:`compile`."""
+    """Base class of every controller: subclass it and implement :meth:`compile` (and, for the loop
+    analysis, :meth:`linear_model`)."""
 
     #: short name used in tables, figures and on the command line
     name: str = "controller"
 
     def compile(self, ctx: ControlContext) -> CompiledController:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def linear_model(self, Ts: float, velocity: float) -> LinearPart:
+        """The controller's linear part at sample period ``Ts`` [s], nonlinear terms by their slope
+        at the operating ``velocity`` [m/s] (:mod:`linmotor.control.linear`); :class:`NoLinearPart`
+        if it has none."""
+        raise NoLinearPart(
+            f"controller = {self.name!r} ({type(self).__name__}) is invalid for the loop analysis: it has no "
+            "linear part this analysis models; accepted is a controller whose class gives linear_model(Ts, "
+            "velocity), such as PID-FF, DOB/PI-DOB, ARC and DCARC")

@@ -50,6 +50,7 @@ from ..kernels import iir_step
 from ..layout import Block, Layout, block
 from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
+from .linear import LinearPart, gain, integrator, zinv, ztf
 from .registry import preset
 
 __all__ = ["FILTER", "FILTER_STATE", "QFilter", "DOBController", "design_dob_filters", "dob_block", "pack_dob",
@@ -341,6 +342,28 @@ class DOBController(DOBLaw):
                         half_sample=self.half_sample, dob=pb)
         s = STATE.pack(int_S=0.0, dob=sb)
         return CompiledController(dob_step, p, s, params_layout=PARAMS, state_layout=STATE, signals_layout=SIGNALS)
+
+    def linear_model(self, Ts: float, velocity: float) -> LinearPart:
+        """Eq (14) with the DOB of Fig. 2: the Q-filter's ZOH (u path) and Tustin (x path) forms as
+        the step runs them; nothing here depends on ``velocity``."""
+        f = design_dob_filters(self.qfilter, self.Mn, self.Bn, Ts)
+        n = f["n"]
+        # u path: the step advances the ZOH filter with u_prev and reads its next output, z Hu(z)
+        bu = f["bu"]
+        numu = np.concatenate((bu[1:], [0.0]))
+        blocks = [
+            gain(["y", "r0"], [1, -1], "e", Ts),
+            gain(["v", "r1", "r2"], [1, -1, self.half_sample * Ts], "de", Ts),   # desired velocity at t_k - Ts/2
+            gain(["de", "e"], [1, self.lam], "S", Ts),
+            integrator("S", "iS", Ts) if self.KI else gain(["S"], [0.0], "iS", Ts),
+            ztf(numu, f["au"], "uprev", "qu", Ts) if n else gain(["uprev"], [1.0], "qu", Ts),
+            ztf(*zinv(f["bx"], f["ax"]), "y", "qx", Ts) if n else gain(["y"], [0.0], "qx", Ts),
+            gain(["r2", "r1", "S", "de", "iS", "qu", "qx"],
+                 [self.Mn, self.Bn, -self.K0, -self.Mn * self.lam, -self.KI, 1.0, -1.0], "u", Ts),
+        ]
+        info = {"Mn": self.Mn, "Bn": self.Bn, "K0": self.K0, "lam": self.lam, "KI": self.KI,
+                "q_filter": f"{self.q_kind} order {self.q_order}, {self.q_bandwidth:g} Hz"}
+        return LinearPart(blocks, info)
 
 
 def sensitivity(Mn: float, Bn: float, M: float, B: float, q: QFilter, omega: np.ndarray):

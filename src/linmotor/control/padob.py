@@ -47,6 +47,7 @@ from ..layout import Block, Layout, block
 from ..reference.base import RF
 from .base import CompiledController, ControlContext
 from .dob import DOBLaw, dob_block
+from .linear import NoLinearPart
 from .registry import preset
 
 __all__ = ["PADOB", "learning_filter"]
@@ -257,6 +258,12 @@ class PADOB(DOBLaw):
                        b_B=np.zeros(L))
         return CompiledController(padob_step, p, s, params_layout=PARAMS, state_layout=STATE,
                                   signals_layout=SIGNALS)
+
+    def linear_model(self, Ts: float, velocity: float):
+        raise NoLinearPart(
+            f"controller = {self.name!r} is invalid for the loop analysis: its periodic adaptation "
+            "(17)-(18) is a one-period memory, not a linear part; accepted are PID-FF, DOB/PI-DOB, ARC and "
+            "DCARC (analyze DOB for PADOB's first phase)")
 
 
 # the switch after two periods of time rather than of measured travel: docs/padob.md measures both

@@ -9,8 +9,9 @@ from ..jit import njit
 from ..layout import Layout
 from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
-from .registry import preset
 from .friction_shape import sf
+from .linear import LinearPart, gain, integrator, sf_slope
+from .registry import preset
 
 PARAMS = Layout("PIDParams", "Ts", "kp", "ki", "kd", "mass_ff", "viscous_ff", "coulomb_ff", "sf_gain",
                 "friction_on_desired", "disturbance_ff")
@@ -73,6 +74,26 @@ class PIDFF(Controller):
                         disturbance_ff=self.disturbance_ff)
         return CompiledController(pid_step, p, STATE.pack(integral=0.0), params_layout=PARAMS, state_layout=STATE,
                                   signals_layout=SIGNALS)
+
+    def linear_model(self, Ts: float, velocity: float) -> LinearPart:
+        """Eq (39) as blocks; the friction feedforward ``Af_ff S_f`` by its slope at ``velocity``."""
+        sfs = self.coulomb_ff * sf_slope(self.sf_gain, velocity)
+        blocks = [
+            gain(["y", "r0"], [1, -1], "e", Ts),
+            gain(["v", "r1"], [1, -1], "de", Ts),
+            # without integral action no integrator state (it would be an unobservable pole at z = 1)
+            integrator("e", "ie", Ts) if self.ki else gain(["e"], [0.0], "ie", Ts),
+        ]
+        if self.friction_on_desired:
+            blocks.append(gain(["e", "ie", "de", "r2", "r1"],
+                               [-self.kp, -self.ki, -self.kd, self.mass_ff, self.viscous_ff + sfs], "u", Ts))
+        else:
+            blocks.append(gain(["e", "ie", "de", "r2", "r1", "v"],
+                               [-self.kp, -self.ki, -self.kd, self.mass_ff, self.viscous_ff, sfs], "u", Ts))
+        info = {"kp": self.kp, "ki": self.ki, "kd": self.kd, "friction_ff_slope": sfs,
+                "left_out": "the constant disturbance_ff; the friction feedforward enters by its slope at the "
+                            "operating velocity"}
+        return LinearPart(blocks, info)
 
 
 # the DCARC paper's PID of eq (39): Kp, Kd, Ki from eqs (40)-(41) with k1 = 300, ks = 50,

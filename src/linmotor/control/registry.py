@@ -12,27 +12,48 @@ from __future__ import annotations
 import dataclasses
 import importlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .base import Controller
 
 _BUILTIN_MODULES = ("linmotor.control.pid", "linmotor.control.arc", "linmotor.control.dob", "linmotor.control.padob")
 _PRESETS: dict[str, "Preset"] = {}
 _loaded = False
+_version = 0
 
 
 @dataclass(frozen=True)
 class Preset:
+    """A registered preset: its factory and, for a class registered with :func:`preset`, the class
+    and the parameter values the preset gives it (the class's field specs declare the parameters)."""
+
     name: str
     factory: Callable[..., Controller]
     description: str
+    cls: type | None = None
+    defaults: dict = field(default_factory=dict)
+
+    def parameters(self) -> list:
+        """The scenario parameters of the preset's class: its dataclass fields but ``name`` (a
+        factory's preset has none it declares)."""
+        if self.cls is None or not dataclasses.is_dataclass(self.cls):
+            return []
+        return [f for f in dataclasses.fields(self.cls) if f.init and f.name != "name"]
 
 
-def register(name: str, factory: Callable[..., Controller], description: str) -> None:
+def register(name: str, factory: Callable[..., Controller], description: str, *, cls: type | None = None,
+             defaults: dict | None = None) -> None:
     """Register a preset under ``name`` (names are unique)."""
+    global _version
     if name in _PRESETS and _PRESETS[name].description != description:
         raise ValueError(f"controller preset {name!r} is registered twice")
-    _PRESETS[name] = Preset(name, factory, description)
+    _PRESETS[name] = Preset(name, factory, description, cls, dict(defaults or {}))
+    _version += 1
+
+
+def version() -> int:
+    """Increases with every registration (the scenario schema is generated again when it changes)."""
+    return _version
 
 
 def preset(name: str, cls: type, description: str, **defaults) -> None:
@@ -51,7 +72,7 @@ def preset(name: str, cls: type, description: str, **defaults) -> None:
         return cls(**{"name": name, **defaults, **params})
 
     factory.__doc__ = f"{name}: {description}"
-    register(name, factory, description)
+    register(name, factory, description, cls=cls, defaults=defaults)
 
 
 #: the entry-point group of installed controller plugins: each entry names a module whose import

@@ -67,11 +67,28 @@ class ForceTerm:
     def built(self) -> None:
         """Called when a scenario has built the term (before the run)."""
 
+    def slope(self, velocity: float) -> float | None:
+        """dF/dv [N/(m/s)] in steady sliding at ``velocity`` [m/s]: how the term enters the loop
+        analysis's linear plant. None: the term has no such slope (the analysis names it as left out)."""
+        return None
+
+    def position_harmonics(self) -> tuple:
+        """``(h, period)`` pairs of a force periodic in position: at a constant speed ``v`` it puts a
+        line at ``v h / period`` [Hz] in the loop's spectra (the analysis marks them). None here."""
+        return ()
+
     def encode(self) -> tuple[int, np.ndarray]:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def initial_state(self) -> np.ndarray:
         return np.zeros(self.n_states)
+
+
+def central_slope(f: Callable[[float], float], velocity: float) -> float:
+    """``(f(v + h) - f(v - h)) / 2h`` with ``h = 1e-6 max(|v|, 1e-3)``: the slope of a force curve."""
+    v = float(velocity)
+    h = 1e-6 * max(abs(v), 1e-3)
+    return (f(v + h) - f(v - h)) / (2 * h)
 
 
 #: the signature of a ForceLaw's force function: ``law(x, v, p) -> F`` with x [m], v [m/s] and
@@ -173,6 +190,11 @@ class ForceLaw(ForceTerm):
         table that names the term."""
         compile_law(type(self).law)
 
+    def slope(self, velocity: float) -> float | None:
+        """The central difference of ``law(0, v, p)`` at ``velocity`` (override it for a law with a
+        step at that velocity, such as a Coulomb level at 0, or to say it has none: None)."""
+        return central_slope(lambda w: float(self.force(0.0, w)), velocity)
+
     def params(self) -> dict:
         """The values of the layout's slots (by default the fields of the same names)."""
         return {n: getattr(self, n) for n in self.layout.scalars}
@@ -233,6 +255,13 @@ class CoggingHarmonics(ForceTerm):
         object.__setattr__(self, "amplitudes", tuple(float(a) for a in amp))
         object.__setattr__(self, "phases", tuple(float(p) for p in ph))
         object.__setattr__(self, "harmonics", tuple(int(h) for h in hs))
+
+    def slope(self, velocity: float) -> float:
+        """0: the force depends on the position only."""
+        return 0.0
+
+    def position_harmonics(self) -> tuple:
+        return tuple((h, self.pitch) for h in self.harmonics)
 
     def force(self, x, v=None):
         """Force [N] at positions ``x`` (vectorized)."""
@@ -319,6 +348,10 @@ class CoggingTable(ForceTerm):
         slope = np.diff(fs) / np.diff(xs)
         return np.column_stack((fs[:-1], slope, np.zeros_like(slope), np.zeros_like(slope)))
 
+    def slope(self, velocity: float) -> float:
+        """0: the force depends on the position only."""
+        return 0.0
+
     def force(self, x, v=None):
         """Force [N] at positions ``x`` (vectorized)."""
         xs, _, per = self._knots
@@ -400,6 +433,12 @@ class Friction(ForceTerm):
             return _stribeck(v, self.fc, self.fs, self.vs, 0.0) * np.tanh(v / self.v_eps) + self.b * v
         return _stribeck(v, self.fc, self.fs, self.vs, self.b) * np.sign(v)
 
+    def slope(self, velocity: float) -> float:
+        """The slip force's slope (the viscous ``b`` alone at rest, where the Coulomb level steps)."""
+        if float(velocity) == 0.0:
+            return float(self.b)
+        return central_slope(lambda w: float(self.force(0.0, w)), velocity)
+
     def encode(self):
         if self.model == "smooth":
             return SMOOTH_FRICTION, SMOOTH.pack(fc=self.fc, fs=self.fs, vs=self.vs, b=self.b, v_eps=self.v_eps)
@@ -437,6 +476,14 @@ class LuGre(ForceTerm):
 
     def __post_init__(self):
         check_fields(self)
+
+    def slope(self, velocity: float) -> float:
+        """The steady-state force's slope, ``z = g(v) sgn(v)``: ``F = g sigma0 sgn(v) + sigma2 v``
+        (``sigma2`` alone at rest, where the Coulomb level steps)."""
+        if float(velocity) == 0.0:
+            return float(self.sigma2)
+        return central_slope(lambda w: float(np.sign(w) * (self.fc + self.fs * np.exp(-(w / self.vs) ** 2))
+                                             + self.sigma2 * w), velocity)
 
     def encode(self):
         return LUGRE, LUGRE_PARAMS.pack(sigma0=self.sigma0, sigma1=self.sigma1, sigma2=self.sigma2, fc=self.fc,

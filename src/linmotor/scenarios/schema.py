@@ -14,13 +14,17 @@ and ``ReferenceCfg`` are the current ones. See docs/scenarios.md for the full la
 
 # no `from __future__ import annotations`: the generated models' annotations are evaluated here
 import dataclasses
+import re
 import types as _types
 from typing import Annotated, Any, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, create_model, field_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
+from typing_extensions import TypedDict
 
 from .. import components as C
 from ..bounds import LENGTH, SPEED
+from ..control import registry
 from ..plant import Motor
 
 
@@ -42,7 +46,7 @@ Omega = Annotated[float, Field(le=1e6)]
 #: a module name of the scenario's ``plugins`` key
 PLUGIN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$"
 
-_BASE = {"float": float, "int": int, "str": str, "tuple": list, "list": list}
+_BASE = {"float": float, "int": int, "str": str, "bool": bool, "tuple": list, "list": list}
 
 
 def _annotation(cls, f: dataclasses.Field, s: C.Spec):
@@ -53,7 +57,7 @@ def _annotation(cls, f: dataclasses.Field, s: C.Spec):
     base = [p for p in parts if p != "None"]
     if len(base) != 1 or base[0] not in _BASE:
         raise ValueError(f"{cls.__qualname__}.{f.name}: annotation {ann!r} is not a scenario type; accepted are "
-                         "float, int, str, tuple (with spec(item=...)) and X | None")
+                         "float, int, str, bool, tuple (with spec(item=...)) and X | None")
     kind = base[0]
     extra = {"allow_inf_nan": True} if s.inf else {}
     if s.choices is not None:
@@ -113,11 +117,90 @@ class MotorCfg(_Strict):
 
 
 class ControllerCfg(_Strict):
-    """One controller: a preset name (see ``linmotor list``) and parameter overrides."""
+    """One controller: a preset name (see ``linmotor list``) and parameter overrides.
+
+    The ``params`` of a preset whose class declares its fields are typed by those fields
+    (:func:`controller_models`); those of any other preset are checked by its factory."""
 
     name: Annotated[str, Field(min_length=1, max_length=100, pattern=NAME)]
     preset: Optional[str] = None     # defaults to name
     params: dict[str, Any] = {}
+
+
+#: the tag of a controller entry whose preset declares no fields (or is unknown: the builder says so)
+UNTYPED = "preset"
+
+
+def _tag(preset: str) -> str:
+    """The union tag of a preset's entry model (pydantic puts it in an error's location)."""
+    return f"preset {preset}"
+
+
+def _ident(name: str) -> str:
+    return "".join(p[:1].upper() + p[1:] for p in re.split(r"[^A-Za-z0-9]+", name) if p)
+
+
+def _unknown_keys(preset: str, accepted: list):
+    """A before-validator of a preset's ``params``: an unknown key is an error at its own key that
+    names the accepted ones (the message of :func:`linmotor.control.registry.make`)."""
+    def check(value):
+        if isinstance(value, dict):  # name: the loader says that the entry's name names the controller
+            bad = [k for k in value if k not in accepted and k != "name"]
+            if bad:
+                raise ValidationError.from_exception_data("params", [InitErrorDetails(
+                    type=PydanticCustomError("unknown_parameter", f"parameter {k!r} is invalid for {preset}: "
+                                                                  f"accepted are {', '.join(accepted)}"),
+                    loc=(k,), input=value[k]) for k in bad])
+        return value
+
+    return check
+
+
+def params_model(p: "registry.Preset"):
+    """The typed ``params`` table of a preset (None: a factory's preset, which declares no fields).
+
+    A dict of the keys as written (a TypedDict: no defaults filled in), each typed by its field's
+    annotation and spec as a world-side table's fields are (a field without a spec: any value, the
+    class checks it); an unknown key is an error naming the accepted ones."""
+    fields = p.parameters()
+    if not fields:
+        return None
+    types = {}
+    for f in fields:
+        s = f.metadata.get("linmotor")
+        if s is not None and not s.scenario:
+            continue
+        types[f.name] = _annotation(p.cls, f, s) if s is not None else Any
+    td = TypedDict(f"{_ident(p.name)}Params", {**types, "name": Any}, total=False)
+    td.__pydantic_config__ = _Strict.model_config
+    return Annotated[td, BeforeValidator(_unknown_keys(p.name, list(types)))]
+
+
+def controller_models() -> dict:
+    """The entry model of every preset whose class declares its fields, by preset name."""
+    out, names = {}, set()
+    for name, p in sorted(registry.presets().items()):
+        params = params_model(p)
+        if params is None:
+            continue
+        model = f"{_ident(name)}ControllerCfg"
+        while model in names:
+            model = "_" + model
+        names.add(model)
+        out[name] = _named(create_model(model, __base__=ControllerCfg, __doc__=f"A controller of preset {name}.",
+                                        params=(params, {})))
+    return out
+
+
+def _controller_union(models: dict):
+    """The ``[[controllers]]`` entry: the model of its preset (``preset``, else ``name``)."""
+    def pick(v):
+        get = v.get if isinstance(v, dict) else (lambda k: getattr(v, k, None))
+        name = get("preset") or get("name")
+        return _tag(name) if isinstance(name, str) and name in models else UNTYPED
+
+    members = [Annotated[m, Tag(_tag(n))] for n, m in models.items()] + [Annotated[ControllerCfg, Tag(UNTYPED)]]
+    return Annotated[Union[tuple(members)], Discriminator(pick)]
 
 
 class WindowCfg(_Strict):
@@ -156,7 +239,10 @@ def _generate() -> _types.SimpleNamespace:
                                    {"init_filter": (Optional[ns.InitFilterCfg], None)})
     ns.ForceCfg = _union(list(ns.forces.values()))
     ns.ReferenceCfg = _union(list(ns.references.values()))
-    ns.tags = frozenset(ns.forces) | frozenset(ns.references)
+    ns.controllers = controller_models()
+    ns.ControllerEntry = _controller_union(ns.controllers)
+    ns.tags = (frozenset(ns.forces) | frozenset(ns.references) | {_tag(n) for n in ns.controllers}
+               | {UNTYPED})
 
     PlantCfg = create_model(
         "PlantCfg", __base__=_Strict,
@@ -186,7 +272,7 @@ def _generate() -> _types.SimpleNamespace:
         encoder: ns.EncoderCfg = ns.EncoderCfg()
         actuator: ns.ActuatorCfg = ns.ActuatorCfg()
         reference: ns.ReferenceCfg
-        controllers: list[ControllerCfg] = Field(min_length=1)
+        controllers: list[ns.ControllerEntry] = Field(min_length=1)
         windows: list[WindowCfg] = []
 
         @field_validator("windows")
@@ -200,24 +286,28 @@ def _generate() -> _types.SimpleNamespace:
 
     ns.ScenarioCfg = _named(ScenarioCfg)
     ns.by_name = {m.__name__: m for m in vars(ns).values() if isinstance(m, type) and issubclass(m, BaseModel)}
-    ns.by_name.update({m.__name__: m for m in [*ns.forces.values(), *ns.references.values()]})
+    ns.by_name.update({m.__name__: m for m in [*ns.forces.values(), *ns.references.values(),
+                                                 *ns.controllers.values()]})
     return ns
 
 
-_current: tuple[int, _types.SimpleNamespace] | None = None
+_current: tuple[tuple, _types.SimpleNamespace] | None = None
 
 
 def models() -> _types.SimpleNamespace:
     """The scenario models of the components registered now (generated again after a registration)."""
     global _current
     C.load_entry_points()
-    if _current is None or _current[0] != C.version():
-        _current = (C.version(), _generate())
+    registry.presets()  # the built-in presets and the installed plugins'
+    key = (C.version(), registry.version())
+    if _current is None or _current[0] != key:
+        _current = (key, _generate())
     return _current[1]
 
 
 def union_tags() -> frozenset:
-    """The type tags of the force terms and references (pydantic puts them in an error's location)."""
+    """The tags of the unions: the force terms' and references' type tags, the controller entries'
+    preset tags (pydantic puts them in an error's location; they are no keys of the file)."""
     return models().tags
 
 
