@@ -23,7 +23,7 @@ _EXPORTS = {
     "CurrentLoop": "linmotor.plant", "Encoder": "linmotor.plant.sensors", "Actuator": "linmotor.plant.actuator",
     "Stage": "linmotor.plant.stage", "ForceTerm": "linmotor.plant", "ForceLaw": "linmotor.plant.forces",
     # references
-    "Sinusoid": "linmotor.reference", "PointToPoint": "linmotor.reference",
+    "Sinusoid": "linmotor.reference", "Cosine": "linmotor.reference.sinusoid", "PointToPoint": "linmotor.reference",
     "InitializationFilter": "linmotor.reference", "Reference": "linmotor.reference",
     "Window": "linmotor.reference.base",
     # controllers

@@ -3,8 +3,9 @@
 A preset is a factory ``f(**params) -> Controller`` with default parameters; a scenario's
 ``[[controllers]]`` entry names a preset and may override its parameters. Modules that
 define controllers register their presets with :func:`preset` (a class and its default
-parameters) or :func:`register` (any factory) when imported; the
-modules listed in ``_BUILTIN_MODULES`` are imported on first use.
+parameters) or :func:`register` (any factory) when imported; every module of the package
+:mod:`linmotor.control` is imported on first use (the built-in controllers are the modules
+found there), then the installed plugins (:data:`ENTRY_POINTS`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ from dataclasses import dataclass, field
 
 from .base import Controller
 
-_BUILTIN_MODULES = ("linmotor.control.pid", "linmotor.control.arc", "linmotor.control.dob", "linmotor.control.padob")
 _PRESETS: dict[str, "Preset"] = {}
 _loaded = False
 _version = 0
@@ -80,11 +80,20 @@ def preset(name: str, cls: type, description: str, **defaults) -> None:
 ENTRY_POINTS = "linmotor.controllers"
 
 
+def builtin_modules() -> list[str]:
+    """The modules of the package :mod:`linmotor.control` (a listing of its directory)."""
+    import pkgutil
+    from pathlib import Path
+
+    package = __name__.rpartition(".")[0]
+    return [f"{package}.{m.name}" for m in pkgutil.iter_modules([str(Path(__file__).parent)])]
+
+
 def _load() -> None:
     global _loaded
     if not _loaded:
         _loaded = True
-        for mod in _BUILTIN_MODULES:
+        for mod in builtin_modules():
             importlib.import_module(mod)
         from ..components import load_group
 
