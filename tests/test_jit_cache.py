@@ -1,5 +1,6 @@
-"""numba's cache directory is keyed on the compiled code: a change to any kernel or layout module
-starts a fresh cache instead of running machine code compiled against the old one."""
+"""numba's cache directory is keyed on the compiled code (jit.COMPILED_MODULES): a change to one of
+those modules starts a fresh cache instead of running machine code compiled against the old one
+(tests/test_compiled_key.py checks that the key covers every kernel's imports)."""
 
 from __future__ import annotations
 
@@ -8,23 +9,6 @@ import subprocess
 import sys
 
 from linmotor import jit
-
-
-def test_the_digest_covers_kernel_and_layout_modules_only(tmp_path, monkeypatch):
-    pkg = tmp_path / "pkg"
-    (pkg / "sub").mkdir(parents=True)
-    (pkg / "kern.py").write_text("@njit\ndef f(x):\n    return x\n")
-    (pkg / "sub" / "lay.py").write_text('L = Layout("L", "a")\n')
-    (pkg / "cli.py").write_text("print('hello')\n")
-    monkeypatch.setattr(jit, "_PACKAGE", pkg)
-    d0 = jit._digest()
-    (pkg / "cli.py").write_text("print('hello, world')\n")
-    assert jit._digest() == d0  # a module without compiled code does not count
-    (pkg / "sub" / "lay.py").write_text('L = Layout("L", "b", "a")\n')
-    d1 = jit._digest()
-    assert d1 != d0  # a reordered layout changes the folded indices
-    (pkg / "kern.py").write_text("@njit\ndef f(x):\n    return x + 1\n")
-    assert jit._digest() not in (d0, d1)
 
 
 def test_cache_dir_is_writable_and_replaces_older_digests(tmp_path, monkeypatch):

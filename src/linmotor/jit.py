@@ -11,10 +11,11 @@ linmotor module that holds it, so that numba sees only dispatchers when it compi
 kernel that calls another. After :func:`load`, ``njit`` is numba's own decorator.
 
 numba's on-disk cache keys a kernel on its own source file only, yet a cached kernel holds the
-code of every kernel it calls and the layout indices it folded. :func:`load` therefore points
-numba's cache (``NUMBA_CACHE_DIR``, unless the user set it) at a directory named by a digest of
-every package module that declares kernels or layouts (:func:`cache_dir`): a change to any of
-them starts a fresh cache instead of running stale machine code.
+code of every kernel it calls and the constants it folded (layout indices, kernel codes, status
+codes). :func:`load` therefore points numba's cache (``NUMBA_CACHE_DIR``, unless the user set it)
+at a directory named by a digest of the modules listed in :data:`COMPILED_MODULES`
+(:func:`cache_dir`): a change to any of them starts a fresh cache instead of running stale
+machine code.
 """
 
 from __future__ import annotations
@@ -25,11 +26,25 @@ import shutil
 import sys
 from pathlib import Path
 
-__all__ = ["Deferred", "cache_dir", "load", "loaded", "njit", "resolve"]
+__all__ = ["COMPILED_MODULES", "Deferred", "cache_dir", "load", "loaded", "module_file", "njit", "resolve"]
 
 _PACKAGE = Path(__file__).resolve().parent
-#: the words that make a module part of the compiled code's digest
-_COMPILED_MARKS = (b"njit", b"Layout(", b"cfunc")
+
+#: the modules the cached compiled code depends on, the key of its cache: every module that declares
+#: a kernel (a function decorated with njit or cfunc) and every module of the package those import,
+#: directly or through another (their layouts, codes and kernels are compiled into the machine code).
+#: tests/test_jit_cache.py walks the imports and fails when one is missing.
+COMPILED_MODULES = (
+    "linmotor.bounds", "linmotor.components", "linmotor.jit", "linmotor.kernels", "linmotor.layout",
+    "linmotor.validate",
+    "linmotor.control.arc", "linmotor.control.base", "linmotor.control.dob", "linmotor.control.friction_shape",
+    "linmotor.control.linear", "linmotor.control.padob", "linmotor.control.pid", "linmotor.control.projection",
+    "linmotor.control.registry",
+    "linmotor.plant.codes", "linmotor.plant.dynamics", "linmotor.plant.forces", "linmotor.plant.kernel",
+    "linmotor.plant.law_call",
+    "linmotor.reference.base",
+    "linmotor.sim.loop", "linmotor.sim.status",
+)
 
 _pending: list["Deferred"] = []
 _numba = None
@@ -83,13 +98,19 @@ def njit(*args, **kw):
     return deco
 
 
-def _digest() -> str:
-    """A digest of the package's modules that declare kernels or layouts (their bytes and paths)."""
+def module_file(module: str) -> Path:
+    """The source file of a module of the package (``linmotor.plant.kernel``: ``plant/kernel.py``)."""
+    parts = module.split(".")[1:]
+    f = _PACKAGE.joinpath(*parts).with_suffix(".py") if parts else _PACKAGE / "__init__.py"
+    return f if f.is_file() else _PACKAGE.joinpath(*parts, "__init__.py")
+
+
+def _digest(modules=COMPILED_MODULES) -> str:
+    """A digest of the names and bytes of ``modules`` (a missing file counts as such)."""
     h = hashlib.sha256()
-    for f in sorted(_PACKAGE.rglob("*.py")):
-        data = f.read_bytes()
-        if any(m in data for m in _COMPILED_MARKS):
-            h.update(str(f.relative_to(_PACKAGE)).encode() + b"\0" + data + b"\0")
+    for m in sorted(modules):
+        f = module_file(m)
+        h.update(m.encode() + b"\0" + (f.read_bytes() if f.is_file() else b"(missing)") + b"\0")
     return h.hexdigest()[:16]
 
 
