@@ -47,7 +47,8 @@ def test_a_bad_parameter_names_its_key_the_value_and_what_is_accepted(key, value
     assert expect in str(e.value) and str(e.value).startswith("demo (built-in) with --set: ")
 
 
-def test_a_preset_of_a_class_without_specs_is_typed_by_its_annotations_or_not_at_all(tmp_path):
+def test_a_preset_of_a_class_without_specs_is_typed_by_its_annotations_or_not_at_all(tmp_path, monkeypatch):
+    monkeypatch.setattr(registry, "_PRESETS", dict(registry.presets()))  # the plugin's presets: this test's only
     (tmp_path / "plain_law.py").write_text(
         "from dataclasses import dataclass\n"
         "from linmotor.control.pid import PIDFF\n"

@@ -106,3 +106,19 @@ def test_no_isinstance_on_a_controller_or_force_class_in_the_analysis():
             if isinstance(n, ast.Call) and getattr(n.func, "id", None) == "isinstance":
                 names = {x.id for x in ast.walk(n.args[1]) if isinstance(x, ast.Name)}
                 assert not names & (imported - {"Stage", "LinearPart"}), f"{f.name}: isinstance on {names}"
+
+
+def test_the_controller_example_of_the_architecture_page_is_analysed(tmp_path, monkeypatch):
+    import importlib
+    import re
+
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    section = text[text.index("## How to add a controller"):]
+    (tmp_path / "pdv_doc_example.py").write_text(re.search(r"```python\n(.*?)```", section, re.S).group(1))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(registry, "_PRESETS", dict(registry.presets()))  # the example's preset: this test's only
+    mod = importlib.import_module("pdv_doc_example")
+    model = loop_model(STAGE, mod.PDV(), OPTIONS)
+    assert margins(model)["closed_loop_stable"] and model.info["kv"] == 0.2
+    with pytest.raises(ValueError, match=r"^kp = -1.0 is invalid: accepted is a finite number >= 0$"):
+        mod.PDV(kp=-1.0)

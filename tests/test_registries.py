@@ -45,7 +45,7 @@ def test_the_built_in_controllers_are_the_modules_of_the_control_package():
     assert found == files
     presetting = _calls("preset", "registry") | _calls("register", "registry")
     assert presetting and presetting <= found, f"presets registered outside linmotor.control: {presetting - found}"
-    modules = {p.cls.__module__ for p in registry.presets().values() if p.cls is not None}
+    modules = {p.cls.__module__ for p in registry.presets().values() if p.cls.__module__.startswith("linmotor.")}
     assert modules == presetting - {"linmotor.control.registry"}
 
 

@@ -1,7 +1,9 @@
-"""One declaration per world-side component: the registry the scenario schema and builders read.
+"""One declaration per component: the field specs, their checks, and the registry of world-side
+components the scenario schema and builders read.
 
 A component is a frozen dataclass whose fields carry their description in the field's
-metadata, written once with :func:`spec`::
+metadata, written once with :func:`spec` (a controller declares its parameters the same way:
+:mod:`linmotor.control.parameters`)::
 
     @register("force", "friction")
     @dataclass(frozen=True)
@@ -23,9 +25,11 @@ From that one declaration:
 Kinds: ``"force"`` and ``"reference"`` are open (any number of type tags, the scenario's
 ``type = "..."`` picks one; plugins add more, see :data:`ENTRY_POINTS`); the others are the fixed
 tables of a scenario (``"encoder"``, ``"actuator"``, ``"sim"``, ``"flexible"``, ``"amplifier"``,
-``"external"``, ``"init_filter"``), one class each.
+``"external"``, ``"init_filter"``), one class each. A kind's base class declares itself
+(:func:`base_of`) with the hooks the registry calls; the registry knows no component class.
 
-This module imports neither numba nor pydantic: plant modules import it at start-up.
+This module imports nothing of the package but :mod:`linmotor.validate`, and neither numba nor
+pydantic: plant modules import it at start-up.
 """
 
 from __future__ import annotations

@@ -6,10 +6,12 @@ references (``[reference]``) and the fixed tables (``[encoder]``, ``[actuator]``
 ``[plant.flexible]``, ``[plant.amplifier]``, ``[plant.external]``, ``[reference.init_filter]``)
 are generated from the components' field declarations (:mod:`linmotor.components`): the keys are
 the fields, the defaults theirs, ``choices`` become the accepted strings and each field's ``limit``
-the bounds a file may not exceed. Values are range-checked when the objects are built
-(:mod:`linmotor.scenarios.build`), by the components themselves. The models are generated again
-when a plugin registers a component (:func:`models`); ``ScenarioCfg``, ``PlantCfg``, ``ForceCfg``
-and ``ReferenceCfg`` are the current ones. See docs/scenarios.md for the full layout.
+the bounds a file may not exceed. A ``[[controllers]]`` entry's ``params`` are typed the same way
+by the fields of its preset's class (:func:`params_model`; a union on the preset name). Values are
+range-checked when the objects are built (:mod:`linmotor.scenarios.build`), by the components
+themselves. The models are generated again when a plugin registers a component or a preset
+(:func:`models`); ``ScenarioCfg``, ``PlantCfg``, ``ForceCfg`` and ``ReferenceCfg`` are the current
+ones. See docs/scenarios.md for the full layout.
 """
 
 # no `from __future__ import annotations`: the generated models' annotations are evaluated here
