@@ -20,7 +20,7 @@ def test_the_committed_tables_are_the_generated_ones():
 
 def test_every_parameter_of_a_built_in_controller_is_declared_with_a_description():
     for name, p in registry.presets().items():
-        if not p.cls.__module__.startswith("linmotor."):
+        if p.cls is None or not p.cls.__module__.startswith("linmotor."):
             continue
         assert p.parameters(), name
         for f in p.parameters():

@@ -45,14 +45,18 @@ def test_the_built_in_controllers_are_the_modules_of_the_control_package():
     assert found == files
     presetting = _calls("preset", "registry") | _calls("register", "registry")
     assert presetting and presetting <= found, f"presets registered outside linmotor.control: {presetting - found}"
-    modules = {p.cls.__module__ for p in registry.presets().values() if p.cls.__module__.startswith("linmotor.")}
+    modules = {p.cls.__module__ for p in registry.presets().values()
+               if p.cls is not None and p.cls.__module__.startswith("linmotor.")}
     assert modules == presetting - {"linmotor.control.registry"}
 
 
 def test_every_built_in_class_is_exported_by_name():
-    classes = {p.cls for p in registry.presets().values() if p.cls.__module__.startswith("linmotor.")}
+    def builtin(cls):
+        return cls is not None and cls.__module__.startswith("linmotor.")
+
+    classes = {p.cls for p in registry.presets().values() if builtin(p.cls)}
     for kind in C.OPEN_KINDS + C.FIXED_KINDS:
-        classes |= {e.cls for e in C.entries(kind).values() if e.factory is None}
+        classes |= {e.cls for e in C.entries(kind).values() if e.factory is None and builtin(e.cls)}
     missing = sorted(c.__name__ for c in classes if getattr(linmotor, c.__name__, None) is not c)
     assert not missing, f"linmotor._EXPORTS misses {missing}"
 

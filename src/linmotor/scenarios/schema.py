@@ -6,12 +6,12 @@ references (``[reference]``) and the fixed tables (``[encoder]``, ``[actuator]``
 ``[plant.flexible]``, ``[plant.amplifier]``, ``[plant.external]``, ``[reference.init_filter]``)
 are generated from the components' field declarations (:mod:`linmotor.components`): the keys are
 the fields, the defaults theirs, ``choices`` become the accepted strings and each field's ``limit``
-the bounds a file may not exceed. A ``[[controllers]]`` entry's ``params`` are typed the same way
-by the fields of its preset's class (:func:`params_model`; a union on the preset name). Values are
-range-checked when the objects are built (:mod:`linmotor.scenarios.build`), by the components
-themselves. The models are generated again when a plugin registers a component or a preset
-(:func:`models`); ``ScenarioCfg``, ``PlantCfg``, ``ForceCfg`` and ``ReferenceCfg`` are the current
-ones. See docs/scenarios.md for the full layout.
+the bounds a file may not exceed. A ``[[controllers]]`` entry's ``params`` are typed the same
+way by the fields of its preset's class, once the entry has named its preset (:func:`params_model`).
+Values are range-checked when the objects are built (:mod:`linmotor.scenarios.build`), by the
+components themselves. The models are generated again when a plugin registers a component
+(:func:`models`), a preset's ``params`` when a plugin registers presets; ``ScenarioCfg``,
+``PlantCfg``, ``ForceCfg`` and ``ReferenceCfg`` are the current ones. See docs/scenarios.md for the full layout.
 """
 
 # no `from __future__ import annotations`: the generated models' annotations are evaluated here
@@ -20,7 +20,8 @@ import re
 import types as _types
 from typing import Annotated, Any, Literal, Optional, Union
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, create_model, field_validator
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationInfo, create_model,
+                      field_validator)
 from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
 from typing_extensions import TypedDict
 
@@ -118,26 +119,6 @@ class MotorCfg(_Strict):
     R: Optional[float] = None        # ohm
 
 
-class ControllerCfg(_Strict):
-    """One controller: a preset name (see ``linmotor list``) and parameter overrides.
-
-    The ``params`` of a preset whose class declares its fields are typed by those fields
-    (:func:`controller_models`); those of any other preset are checked by its factory."""
-
-    name: Annotated[str, Field(min_length=1, max_length=100, pattern=NAME)]
-    preset: Optional[str] = None     # defaults to name
-    params: dict[str, Any] = {}
-
-
-#: the tag of a controller entry whose preset declares no fields (or is unknown: the builder says so)
-UNTYPED = "preset"
-
-
-def _tag(preset: str) -> str:
-    """The union tag of a preset's entry model (pydantic puts it in an error's location)."""
-    return f"preset {preset}"
-
-
 def _ident(name: str) -> str:
     return "".join(p[:1].upper() + p[1:] for p in re.split(r"[^A-Za-z0-9]+", name) if p)
 
@@ -178,31 +159,37 @@ def params_model(p: "registry.Preset"):
     return Annotated[td, BeforeValidator(_unknown_keys(p.name, list(types)))]
 
 
-def controller_models() -> dict:
-    """The entry model of every preset whose class declares its fields, by preset name."""
-    out, names = {}, set()
-    for name, p in sorted(registry.presets().items()):
-        params = params_model(p)
-        if params is None:
-            continue
-        model = f"{_ident(name)}ControllerCfg"
-        while model in names:
-            model = "_" + model
-        names.add(model)
-        out[name] = _named(create_model(model, __base__=ControllerCfg, __doc__=f"A controller of preset {name}.",
-                                        params=(params, {})))
-    return out
+_ADAPTERS: dict = {}
 
 
-def _controller_union(models: dict):
-    """The ``[[controllers]]`` entry: the model of its preset (``preset``, else ``name``)."""
-    def pick(v):
-        get = v.get if isinstance(v, dict) else (lambda k: getattr(v, k, None))
-        name = get("preset") or get("name")
-        return _tag(name) if isinstance(name, str) and name in models else UNTYPED
+def params_adapter(preset: str) -> TypeAdapter | None:
+    """The validator of the preset's ``params`` (None: an unknown preset, which the builder names, or
+    one that declares no fields), made when a file first names the preset."""
+    key = (preset, registry.version())
+    if key not in _ADAPTERS:
+        p = registry.presets().get(preset)
+        model = params_model(p) if p is not None else None
+        _ADAPTERS[key] = TypeAdapter(model) if model is not None else None
+    return _ADAPTERS[key]
 
-    members = [Annotated[m, Tag(_tag(n))] for n, m in models.items()] + [Annotated[ControllerCfg, Tag(UNTYPED)]]
-    return Annotated[Union[tuple(members)], Discriminator(pick)]
+
+class ControllerCfg(_Strict):
+    """One controller: a preset name (see ``linmotor list``) and parameter overrides.
+
+    The ``params`` of a preset whose class declares its fields are typed by those fields
+    (:func:`params_model`); those of any other preset are checked by its factory. They stay the
+    keys as written (the preset's defaults are the class's business)."""
+
+    name: Annotated[str, Field(min_length=1, max_length=100, pattern=NAME)]
+    preset: Optional[str] = None     # defaults to name
+    params: dict[str, Any] = {}
+
+    @field_validator("params")
+    @classmethod
+    def _typed(cls, v: dict, info: ValidationInfo) -> dict:
+        preset = info.data.get("preset") or info.data.get("name")
+        adapter = params_adapter(preset) if isinstance(preset, str) else None
+        return v if adapter is None else adapter.validate_python(v)
 
 
 class WindowCfg(_Strict):
@@ -241,10 +228,7 @@ def _generate() -> _types.SimpleNamespace:
                                    {"init_filter": (Optional[ns.InitFilterCfg], None)})
     ns.ForceCfg = _union(list(ns.forces.values()))
     ns.ReferenceCfg = _union(list(ns.references.values()))
-    ns.controllers = controller_models()
-    ns.ControllerEntry = _controller_union(ns.controllers)
-    ns.tags = (frozenset(ns.forces) | frozenset(ns.references) | {_tag(n) for n in ns.controllers}
-               | {UNTYPED})
+    ns.tags = frozenset(ns.forces) | frozenset(ns.references)
 
     PlantCfg = create_model(
         "PlantCfg", __base__=_Strict,
@@ -274,7 +258,7 @@ def _generate() -> _types.SimpleNamespace:
         encoder: ns.EncoderCfg = ns.EncoderCfg()
         actuator: ns.ActuatorCfg = ns.ActuatorCfg()
         reference: ns.ReferenceCfg
-        controllers: list[ns.ControllerEntry] = Field(min_length=1)
+        controllers: list[ControllerCfg] = Field(min_length=1)
         windows: list[WindowCfg] = []
 
         @field_validator("windows")
@@ -288,28 +272,24 @@ def _generate() -> _types.SimpleNamespace:
 
     ns.ScenarioCfg = _named(ScenarioCfg)
     ns.by_name = {m.__name__: m for m in vars(ns).values() if isinstance(m, type) and issubclass(m, BaseModel)}
-    ns.by_name.update({m.__name__: m for m in [*ns.forces.values(), *ns.references.values(),
-                                                 *ns.controllers.values()]})
+    ns.by_name.update({m.__name__: m for m in [*ns.forces.values(), *ns.references.values()]})
     return ns
 
 
-_current: tuple[tuple, _types.SimpleNamespace] | None = None
+_current: tuple[int, _types.SimpleNamespace] | None = None
 
 
 def models() -> _types.SimpleNamespace:
     """The scenario models of the components registered now (generated again after a registration)."""
     global _current
     C.load_entry_points()
-    registry.presets()  # the built-in presets and the installed plugins'
-    key = (C.version(), registry.version())
-    if _current is None or _current[0] != key:
-        _current = (key, _generate())
+    if _current is None or _current[0] != C.version():
+        _current = (C.version(), _generate())
     return _current[1]
 
 
 def union_tags() -> frozenset:
-    """The tags of the unions: the force terms' and references' type tags, the controller entries'
-    preset tags (pydantic puts them in an error's location; they are no keys of the file)."""
+    """The type tags of the force terms and references (pydantic puts them in an error's location)."""
     return models().tags
 
 
