@@ -295,7 +295,7 @@ def version() -> int:
     return _version
 
 
-#: the modules that register the built-in components (tests/test_registries.py checks that every
+#: the modules that register the built-in components (tests/unit/test_registries.py checks that every
 #: module of the package that registers one is here)
 BUILTIN_MODULES = ("linmotor.plant.forces", "linmotor.plant.dynamics", "linmotor.plant.sensors",
                    "linmotor.plant.actuator", "linmotor.sim.options", "linmotor.reference.sinusoid",

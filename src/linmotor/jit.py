@@ -33,7 +33,7 @@ _PACKAGE = Path(__file__).resolve().parent
 #: the modules the cached compiled code depends on, the key of its cache: every module that declares
 #: a kernel (a function decorated with njit or cfunc) and every module of the package those import,
 #: directly or through another (their layouts, codes and kernels are compiled into the machine code).
-#: tests/test_jit_cache.py walks the imports and fails when one is missing.
+#: tests/unit/test_compiled_key.py walks the imports and fails when one is missing.
 COMPILED_MODULES = (
     "linmotor.bounds", "linmotor.components", "linmotor.jit", "linmotor.kernels", "linmotor.layout",
     "linmotor.validate",

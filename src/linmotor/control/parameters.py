@@ -4,7 +4,7 @@ Each controller class declares its parameters once, with :func:`linmotor.compone
 range, whether the value scales with kf, accepted strings, a few words); :func:`tables` writes
 one Markdown table per class with the default of each of its presets, the text between the
 markers of docs/controllers.md. ``python -m linmotor.control.parameters docs/controllers.md``
-writes it there (tests/test_controller_parameters.py checks that the committed text is the
+writes it there (tests/unit/test_controller_parameters.py checks that the committed text is the
 generated one).
 """
 
