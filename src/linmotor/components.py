@@ -1,7 +1,9 @@
-"""One declaration per world-side component: the registry the scenario schema and builders read.
+"""One declaration per component: the field specs, their checks, and the registry of world-side
+components the scenario schema and builders read.
 
 A component is a frozen dataclass whose fields carry their description in the field's
-metadata, written once with :func:`spec`::
+metadata, written once with :func:`spec` (a controller declares its parameters the same way:
+:mod:`linmotor.control.parameters`)::
 
     @register("force", "friction")
     @dataclass(frozen=True)
@@ -23,12 +25,11 @@ From that one declaration:
 Kinds: ``"force"`` and ``"reference"`` are open (any number of type tags, the scenario's
 ``type = "..."`` picks one; plugins add more, see :data:`ENTRY_POINTS`); the others are the fixed
 tables of a scenario (``"encoder"``, ``"actuator"``, ``"sim"``, ``"flexible"``, ``"amplifier"``,
-``"external"``, ``"init_filter"``), one class each.
+``"external"``, ``"init_filter"``), one class each. A kind's base class declares itself
+(:func:`base_of`) with the hooks the registry calls; the registry knows no component class.
 
-The compiled plant kernel tells its branches apart by an integer code; :data:`KERNEL_CODES` is
-the one table of those codes (a force term's ``encode`` returns ``code("karnopp")`` etc.).
-
-This module imports neither numba nor pydantic: plant modules import it at start-up.
+This module imports nothing of the package but :mod:`linmotor.validate`, and neither numba nor
+pydantic: plant modules import it at start-up.
 """
 
 from __future__ import annotations
@@ -40,13 +41,9 @@ from dataclasses import dataclass
 
 from . import validate as V
 
-__all__ = ["ENTRY_POINTS", "KERNEL_CODES", "Entry", "Spec", "check_fields", "code", "describe", "entries", "entry",
-           "load_group", "field_specs", "load_entry_points", "register", "spec", "tag_of", "version"]
-
-#: the compiled kernel's branch codes: force terms, the dynamics rows and ``law`` (a registered
-#: force term's own compiled force function, :class:`linmotor.plant.forces.ForceLaw`)
-KERNEL_CODES = {"harmonic": 0, "table": 1, "smooth_friction": 2, "lugre": 3, "karnopp": 4,
-                "flexible": 5, "amplifier": 6, "law": 7}
+__all__ = ["BUILTIN_MODULES", "ENTRY_POINTS", "Entry", "Spec", "base_of", "check_fields", "describe", "entries",
+           "entry", "field_specs", "is_boolean", "is_optional", "load_builtins", "load_entry_points", "load_group",
+           "register", "spec", "tag_of", "version"]
 
 #: entry-point groups of installed plugins: each entry names a module whose import registers
 #: components (with :func:`register`), or a function that does
@@ -55,24 +52,6 @@ ENTRY_POINTS = {"force": "linmotor.forces", "reference": "linmotor.references"}
 #: the kinds with many type tags (a scenario's ``type`` key) and the fixed tables
 OPEN_KINDS = ("force", "reference")
 FIXED_KINDS = ("encoder", "actuator", "sim", "flexible", "amplifier", "external", "init_filter")
-
-
-#: positions and lengths [m] a scenario may give: a stage travels metres; beyond 1 km a value is a
-#: typo (and a double would still resolve 1e-13 m there, so the bound is not a numerical one)
-LENGTH = 1e3
-#: speeds [m/s] and accelerations [m/s^2] beyond these are not a linear-motor stage's
-SPEED, ACCEL = 1e3, 1e6
-#: the largest cogging harmonic number: a magnet pitch has a few harmonics of any size
-MAX_HARMONIC = 1000
-#: the most repeats of a point-to-point move (the move table is built for every repeat)
-MAX_REPEATS = 100_000
-#: the scenario limit of a length field: spec("m", limit=LENGTH_LIMIT)
-LENGTH_LIMIT = {"ge": -LENGTH, "le": LENGTH}
-
-
-def code(name: str) -> int:
-    """The kernel code of a branch (see :data:`KERNEL_CODES`)."""
-    return KERNEL_CODES[name]
 
 
 @dataclass(frozen=True)
@@ -84,7 +63,10 @@ class Spec:
     gt: float | None = None
     le: float | None = None
     lt: float | None = None
-    #: a force [N] (or a force per unit: N/m, N/(m/s)): multiplied by kf in a scenario in volts
+    #: a force [N] (or a force per unit: N/m, N/(m/s)): multiplied by kf in a scenario in volts.
+    #: A controller's parameter with ``force=True`` is in units of the plant input it commands (V,
+    #: V/m, ...: a design in newtons divided by kf); a controller is never rescaled, since its input
+    #: is in volts whatever the scenario's units
     force: bool = False
     #: accepted strings
     choices: tuple | None = None
@@ -102,6 +84,7 @@ class Spec:
     scenario: bool = True
     #: checked by check_fields (False: the class checks it itself)
     check: bool = True
+    #: what the field is, in a few words (the generated parameter tables print it)
     doc: str = ""
 
 
@@ -170,40 +153,37 @@ def _in_bounds(v: float, s) -> bool:
             and (s.lt is None or v < s.lt))
 
 
+def _annotation(f: dataclasses.Field) -> list[str]:
+    """The parts of a field's annotation (``float | None``: ``["float", "None"]``)."""
+    ann = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+    return [p.strip() for p in ann.split("|")]
+
+
+def is_optional(f: dataclasses.Field) -> bool:
+    """Whether the field accepts None (annotated ``X | None``, or None by default)."""
+    return f.default is None or "None" in _annotation(f)
+
+
+def is_boolean(f: dataclasses.Field) -> bool:
+    """Whether the field is annotated ``bool``."""
+    return "bool" in _annotation(f)
+
+
 def check_fields(obj) -> None:
-    """Check every field of the frozen dataclass ``obj`` that its spec checks (in field order)."""
+    """Check every field of the frozen dataclass ``obj`` that its spec checks (in field order); a
+    field annotated ``bool`` is true or false, a field annotated ``X | None`` may be None."""
     for f, s in field_specs(type(obj)):
         if not s.check or f.metadata.get("linmotor") is None:
             continue
         value = getattr(obj, f.name)
-        if value is None and f.default is None:
+        if value is None and is_optional(f):
             continue  # an optional field left out
+        if is_boolean(f):
+            object.__setattr__(obj, f.name, V.boolean(f.name, value))
+            continue
         out = check_value(f.name, value, s)
         if s.integer or s.item is not None:
             object.__setattr__(obj, f.name, out)
-
-
-def _check_law(cls) -> None:
-    """A ForceLaw declares a layout of scalar slots and a static ``law(x, v, p)``."""
-    from .layout import Layout
-    from .plant.forces import ForceLaw
-
-    if not issubclass(cls, ForceLaw):
-        return
-    lay = getattr(cls, "layout", None)
-    if not isinstance(lay, Layout) or lay.blocks:
-        raise ValueError(f"{cls.__name__}.layout = {lay!r} is invalid: accepted is a linmotor.layout.Layout of "
-                         "scalar slots")
-    law = cls.__dict__.get("law")
-    if not isinstance(law, staticmethod) and not callable(getattr(law, "py_func", None)):
-        raise ValueError(f"{cls.__name__}.law is invalid: accepted is a @staticmethod law(x, v, p) -> float")
-    if cls.params is ForceLaw.params:  # the slots are read from the fields of the same names
-        names = [f.name for f in dataclasses.fields(cls)]
-        for slot in lay.scalars:
-            if slot not in names:
-                raise ValueError(f"{cls.__name__}.layout slot {slot!r} is not a field of {cls.__name__}: accepted "
-                                 f"are slots named as its fields ({', '.join(names)}), or a params() method that "
-                                 "gives every slot its value")
 
 
 #: the keys every table of an open kind has besides its fields: a field may not take them
@@ -232,27 +212,52 @@ class Entry:
     description: str = ""
 
     def make(self, **values):
-        """The component of these field values; a force law is compiled here, so that a law that does
-        not compile is an error of the scenario table that names it (imports numba then)."""
+        """The component of these field values, its ``built()`` hook called (a force law compiles
+        its law there, so that a law that does not compile is an error of the table that names it)."""
         obj = (self.factory or self.cls)(**values)
-        if self.kind == "force":
-            from .plant.forces import ForceLaw, compile_law
-
-            if isinstance(obj, ForceLaw):
-                compile_law(type(obj).law)
+        hook = getattr(obj, "built", None)
+        if callable(hook):
+            hook()
         return obj
 
 
 _REGISTRY: dict[str, dict[str, Entry]] = {k: {} for k in OPEN_KINDS + FIXED_KINDS}
 _version = 0
+#: kind -> (the class its components subclass, what one is called in a message)
+_BASES: dict[str, tuple[type, str]] = {}
+
+
+def base_of(kind: str, what: str):
+    """Class decorator: every component registered as ``kind`` is a subclass of this class
+    (``what`` names one in the message, "a force term"). The class may give two hooks the
+    registry calls: a classmethod ``check_declaration()`` when a subclass is registered (ValueError
+    for a declaration it cannot run) and a method ``built()`` when a scenario builds one."""
+    if kind not in _REGISTRY:
+        raise ValueError(f"kind = {kind!r} is invalid: accepted is one of {', '.join(_REGISTRY)}")
+
+    def deco(cls):
+        _BASES[kind] = (cls, what)
+        return cls
+
+    return deco
+
+
+def _base(kind: str, cls: type) -> tuple[type, str] | None:
+    """The base class of ``kind``. The built-in modules declare the bases: for a class of another
+    package they are imported first (a built-in module being imported registers its own classes
+    after the base it declares, and must not start importing the others halfway)."""
+    if kind not in _BASES and not cls.__module__.startswith("linmotor."):
+        load_builtins()
+    return _BASES.get(kind)
 
 
 def register(kind: str, tag: str, *, factory: Callable | None = None, description: str = ""):
     """Class decorator: register a frozen dataclass as component ``tag`` of ``kind``.
 
-    ``factory(**fields)`` builds the object a scenario gets (default: the class). A force term
-    must be a :class:`linmotor.plant.forces.ForceTerm`; a reference a
-    :class:`linmotor.reference.Reference` (or have a factory that returns one).
+    ``factory(**fields)`` builds the object a scenario gets (default: the class). A kind with a
+    declared base (:func:`base_of`: a force term is a :class:`linmotor.plant.forces.ForceTerm`)
+    takes its subclasses only, and the base's ``check_declaration()`` runs on the class here. A
+    reference is a :class:`linmotor.reference.Reference` (or has a factory that returns one).
     """
     if kind not in _REGISTRY:
         raise ValueError(f"kind = {kind!r} is invalid: accepted is one of {', '.join(_REGISTRY)}")
@@ -263,12 +268,13 @@ def register(kind: str, tag: str, *, factory: Callable | None = None, descriptio
         global _version
         if not dataclasses.is_dataclass(cls):
             raise ValueError(f"{cls.__name__}: accepted is a dataclass (a component is declared by its fields)")
-        if kind == "force":
-            from .plant.forces import ForceTerm
-
-            if not issubclass(cls, ForceTerm):
-                raise ValueError(f"{cls.__name__}: a force term is a subclass of linmotor.plant.ForceTerm")
-            _check_law(cls)
+        base = _base(kind, cls)
+        if base is not None and not issubclass(cls, base[0]):
+            name = f"{base[0].__module__.rsplit('.', 1)[0]}.{base[0].__qualname__}"
+            raise ValueError(f"{cls.__name__}: {base[1]} is a subclass of {name}")
+        check = getattr(cls, "check_declaration", None)
+        if callable(check):
+            check()
         _check_reserved(kind, cls)
         old = _REGISTRY[kind].get(tag)
         if old is not None and (old.cls.__module__, old.cls.__qualname__) != (cls.__module__, cls.__qualname__):
@@ -289,18 +295,31 @@ def version() -> int:
     return _version
 
 
-_BUILTIN = ("linmotor.plant.forces", "linmotor.plant.dynamics", "linmotor.plant.sensors", "linmotor.plant.actuator",
-            "linmotor.sim.options", "linmotor.reference")
+#: the modules that register the built-in components (tests/unit/test_registries.py checks that every
+#: module of the package that registers one is here)
+BUILTIN_MODULES = ("linmotor.plant.forces", "linmotor.plant.dynamics", "linmotor.plant.sensors",
+                   "linmotor.plant.actuator", "linmotor.sim.options", "linmotor.reference.sinusoid",
+                   "linmotor.reference.point_to_point", "linmotor.reference.init_filter")
+_builtins_loaded = False
 _entry_points_loaded = False
+
+
+def load_builtins() -> None:
+    """Import the modules of the built-in components (:data:`BUILTIN_MODULES`), once."""
+    global _builtins_loaded
+    if _builtins_loaded:
+        return
+    _builtins_loaded = True  # first: a built-in module registering its components comes back here
+    import importlib
+
+    for mod in BUILTIN_MODULES:
+        importlib.import_module(mod)
 
 
 def load_entry_points() -> None:
     """Import the built-in component modules and, once, the installed plugins (:data:`ENTRY_POINTS`)."""
     global _entry_points_loaded
-    import importlib
-
-    for mod in _BUILTIN:
-        importlib.import_module(mod)
+    load_builtins()
     if _entry_points_loaded:
         return
     _entry_points_loaded = True

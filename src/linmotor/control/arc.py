@@ -40,14 +40,17 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from ..jit import njit
 
 from .. import validate as V
-from ..reference.base import RF
+from ..bounds import LENGTH
+from ..components import check_fields, spec
+from ..jit import njit
 from ..layout import Block, Layout, block
+from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
-from .registry import preset
+from .linear import LinearPart, gain, sf_slope, ztf
 from .projection import check_bounds, projected_update
+from .registry import preset
 
 # ---- array layouts: n = 4 + 2q entries in every block ------------------------------------
 #: flags are 1.0 / 0.0; friction_shape is the index in FRICTION_SHAPES; omega = 2 pi / pitch;
@@ -63,6 +66,8 @@ SIGNALS = Layout("ARCSignals", "p", "u_a", "u_s", "u_s2", "de", Block("theta"), 
 P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 
 FRICTION_SHAPES = ("arctan", "tanh")
+#: the most cogging harmonics of S_r (eq (38)): a magnet pitch has a few harmonics of any size
+MAX_HARMONICS = 100
 ADAPTATIONS = ("p", "integration_by_parts")
 VELOCITIES = ("raw", "error_difference")
 
@@ -216,43 +221,50 @@ def _as_tuple(name, value):
         raise ValueError(f"{name} = {value!r} is invalid: accepted is a list of numbers") from None
 
 
+#: the doc of the regressor field (DCARC: phi_d of the desired trajectory, ARC: phi of the state)
+_REGRESSOR = spec(choices=("state", "desired"), doc="phi of the measured state (ARC, eq (13)) or phi_d of the "
+                  "desired trajectory (DCARC, eq (24))")
+
+
 @dataclass(frozen=True)
 class _AdaptiveRobust(Controller):
     """Common description of ARC and DCARC (see the subclasses)."""
 
-    k1: float = 300.0
-    ks1: float = 50.0
-    gamma: tuple = PAPER_GAMMA
-    theta0: tuple = PAPER_THETA0
-    theta_min: tuple = PAPER_THETA_MIN
-    theta_max: tuple = PAPER_THETA_MAX
-    harmonics: int = 3
-    pitch: float = 0.05
-    sf_gain: float = 1000.0
-    friction_shape: str = "arctan"
-    epsilon: float = 2.0
-    delta_d: float = 0.15
-    robust: bool = True
-    adaptation: str = "p"
-    velocity: str = "raw"
+    k1: float = field(default=300.0, metadata=spec("1/s", gt=0.0, doc="gain of p = e' + k1 e, eq (12)"))
+    ks1: float = field(default=50.0, metadata=spec("V/(m/s)", ge=0.0, force=True,
+                                                   doc="linear robust gain of u_s1 = -ks1 p, eqs (16), (27)"))
+    gamma: tuple = field(default=PAPER_GAMMA, metadata=spec(
+        item=float, force=True, check=False,
+        doc="adaptation rates, the diagonal of Gamma: 4 + 2 harmonics entries >= 0 (0 freezes an estimate)"))
+    theta0: tuple = field(default=PAPER_THETA0, metadata=spec(
+        item=float, force=True, check=False, doc="theta_hat(0) = [M, B, Af, Ar (2 harmonics), dn], eq (6), in "
+                                                 "V/(m/s^2), V/(m/s), V, V, V; inside the bounds"))
+    theta_min: tuple = field(default=PAPER_THETA_MIN, metadata=spec(
+        item=float, force=True, check=False, doc="lower bounds of theta, eq (7)"))
+    theta_max: tuple = field(default=PAPER_THETA_MAX, metadata=spec(
+        item=float, force=True, check=False, doc="upper bounds of theta, eq (7), above theta_min"))
+    harmonics: int = field(default=3, metadata=spec(integer=True, ge=0, le=MAX_HARMONICS,
+                                                    doc="number q of cogging harmonics in S_r, eqs (3), (38)"))
+    pitch: float = field(default=0.05, metadata=spec("m", gt=0.0, limit={"gt": 0.0, "le": LENGTH},
+                                                     doc="magnet pitch P of S_r"))
+    sf_gain: float = field(default=1000.0, metadata=spec("s/m", gt=0.0, doc="gain of the friction shape S_f"))
+    friction_shape: str = field(default="arctan", metadata=spec(
+        choices=FRICTION_SHAPES, doc="S_f(v) = (2/pi) arctan(sf_gain v) (the paper's) or tanh(sf_gain v)"))
+    epsilon: float = field(default=2.0, metadata=spec("V m/s", gt=0.0, force=True,
+                                                      doc="epsilon of u_s2 = -h^2 p / (4 epsilon), eqs (22), (30)"))
+    delta_d: float = field(default=0.15, metadata=spec("V", ge=0.0, force=True,
+                                                       doc="bound delta_d of the disturbance, eq (8)"))
+    robust: bool = field(default=True, metadata=spec(doc="include u_s2, eqs (22), (30) (false: u_s = -ks1 p)"))
+    adaptation: str = field(default="p", metadata=spec(
+        choices=ADAPTATIONS, doc="eq (35) with tau = phi p, or eq (37) (DCARC only, free of the velocity)"))
+    velocity: str = field(default="raw", metadata=spec(
+        choices=VELOCITIES, doc="e' = v - y_d'(t_k), or the tracking error differenced (e_k - e_(k-1))/Ts"))
     name: str = "DCARC"
-    regressor: str = field(default="desired", repr=False)
+    regressor: str = field(default="desired", repr=False, metadata=_REGRESSOR)
 
     def __post_init__(self):
-        V.positive("k1", self.k1)
-        V.boolean("robust", self.robust)
-        V.nonnegative("ks1", self.ks1)
-        q = V.integer("harmonics", self.harmonics, minimum=0)
-        if q > 100:  # the cogging basis (38): a magnet pitch has a few harmonics of any size
-            raise ValueError(f"harmonics = {q!r} is invalid: accepted is an integer from 0 to 100")
-        V.positive("pitch", self.pitch)
-        V.positive("sf_gain", self.sf_gain)
-        V.choice("friction_shape", self.friction_shape, FRICTION_SHAPES)
-        V.positive("epsilon", self.epsilon)
-        V.nonnegative("delta_d", self.delta_d)
-        V.choice("adaptation", self.adaptation, ADAPTATIONS)
-        V.choice("velocity", self.velocity, VELOCITIES)
-        V.choice("regressor", self.regressor, ("state", "desired"))
+        check_fields(self)
+        q = self.harmonics
         if self.regressor == "state" and self.adaptation == "integration_by_parts":
             raise ValueError(
                 "adaptation = 'integration_by_parts' is invalid for the state regressor (ARC): "
@@ -274,8 +286,6 @@ class _AdaptiveRobust(Controller):
                     f"gamma[{i}] ({names[i]}) = {g!r} is invalid: accepted is a finite adaptation rate >= 0"
                 )
         check_bounds(self.theta0, self.theta_min, self.theta_max, names)
-        object.__setattr__(self, "harmonics", q)
-        object.__setattr__(self, "robust", bool(self.robust))
 
     # ---- description -----------------------------------------------------------------
     @property
@@ -312,6 +322,44 @@ class _AdaptiveRobust(Controller):
                        phi=zero, dphi=zero, inc=zero)
         return CompiledController(arc_step, p, s, SIGNALS.names(theta=self.theta_names), params_layout=PARAMS,
                                   state_layout=STATE, signals_layout=SIGNALS)
+
+    def linear_model(self, Ts: float, velocity: float) -> LinearPart:
+        """The law with the physical-parameter estimates frozen at theta(0), the disturbance
+        estimate's adaptation as the integral of p that eqs (40)-(41) identify with a PID's integral,
+        and the robust gain at the operating point (``y_d' = velocity``, ``y_d'' = 0``)."""
+        th = np.asarray(self.theta0, float)
+        n = self.n_params
+        g5 = float(self.gamma[n - 1])
+        sfs = sf_slope(self.sf_gain, velocity, self.friction_shape)
+        q = self.harmonics
+        # robust gain h^2/(4 eps) of u_s2 (eqs (21)-(22), (30)-(31)) at the operating point:
+        # ||phi|| with y_d' = v, y_d'' = 0, the cogging sin/cos pairs of unit norm each
+        phin = math.sqrt(velocity ** 2 + (2 / math.pi * math.atan(self.sf_gain * velocity)) ** 2 + q + 1.0)
+        g2 = self.robust_gain(phin)
+        ks = self.ks1 + g2
+        blocks = [gain(["y", "r0"], [1, -1], "e", Ts)]
+        if self.velocity == "raw":
+            blocks.append(gain(["v", "r1"], [1, -1], "de", Ts))
+        else:  # the tracking error differenced
+            blocks.append(ztf([1.0 / Ts, -1.0 / Ts], [1.0, 0.0], "e", "de", Ts))
+        blocks.append(gain(["de", "e"], [1, self.k1], "p", Ts))                     # eq (12)
+        if not g5:            # gamma_5 = 0 freezes theta_5 too
+            blocks.append(gain(["p"], [0.0], "th5", Ts))
+        elif self.adaptation == "integration_by_parts":
+            # eq (37) with phi_5 = 1: theta_5 = gamma_5 (k1 trapezoidal int e + e), int e' dt = e exactly
+            h = 0.5 * Ts * self.k1
+            blocks.append(ztf([g5 * (h + 1.0), g5 * (h - 1.0)], [1.0, -1.0], "e", "th5", Ts))
+        else:                 # eq (35) with tau = phi p: theta_5 integrates p by the trapezoidal rule
+            blocks.append(ztf([0.5 * Ts * g5, 0.5 * Ts * g5], [1.0, -1.0], "p", "th5", Ts))
+        if self.regressor == "desired":   # DCARC, eq (24): -phi_d^T theta with theta_1..3 frozen
+            blocks.append(gain(["r2", "r1", "th5", "p"], [th[0], th[1] + th[2] * sfs, -1.0, -ks], "u", Ts))
+        else:                             # ARC, eq (13)-(14): phi from the measured velocity x2 = y_d' + e'
+            a = th[1] + th[2] * sfs
+            blocks.append(gain(["r2", "de", "r1", "th5", "p"], [th[0], -th[0] * self.k1 + a, a, -1.0, -ks], "u", Ts))
+        info = {"k1": self.k1, "ks1": self.ks1, "robust_gain": g2, "ks_effective": ks, "gamma5": g5,
+                "pid_equivalent": pid_gains_from_dcarc(self.k1, ks, g5),
+                "frozen": "theta_1..theta_4 (M, B, Af, cogging) at theta(0); projection inactive"}
+        return LinearPart(blocks, info)
 
 
 @dataclass(frozen=True)
@@ -359,7 +407,7 @@ class DCARC(_AdaptiveRobust):
     theta entries (M, B, Af, Ar1s, Ar1c, ..., dn).
     """
 
-    regressor: str = field(default="desired", repr=False)
+    regressor: str = field(default="desired", repr=False, metadata=_REGRESSOR)
 
 
 @dataclass(frozen=True)
@@ -375,7 +423,7 @@ class ARC(_AdaptiveRobust):
     """
 
     name: str = "ARC"
-    regressor: str = field(default="state", repr=False)
+    regressor: str = field(default="state", repr=False, metadata=_REGRESSOR)
 
 
 # ---- helpers -----------------------------------------------------------------------------

@@ -6,21 +6,28 @@ references (``[reference]``) and the fixed tables (``[encoder]``, ``[actuator]``
 ``[plant.flexible]``, ``[plant.amplifier]``, ``[plant.external]``, ``[reference.init_filter]``)
 are generated from the components' field declarations (:mod:`linmotor.components`): the keys are
 the fields, the defaults theirs, ``choices`` become the accepted strings and each field's ``limit``
-the bounds a file may not exceed. Values are range-checked when the objects are built
-(:mod:`linmotor.scenarios.build`), by the components themselves. The models are generated again
-when a plugin registers a component (:func:`models`); ``ScenarioCfg``, ``PlantCfg``, ``ForceCfg``
-and ``ReferenceCfg`` are the current ones. See docs/scenarios.md for the full layout.
+the bounds a file may not exceed. A ``[[controllers]]`` entry's ``params`` are typed the same
+way by the fields of its preset's class, once the entry has named its preset (:func:`params_model`).
+Values are range-checked when the objects are built (:mod:`linmotor.scenarios.build`), by the
+components themselves. The models are generated again when a plugin registers a component
+(:func:`models`), a preset's ``params`` when a plugin registers presets; ``ScenarioCfg``,
+``PlantCfg``, ``ForceCfg`` and ``ReferenceCfg`` are the current ones. See docs/scenarios.md for the full layout.
 """
 
 # no `from __future__ import annotations`: the generated models' annotations are evaluated here
 import dataclasses
+import re
 import types as _types
 from typing import Annotated, Any, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationInfo, create_model,
+                      field_validator)
+from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
+from typing_extensions import TypedDict
 
 from .. import components as C
-from ..components import ACCEL, LENGTH, MAX_HARMONIC, MAX_REPEATS, SPEED  # noqa: F401 - the scenario bounds
+from ..bounds import LENGTH, SPEED
+from ..control import registry
 from ..plant import Motor
 
 
@@ -42,7 +49,7 @@ Omega = Annotated[float, Field(le=1e6)]
 #: a module name of the scenario's ``plugins`` key
 PLUGIN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$"
 
-_BASE = {"float": float, "int": int, "str": str, "tuple": list, "list": list}
+_BASE = {"float": float, "int": int, "str": str, "bool": bool, "tuple": list, "list": list}
 
 
 def _annotation(cls, f: dataclasses.Field, s: C.Spec):
@@ -53,7 +60,7 @@ def _annotation(cls, f: dataclasses.Field, s: C.Spec):
     base = [p for p in parts if p != "None"]
     if len(base) != 1 or base[0] not in _BASE:
         raise ValueError(f"{cls.__qualname__}.{f.name}: annotation {ann!r} is not a scenario type; accepted are "
-                         "float, int, str, tuple (with spec(item=...)) and X | None")
+                         "float, int, str, bool, tuple (with spec(item=...)) and X | None")
     kind = base[0]
     extra = {"allow_inf_nan": True} if s.inf else {}
     if s.choices is not None:
@@ -112,12 +119,77 @@ class MotorCfg(_Strict):
     R: Optional[float] = None        # ohm
 
 
+def _ident(name: str) -> str:
+    return "".join(p[:1].upper() + p[1:] for p in re.split(r"[^A-Za-z0-9]+", name) if p)
+
+
+def _unknown_keys(preset: str, accepted: list):
+    """A before-validator of a preset's ``params``: an unknown key is an error at its own key that
+    names the accepted ones (the message of :func:`linmotor.control.registry.make`)."""
+    def check(value):
+        if isinstance(value, dict):  # name: the loader says that the entry's name names the controller
+            bad = [k for k in value if k not in accepted and k != "name"]
+            if bad:
+                raise ValidationError.from_exception_data("params", [InitErrorDetails(
+                    type=PydanticCustomError("unknown_parameter", f"parameter {k!r} is invalid for {preset}: "
+                                                                  f"accepted are {', '.join(accepted)}"),
+                    loc=(k,), input=value[k]) for k in bad])
+        return value
+
+    return check
+
+
+def params_model(p: "registry.Preset"):
+    """The typed ``params`` table of a preset (None: a factory's preset, which declares no fields).
+
+    A dict of the keys as written (a TypedDict: no defaults filled in), each typed by its field's
+    annotation and spec as a world-side table's fields are (a field without a spec: any value, the
+    class checks it); an unknown key is an error naming the accepted ones."""
+    fields = p.parameters()
+    if not fields:
+        return None
+    types = {}
+    for f in fields:
+        s = f.metadata.get("linmotor")
+        if s is not None and not s.scenario:
+            continue
+        types[f.name] = _annotation(p.cls, f, s) if s is not None else Any
+    td = TypedDict(f"{_ident(p.name)}Params", {**types, "name": Any}, total=False)
+    td.__pydantic_config__ = _Strict.model_config
+    return Annotated[td, BeforeValidator(_unknown_keys(p.name, list(types)))]
+
+
+_ADAPTERS: dict = {}
+
+
+def params_adapter(preset: str) -> TypeAdapter | None:
+    """The validator of the preset's ``params`` (None: an unknown preset, which the builder names, or
+    one that declares no fields), made when a file first names the preset."""
+    key = (preset, registry.version())
+    if key not in _ADAPTERS:
+        p = registry.presets().get(preset)
+        model = params_model(p) if p is not None else None
+        _ADAPTERS[key] = TypeAdapter(model) if model is not None else None
+    return _ADAPTERS[key]
+
+
 class ControllerCfg(_Strict):
-    """One controller: a preset name (see ``linmotor list``) and parameter overrides."""
+    """One controller: a preset name (see ``linmotor list``) and parameter overrides.
+
+    The ``params`` of a preset whose class declares its fields are typed by those fields
+    (:func:`params_model`); those of any other preset are checked by its factory. They stay the
+    keys as written (the preset's defaults are the class's business)."""
 
     name: Annotated[str, Field(min_length=1, max_length=100, pattern=NAME)]
     preset: Optional[str] = None     # defaults to name
     params: dict[str, Any] = {}
+
+    @field_validator("params")
+    @classmethod
+    def _typed(cls, v: dict, info: ValidationInfo) -> dict:
+        preset = info.data.get("preset") or info.data.get("name")
+        adapter = params_adapter(preset) if isinstance(preset, str) else None
+        return v if adapter is None else adapter.validate_python(v)
 
 
 class WindowCfg(_Strict):
