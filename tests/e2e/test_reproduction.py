@@ -83,7 +83,11 @@ def test_the_report_has_the_loop_analysis(reproduced):
 
 
 def test_the_dcarc_tables_stand_beside_the_papers_numbers(reproduced):
-    """Table I and II of the DCARC paper beside ours: the paper's own values, as it prints them."""
+    """Tables I and II of the DCARC paper beside ours: the paper's own values (4 digits in the report)."""
+    from linmotor.papers.dcarc import PAPER_TABLES
+
     html = (reproduced / "report.html").read_text(encoding="utf-8")
-    for paper_value in ("5.505", "7.5479", "14.753", "2.1967"):  # Table I/II: PID L2, DCARC1 e_M, ...
-        assert paper_value in html, paper_value
+    values = [v for rows in PAPER_TABLES.values() for pair in rows.values() for v in pair]
+    assert len(values) == 12
+    for v in values:  # e_M and L2[e] of PID, DCARC1 and DCARC2 in sets 1 and 2
+        assert f">{v:.4g}</td>" in html, v
