@@ -14,7 +14,7 @@ import argparse
 import os
 import sys
 
-from .commands import register_all
+from . import commands
 from .commands.common import UsageError, error
 from .errors import RunFailed, ScenarioError
 
@@ -26,15 +26,20 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see `{self.prog} --help`)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``linmotor`` parser: the root options, then every subcommand of linmotor.commands;
-    ``parser.commands`` lists the subcommands' names in help order."""
+def build_parser(argv: list | None = None) -> argparse.ArgumentParser:
+    """The ``linmotor`` parser: the root options, then the subcommands of linmotor.commands (only
+    the one ``argv`` names, when it names one: see :mod:`linmotor.commands`); ``parser.commands``
+    lists every subcommand's name in help order."""
     p = _Parser(prog="linmotor", description="Linear-motor stages under digital controllers: "
                 "scenarios, runs and the reproduction of the DCARC and PADOB papers.")
     p.add_argument("--version", action=_Version, nargs=0, help="print the version and exit")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    register_all(sub)
-    p.commands = tuple(sub.choices)
+    args = [str(a) for a in argv or ()]
+    first = next((a for a in args if not a.startswith("-")), None)
+    if first is not None and {"-h", "--help"} & set(args[:args.index(first)]):
+        first = None  # the root's help lists every subcommand
+    commands.register_all(sub, first)
+    p.commands = commands.names()
     return p
 
 
@@ -91,7 +96,8 @@ def main(argv: list | None = None) -> int:
             signal.signal(sig, handler)
         except (ValueError, OSError):  # not the main thread
             pass
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):

@@ -18,6 +18,25 @@ def test_every_command_module_is_listed_once():
     assert found == set(commands.MODULES) and len(commands.MODULES) == len(found)
 
 
+def test_each_module_registers_the_commands_it_declares():
+    import argparse
+
+    for name in commands.MODULES:
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(f"linmotor.commands.{name}").register(sub)
+        assert tuple(sub.choices) == commands.commands_of(name), name
+
+
+def test_a_command_builds_its_own_parser_only_and_help_builds_them_all():
+    run = cli.build_parser(["run", "demo", "--help"])
+    sub = next(a for a in run._actions if a.dest == "command")
+    assert list(sub.choices) == ["run"] and run.commands == commands.names()
+    for argv in ([], ["--help"], ["-h", "run"], ["frobnicate"]):
+        p = cli.build_parser(argv)
+        sub = next(a for a in p._actions if a.dest == "command")
+        assert tuple(sub.choices) == commands.names(), argv
+
+
 def test_the_commands_come_from_the_modules_in_help_order(capsys):
     parser = cli.build_parser()
     assert parser.commands == ("list", "show", "validate", "run", "reproduce", "analyze", "identify", "experiment",

@@ -413,6 +413,10 @@ def cmd_excitation(args) -> int:
 
 # ---- parsers ---------------------------------------------------------------------------------
 
+#: the subcommands :func:`register` adds
+COMMANDS = ("identify", "experiment")
+
+
 def register(sub) -> None:
     """Add ``identify`` and ``experiment`` to the ``linmotor`` subparsers."""
     p = sub.add_parser("identify", help="identify a stage from a logged run or a blocked-force map (docs/identify.md)")
