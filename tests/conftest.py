@@ -10,8 +10,14 @@ paths outside tests/e2e) the first test that asks runs it.
 
 from __future__ import annotations
 
-import json
 import os
+
+# one BLAS thread per process: the run has a process per core already (pytest-xdist's workers, the
+# commands they start), and OpenBLAS's threads spin while they wait for a core (set before numpy)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import json  # noqa: E402
 import shlex
 import shutil
 import subprocess
