@@ -111,6 +111,19 @@ def test_run_that_diverges_exits_1(tmp_path):
     assert rec["status"].startswith("simulation of 'PID' diverged")
 
 
+def test_run_c_checks_and_runs_only_the_chosen_controllers(tmp_path):
+    """Another controller's bad entry is not the chosen one's error; an unknown name still is."""
+    bad = ("--set", "controllers[DOB].params.K0=-1")
+    rc, out, err = cli("run", "padob-case1", *bad, "--duration", "0.05", "--quiet")
+    assert rc == 2 and "controllers[1] (DOB): K0 = -1 is invalid" in err
+    rc, out, err = cli("run", "padob-case1", *bad, "-c", "PI-DOB", "--duration", "0.05", "--quiet",
+                       "--json", tmp_path / "m.json")
+    assert rc == 0, err
+    assert [r["controller"] for r in json.loads((tmp_path / "m.json").read_text())] == ["PI-DOB"]
+    rc, out, err = cli("run", "padob-case1", "-c", "PADOB-X", "--duration", "0.05")
+    assert rc == 2 and "controller = 'PADOB-X' is invalid" in err and "PADOB-paper" in err
+
+
 # ---- bad input ------------------------------------------------------------------------------
 
 DEMO = (Path(command_line.__file__).parent / "scenarios" / "demo.toml").read_text(encoding="utf-8")

@@ -120,15 +120,15 @@ def check_stems(names: list, scenario: str) -> None:
 
 # ---- scenarios ---------------------------------------------------------------------------
 
-def load_scenario(spec: str, sets, quiet: bool):
-    """Load a scenario with ``--set`` overrides; say so when a local file shadows the built-in
-    scenario of the same name."""
+def load_scenario(spec: str, sets, quiet: bool, controllers=None):
+    """Load a scenario with ``--set`` overrides (``controllers``: only these of its controllers are
+    built and checked); say so when a local file shadows the built-in scenario of the same name."""
     from .. import scenarios
 
     if spec != "-" and Path(spec).exists() and spec in scenarios.builtin_names():
         info(f"linmotor: note: {spec!r} is the file ./{spec}, not the built-in scenario {spec!r} "
              f"(name the built-in one from another directory, or the file as ./{spec})", quiet)
-    return scenarios.load(spec, overrides(sets))
+    return scenarios.load(spec, overrides(sets), controllers=controllers)
 
 
 # ---- stderr ------------------------------------------------------------------------------

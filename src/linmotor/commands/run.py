@@ -58,12 +58,11 @@ def cmd_run(args) -> int:
     from ..files import OutputSet, file_stem, print_text, write_csv, write_json
     from ..report.records import table_text
 
-    s = load_scenario(args.scenario, args.set, args.quiet)
-    names = args.controller or [c.name for c in s.controllers]
-    for n in names:
-        s.controller(n)  # raises ScenarioError naming the accepted controllers
-    if len(set(names)) != len(names):
+    if args.controller and len(set(args.controller)) != len(args.controller):
         raise UsageError("--controller: a controller is named twice")
+    # only the chosen controllers are built and checked (another entry's error is not this run's)
+    s = load_scenario(args.scenario, args.set, args.quiet, controllers=args.controller)
+    names = args.controller or [c.name for c in s.controllers]
     check_stems(names, s.name)
     out = check_out_dir(args.out)
     check_json_dest(args.json)

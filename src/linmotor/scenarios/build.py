@@ -198,13 +198,22 @@ def import_plugins(plugins, source: str, here: str | None = None) -> None:
             raise ScenarioError(f"{source}: {label}: {exc}; looked for {looked}") from None
 
 
-def build_controllers(cfg, source: str) -> tuple:
+def build_controllers(cfg, source: str, only=None) -> tuple:
+    """The scenario's controllers, in file order; ``only`` (names): just those, the other entries
+    neither built nor checked (an unknown name is a ScenarioError naming the accepted ones)."""
     out = []
     seen = set()
+    names = [c.name for c in cfg.controllers]
+    for n in only or ():
+        if n not in names:
+            raise ScenarioError(f"controller = {n!r} is invalid for scenario {cfg.name!r}: accepted is one of "
+                                + ", ".join(names))
     for i, c in enumerate(cfg.controllers):
         if c.name in seen:
             raise ScenarioError(f"{source}: controllers[{i}].name: {c.name!r} appears twice")
         seen.add(c.name)
+        if only is not None and c.name not in only:
+            continue
         with at(source, f"controllers[{i}] ({c.name})"):
             params = dict(c.params)
             params.setdefault("name", c.name)

@@ -57,12 +57,15 @@ def load_config(spec: str, overrides: dict | None = None,
     return cfg, source
 
 
-def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None) -> Scenario:
+def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None,
+         controllers=None) -> Scenario:
     """Load, validate and build a scenario (file path or built-in name).
 
     ``plugin_dir``: where the scenario's ``plugins`` are looked for first (default: beside the file
     that declares each); a sweep's workers load the base from a copy elsewhere and pass the
-    original's (:func:`linmotor.scenarios.extends.resolved`).
+    original's (:func:`linmotor.scenarios.extends.resolved`). ``controllers`` (names): build and
+    check only those of the scenario's controllers (``linmotor run -c NAME``); the scenario then
+    holds just them, in file order.
     """
     cfg, source = load_config(spec, overrides, plugin_dir)
     stage = build_stage(cfg, source)
@@ -77,7 +80,8 @@ def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None
         windows.append(w)
     sc = Scenario(
         name=cfg.name, description=cfg.description, paper=cfg.paper, stage=stage,
-        reference=build_reference(cfg.reference, source), controllers=build_controllers(cfg, source),
+        reference=build_reference(cfg.reference, source),
+        controllers=build_controllers(cfg, source, controllers),
         duration=cfg.duration, options=build_options(cfg, source), windows=tuple(windows), config=cfg,
     )
     sc.check(source=source)  # whatever a run would reject before its first sample
