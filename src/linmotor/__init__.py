@@ -6,6 +6,7 @@ import itself stays light)::
     stage = lm.Stage(lm.Plant(lm.Motor(3.0), (lm.Friction(fc=6.0),)), lm.Encoder(1e-7))
     res = lm.simulate(stage, lm.PIDFF(kp=36000, kd=112), lm.Sinusoid(0.05, 6.0), duration=1.0)
     sc = lm.load_scenario("dcarc-case1-set1"); r = sc.run("DCARC1")
+    df = r.to_pandas(); fig = r.plot(); r.save("run.npz"); r = lm.load_result("run.npz")
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ _EXPORTS = {
     # running
     "simulate": "linmotor.sim", "prepare": "linmotor.sim", "SimOptions": "linmotor.sim",
     "Result": "linmotor.sim", "SimulationDiverged": "linmotor.sim", "RunInfo": "linmotor.sim.run_info",
-    "Failure": "linmotor.sim.run_info",
+    "Failure": "linmotor.sim.run_info", "load_result": "linmotor.sim.result",
     # declaring components: named array layouts, registered types and their field specs
     "Layout": "linmotor.layout", "Block": "linmotor.layout", "block": "linmotor.layout",
     "register": "linmotor.components", "spec": "linmotor.components", "check_fields": "linmotor.components",

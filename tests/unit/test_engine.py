@@ -215,12 +215,17 @@ def lugre_result():
 
 def test_to_pandas_columns(lugre_result):
     df = lugre_result.to_pandas()
-    expected = ["y_d", "yd_d", "ydd_d", "yddd_d", "x", "v", "y", "v_meas", "e", "u_cmd", "u", "z1",
+    expected = ["y_d", "yd_d", "ydd_d", "yddd_d", "x", "v", "y", "v_meas", "e", "e_meas", "u_cmd", "u", "z1",
                 "ctrl.u_ff", "ctrl.integral"]
     assert list(df.columns) == expected
     assert df.index.name == "t" and len(df) == 250
     np.testing.assert_array_equal(df["e"].to_numpy(), lugre_result.x - lugre_result.ref[:, 0])
+    np.testing.assert_array_equal(df["e_meas"].to_numpy(), lugre_result.y - lugre_result.ref[:, 0])
     np.testing.assert_array_equal(df["z1"].to_numpy(), lugre_result.state[:, 2])
+    units = df.attrs["units"]
+    assert units["t"] == "s" and units["e_meas"] == "m" and units["u"] == "V" and units["z1"] == "m"
+    assert units["ctrl.u_ff"] == "V" and units["ctrl.integral"] == "m s"
+    assert set(units) == {"t", *df.columns}
 
 
 def test_save_load_round_trip(lugre_result, tmp_path):
@@ -234,12 +239,18 @@ def test_save_load_round_trip(lugre_result, tmp_path):
     assert back.period == lugre_result.period and back.status == lugre_result.status
 
 
-def test_plot_returns_axes(lugre_result):
+def test_plot_draws_the_error_figure_and_returns_it(lugre_result):
     import matplotlib.pyplot as plt
 
-    ax = lugre_result.plot(signals=("u_ff",))
-    assert len(ax) == 3 and all(isinstance(a, matplotlib.axes.Axes) for a in ax)
-    assert ax[0].get_ylabel() == "e [um]"
+    fig = lugre_result.plot(signals=("u_ff",))
+    assert isinstance(fig, matplotlib.figure.Figure)
+    ax = fig.axes
+    assert [a.get_ylabel() for a in ax] == ["tracking error [µm]", "input u [V]", "u_ff [V]"]
+    assert ax[-1].get_xlabel() == "time t [s]"
+    assert [ln.get_label() for ln in ax[0].get_lines()] == ["e = x − y_d (true)", "e_meas = y − y_d (measured)"]
+    np.testing.assert_allclose(ax[0].get_lines()[1].get_ydata(), lugre_result.e_meas * 1e6)
+    with pytest.raises(ValueError, match="'nope' is not a signal of PID; accepted are u_ff, integral"):
+        lugre_result.plot(signals=("nope",))
     plt.close("all")
 
 

@@ -84,6 +84,20 @@ def theta_names(q: int) -> tuple:
     return THETA.names(Ar=[f"Ar{i}{sc}" for i in range(1, q + 1) for sc in "sc"] + ["dn"])
 
 
+#: what the entries of theta are, and their units ({u}: the input's unit, V in the DCARC paper)
+THETA_MEANING = {"M": ("mass", "{u}/(m/s^2)"), "B": ("viscous coefficient", "{u}/(m/s)"),
+                 "Af": ("Coulomb friction", "{u}"), "Ar": ("cogging weight", "{u}"), "dn": ("disturbance", "{u}")}
+
+
+def theta_unit(name: str) -> str:
+    """The unit of the theta entry ``name`` ({u}: the input's unit): M, B, Af, Ar<i>s/c, dn."""
+    return THETA_MEANING["Ar" if name.startswith("Ar") else name][1]
+
+
+#: the units of the signals before theta ({u}: the input's unit)
+SIGNAL_UNITS = {"p": "m/s", "u_a": "{u}", "u_s": "{u}", "u_s2": "{u}", "de": "m/s"}
+
+
 @njit(cache=True, inline="always")
 def _shape(v, gain, kind):
     """S_f(v) and dS_f/dv: kind 0 = (2/pi) arctan(gain v), 1 = tanh(gain v)."""
@@ -311,7 +325,8 @@ class _AdaptiveRobust(Controller):
         s = STATE.pack(started=0.0, e_prev=0.0, p_prev=0.0, theta=self.theta0, phi_prev=zero, dphi_prev=zero,
                        phi=zero, dphi=zero, inc=zero)
         return CompiledController(arc_step, p, s, SIGNALS.names(theta=self.theta_names), params_layout=PARAMS,
-                                  state_layout=STATE, signals_layout=SIGNALS)
+                                  state_layout=STATE, signals_layout=SIGNALS,
+                                  signal_units={**SIGNAL_UNITS, **{k: theta_unit(k) for k in self.theta_names}})
 
 
 @dataclass(frozen=True)

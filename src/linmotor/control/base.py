@@ -55,6 +55,8 @@ class CompiledController:
     ``signal_names`` are the recorded columns of ``sig`` in order (the engine records them by
     name); without them they are the signal layout's names (a layout without blocks). Given a
     layout, an array must be one it packed (its length and block headers are checked here).
+    ``signal_units`` gives the unit of signals by name (``"m/s"``; ``"{u}"`` stands for the run's
+    input unit, V or N: ``"{u}/(m/s^2)"``); a signal left out has no declared unit.
     """
 
     step: Callable
@@ -64,6 +66,7 @@ class CompiledController:
     params_layout: Layout | None = field(default=None, kw_only=True)
     state_layout: Layout | None = field(default=None, kw_only=True)
     signals_layout: Layout | None = field(default=None, kw_only=True)
+    signal_units: dict = field(default_factory=dict, kw_only=True)
 
     def __post_init__(self):
         self.params = np.ascontiguousarray(self.params, dtype=np.float64)
@@ -80,6 +83,10 @@ class CompiledController:
                     not lay.blocks and len(self.signal_names) != lay.fixed):
                 raise ValueError(f"signal_names = {self.signal_names!r} is invalid for {lay!r}: accepted are "
                                  f"its names, {', '.join(lay.scalars)}, then those of its block")
+        unknown = sorted(set(self.signal_units) - set(self.signal_names))
+        if unknown:
+            raise ValueError(f"signal_units names {', '.join(unknown)}, which {'is' if len(unknown) == 1 else 'are'} "
+                             f"not a signal: accepted are units of the signals {', '.join(self.signal_names)}")
         if self.params.size == 0:
             self.params = np.zeros(1)
         if self.state.size == 0:

@@ -223,6 +223,8 @@ PARAMS = Layout("DOBParams", "Ts", "Mn", "Bn", "K0", "lam", "KI", "half_sample",
 #: int_S: int S dt (PI-DOB); dob: a :data:`FILTER_STATE` array
 STATE = Layout("DOBState", "int_S", Block("dob"))
 SIGNALS = Layout("DOBSignals", "tau_hat", "S", "int_S", header=False)
+#: the signals' units ({u}: the run's input unit, N in the PADOB paper's scenarios)
+SIGNAL_UNITS = {"tau_hat": "{u}", "S": "m/s", "int_S": "m"}
 P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 #: the highest Q-filter order: polynomial (transfer-function) coefficients of higher orders
 #: lose most of their digits when discretized
@@ -331,7 +333,8 @@ class DOBController(DOBLaw):
         p = PARAMS.pack(Ts=ctx.Ts, Mn=self.Mn, Bn=self.Bn, K0=self.K0, lam=self.lam, KI=self.KI,
                         half_sample=self.half_sample, dob=pb)
         s = STATE.pack(int_S=0.0, dob=sb)
-        return CompiledController(dob_step, p, s, params_layout=PARAMS, state_layout=STATE, signals_layout=SIGNALS)
+        return CompiledController(dob_step, p, s, params_layout=PARAMS, state_layout=STATE, signals_layout=SIGNALS,
+                                  signal_units=SIGNAL_UNITS)
 
 
 def sensitivity(Mn: float, Bn: float, M: float, B: float, q: QFilter, omega: np.ndarray):

@@ -61,6 +61,8 @@ PARAMS = Layout("PADOBParams", "Ts", "Mn", "Bn", "K0", "lam", "K1", "K2", "N", "
 STATE = Layout("PADOBState", "x_s", "y_prev", "phase", "k_switch", Block("dob"), Block("tau"), Block("a_M"),
                Block("b_B"))
 SIGNALS = Layout("PADOBSignals", "tau_hat", "a_M", "b_B", "S", "phase", "x_s", header=False)
+#: the signals' units ({u}: the run's input unit; phase is 0 or 1)
+SIGNAL_UNITS = {"tau_hat": "{u}", "a_M": "{u}", "b_B": "{u}", "S": "m/s", "phase": "1", "x_s": "m"}
 P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 #: the longest period in samples (the memory holds about three periods: 2.4 GB at this bound)
 MAX_PERIOD_SAMPLES = 100_000_000
@@ -258,7 +260,7 @@ class PADOB(DOBLaw):
         s = STATE.pack(x_s=0.0, y_prev=ctx.y0, phase=0.0, k_switch=-1.0, dob=sb, tau=np.zeros(N), a_M=np.zeros(L),
                        b_B=np.zeros(L))
         return CompiledController(padob_step, p, s, params_layout=PARAMS, state_layout=STATE,
-                                  signals_layout=SIGNALS)
+                                  signals_layout=SIGNALS, signal_units=SIGNAL_UNITS)
 
 
 # the switch after two periods of time rather than of measured travel: docs/padob.md measures both

@@ -17,6 +17,8 @@ PARAMS = Layout("PIDParams", "Ts", "kp", "ki", "kd", "mass_ff", "viscous_ff", "c
                 "friction_on_desired", "disturbance_ff")
 STATE = Layout("PIDState", "integral")
 SIGNALS = Layout("PIDSignals", "u_ff", "integral", header=False)
+#: the signals' units ({u}: the run's input unit)
+SIGNAL_UNITS = {"u_ff": "{u}", "integral": "m s"}
 P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 
 
@@ -44,7 +46,7 @@ class PIDFF(Controller):
     measured velocity (eq (39)) or, with ``friction_on_desired``, of ``y_d'``.
     Feedforward parameters are in the units of the input (V per m/s^2, V per m/s, V).
 
-    Signals: ``u_ff`` (feedforward part), ``integral`` (int e dt).
+    Signals: ``u_ff`` (feedforward part) [V or N, the input's unit], ``integral`` (int e dt) [m s].
     """
 
     kp: float
@@ -70,7 +72,7 @@ class PIDFF(Controller):
                         friction_on_desired=1.0 if self.friction_on_desired else 0.0,
                         disturbance_ff=self.disturbance_ff)
         return CompiledController(pid_step, p, STATE.pack(integral=0.0), params_layout=PARAMS, state_layout=STATE,
-                                  signals_layout=SIGNALS)
+                                  signals_layout=SIGNALS, signal_units=SIGNAL_UNITS)
 
 
 # the DCARC paper's PID of eq (39): Kp, Kd, Ki from eqs (40)-(41) with k1 = 300, ks = 50,

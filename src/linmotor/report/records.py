@@ -6,16 +6,11 @@ from __future__ import annotations
 import math
 
 from ..sim import Result
+from ..sim.run_info import input_unit  # noqa: F401 - the reports' name for it
 
 #: the columns of the metrics tables (command line and reports)
 TABLE_COLUMNS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
                  "e_meas_max_um", "e_meas_rms_um", "u_rms", "u_peak", "saturated_fraction", "duration_s")
-
-
-def input_unit(kf: float) -> str:
-    """The unit of the control input: N when the force constant is 1 (the input is the force
-    itself, as in the PADOB paper's eq (2)), V otherwise (the amplifier command)."""
-    return "N" if kf == 1.0 else "V"
 
 
 def record(result: Result, scenario: str | None = None) -> dict:

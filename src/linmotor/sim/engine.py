@@ -34,7 +34,7 @@ from .diagnosis import SimulationDiverged, StepFailed, diagnose, diverged, step_
 from .options import SimOptions
 from .prepared import LoopInputs, Outcome, Prepared
 from .result import Result
-from .run_info import RunInfo
+from .run_info import RunInfo, input_unit
 from .status import OK
 
 # the exceptions run() raises (defined with the diagnosis) are part of this module's interface
@@ -218,6 +218,12 @@ def _state_names(prep: Prepared) -> tuple | None:
                  + (["F_applied"] if plant.amplifier is not None else []))
 
 
+def _signal_units(cc, kf: float) -> dict:
+    """The unit of each recorded signal, ``{u}`` made the run's input unit (None: not declared)."""
+    u = input_unit(kf)
+    return {n: (cc.signal_units[n].replace("{u}", u) if n in cc.signal_units else None) for n in cc.signal_names}
+
+
 def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str = "", title: str | None = None,
              windows=()) -> Result:
     """The :class:`Result` of a run from what the loop recorded (a diverged run's too).
@@ -244,7 +250,7 @@ def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str 
         title=controller.name if title is None else title, position_state=cp.position_state,
         state_names=_state_names(prep),
         status="ok" if failure is None else f"diverged at t = {failure.time:.6g} s (sample {k}): {failure.reason}",
-        failure=failure,
+        failure=failure, signal_units=_signal_units(prep.cc, float(stage.plant.motor.kf)),
     )
     names = prep.cc.signal_names
     if failure is None:

@@ -12,6 +12,41 @@ from .. import metrics as _metrics
 from .run_info import RunInfo
 
 
+#: the columns of :meth:`Result.to_pandas` (after its index ``t`` [s], the sample instants), with
+#: their units (``{u}``: the run's input unit, V or N) and meanings; docs/results.md shows this
+#: table (a test compares the two). Then the plant's extra states (:data:`STATE_COLUMNS`) and the
+#: controller's signals, ``ctrl.<name>``, with the units their controller declares.
+COLUMNS = {
+    "y_d": ("m", "desired position (the reference, through its initialization filter if any)"),
+    "yd_d": ("m/s", "desired velocity"),
+    "ydd_d": ("m/s^2", "desired acceleration"),
+    "yddd_d": ("m/s^3", "desired jerk"),
+    "x": ("m", "true position (of the side the encoder reads)"),
+    "v": ("m/s", "true velocity (of the same side)"),
+    "y": ("m", "measured position (the encoder's count)"),
+    "v_meas": ("m/s", "measured velocity the controller uses"),
+    "e": ("m", "true tracking error x - y_d"),
+    "e_meas": ("m", "measured tracking error y - y_d (what the controller sees)"),
+    "u_cmd": ("{u}", "commanded input, before saturation"),
+    "u": ("{u}", "applied input over [t_k, t_k+1) (after saturation and delay)"),
+}
+#: the plant's extra state columns (a LuGre term's bristle states z1, z2, ...; a flexible mode; a
+#: current loop): their units
+STATE_COLUMNS = {"x_motor": "m", "v_motor": "m/s", "z": "m", "x_load": "m", "v_load": "m/s", "F_applied": "N"}
+
+
+def pretty_unit(unit: str) -> str:
+    """A unit as a figure writes it: m/s^2 as m/s², um as µm."""
+    return unit.replace("^2", "²").replace("^3", "³").replace("um", "µm")
+
+
+def state_unit(name: str) -> str | None:
+    """The unit of an extra state column (``z1``: a bristle state [m])."""
+    if name in STATE_COLUMNS:
+        return STATE_COLUMNS[name]
+    return STATE_COLUMNS["z"] if name[:1] == "z" and name[1:].isdigit() else None
+
+
 @dataclass(frozen=True)
 class Result:
     """Sampled record of one closed-loop run, one row per control sample t_k = k*Ts.
@@ -91,21 +126,42 @@ class Result:
         return _metrics.window_metrics(self.t, self.e, self.u, *window)
 
     # ---- tables and files ------------------------------------------------------------
+    def columns(self) -> dict:
+        """Every column of :meth:`to_pandas` by name: ``(array, unit, meaning)`` (unit None where the
+        controller declares none)."""
+        u = self.info.u_unit
+        data = {"y_d": self.ref[:, 0], "yd_d": self.ref[:, 1], "ydd_d": self.ref[:, 2], "yddd_d": self.ref[:, 3],
+                "x": self.x, "v": self.v, "y": self.y, "v_meas": self.v_meas, "e": self.e, "e_meas": self.e_meas,
+                "u_cmd": self.u_cmd, "u": self.u}
+        out = {k: (data[k], unit.replace("{u}", u), meaning) for k, (unit, meaning) in COLUMNS.items()}
+        names = self.info.state_names   # with a flexible mode or a current loop
+        first = 0 if names and self.info.position_state != 0 else 2  # x, v are the load's: the motor's too
+        for j in range(first, self.state.shape[1]):
+            name = names[j] if names else f"z{j - 1}"
+            out[name] = (self.state[:, j], state_unit(name), "plant state")
+        units = self.info.signal_units or {}
+        for k, val in self.signals.items():
+            out[f"ctrl.{k}"] = (val, units.get(k), f"{self.controller}'s signal {k}")
+        return out
+
+    def units(self) -> dict:
+        """The unit of the index ``t`` and of every column of :meth:`to_pandas` (None: not declared)."""
+        return {"t": "s", **{k: unit for k, (_, unit, _) in self.columns().items()}}
+
     def to_pandas(self):
-        """A DataFrame indexed by time with every recorded signal."""
+        """A DataFrame indexed by time ``t`` [s] with every recorded signal (columns and units:
+        :data:`COLUMNS`, docs/results.md).
+
+        ``attrs["units"]`` holds the unit of the index and of each column, ``attrs["info"]`` the
+        run's :class:`RunInfo` as a dict.
+        """
         import pandas as pd
 
-        cols = {
-            "y_d": self.ref[:, 0], "yd_d": self.ref[:, 1], "ydd_d": self.ref[:, 2], "yddd_d": self.ref[:, 3],
-            "x": self.x, "v": self.v, "y": self.y, "v_meas": self.v_meas,
-            "e": self.e, "u_cmd": self.u_cmd, "u": self.u,
-        }
-        names = self.info.state_names   # with a flexible mode or a current loop
-        for j in range(2, self.state.shape[1]):
-            cols[names[j] if names else f"z{j - 1}"] = self.state[:, j]
-        for k, val in self.signals.items():
-            cols[f"ctrl.{k}"] = val
-        return pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
+        cols = self.columns()
+        df = pd.DataFrame({k: v[0] for k, v in cols.items()}, index=pd.Index(self.t, name="t"))
+        df.attrs["units"] = self.units()
+        df.attrs["info"] = self.info.to_dict()
+        return df
 
     def save(self, path) -> Path:
         """Write to ``path`` (.npz): arrays plus JSON metadata (``meta``: :meth:`RunInfo.to_dict`)."""
@@ -141,22 +197,77 @@ class Result:
             )
 
     def plot(self, signals: tuple = (), ax=None):
-        """Tracking error [um] and input [V] against time (plus chosen controller signals)."""
+        """The error figure of the run: the tracking error e = x - y_d and the measured one
+        e_meas = y - y_d [µm], the input [V or N], and chosen controller signals (each with its
+        unit), against time [s]. Returns the matplotlib Figure (drawn on ``ax``, a sequence of
+        ``2 + len(signals)`` axes, when given)."""
         import matplotlib.pyplot as plt
 
+        unknown = [s for s in signals if s not in self.signals]
+        if unknown:
+            raise ValueError(f"signals = {list(signals)!r} is invalid: {unknown[0]!r} is not a signal of "
+                             f"{self.controller}; accepted are {', '.join(self.signals) or 'none'}")
         n = 2 + len(signals)
         if ax is None:
-            fig, ax = plt.subplots(n, 1, sharex=True, figsize=(8, 2.2 * n), squeeze=False)
+            fig, ax = plt.subplots(n, 1, sharex=True, figsize=(8, 2.2 * n + 0.4), squeeze=False)
             ax = ax[:, 0]
-        ax[0].plot(self.t, self.e * 1e6, lw=0.8)
-        ax[0].set_ylabel("e [um]")
+        else:
+            ax = list(ax)
+            if len(ax) != n:
+                raise ValueError(f"ax has {len(ax)} axes: accepted are {n} (error, input and one per signal)")
+            fig = ax[0].figure
+        ax[0].plot(self.t, self.e * 1e6, lw=0.8, label="e = x − y_d (true)")
+        ax[0].plot(self.t, self.e_meas * 1e6, lw=0.6, alpha=0.7, label="e_meas = y − y_d (measured)")
+        ax[0].set_ylabel("tracking error [µm]")
+        ax[0].legend(fontsize=7, loc="upper right")
         ax[0].set_title(self.info.label)
+        u = self.info.u_unit
+        ax[1].plot(self.t, self.u_cmd, lw=0.6, alpha=0.7, label="commanded")
         ax[1].plot(self.t, self.u, lw=0.8, label="applied")
-        ax[1].set_ylabel("u [V]")
+        ax[1].set_ylabel(f"input u [{u}]")
+        ax[1].legend(fontsize=7, loc="upper right")
+        units = self.info.signal_units or {}
         for a, name in zip(ax[2:], signals):
             a.plot(self.t, self.signals[name], lw=0.8)
-            a.set_ylabel(name)
-        ax[-1].set_xlabel("t [s]")
+            unit = units.get(name)
+            a.set_ylabel(f"{name} [{pretty_unit(unit)}]" if unit else name)
+        ax[-1].set_xlabel("time t [s]")
         for a in ax:
             a.grid(True, alpha=0.3)
-        return ax
+        fig.tight_layout()
+        return fig
+
+
+#: the entries of a saved result's archive (besides one ``sig_<i>`` per controller signal)
+ARRAYS = ("t", "ref", "state", "y", "v_meas", "u_cmd", "u", "meta")
+
+
+def load_result(path) -> Result:
+    """A run saved with :meth:`Result.save` (``linmotor run --out`` writes one .npz per run).
+
+    Raises
+    ------
+    ValueError
+        One line naming the file: missing, unreadable, or not a linmotor result.
+    """
+    from ..files import check_input_file
+
+    import zipfile
+
+    what = "a linmotor result (.npz written by Result.save or linmotor run --out)"
+    p = check_input_file(path, what, max_bytes=1 << 40)
+    if not zipfile.is_zipfile(p):
+        raise ValueError(f"{path}: is not an .npz archive; accepted is {what}")
+    try:
+        with np.load(p, allow_pickle=False) as d:
+            missing = [k for k in ARRAYS if k not in d.files]
+        if missing:
+            raise ValueError(f"{path}: lacks the entries {', '.join(map(repr, missing))}; accepted is {what}")
+        return Result.load(p)
+    except ValueError as exc:
+        if str(exc).startswith(f"{path}: "):
+            raise
+        raise ValueError(f"{path}: cannot be read as {what}: {' '.join(str(exc).split())[:160]}") from None
+    except Exception as exc:  # noqa: BLE001 - whatever is wrong with the archive, the file is not a result
+        raise ValueError(f"{path}: cannot be read as {what}: {type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())[:160]}") from None

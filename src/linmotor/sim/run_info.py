@@ -6,6 +6,12 @@ import math
 from dataclasses import asdict, dataclass, fields
 
 
+def input_unit(kf: float) -> str:
+    """The unit of the control input: N when the force constant is 1 (the input is the force
+    itself, as in the PADOB paper's eq (2)), V otherwise (the amplifier command)."""
+    return "N" if kf == 1.0 else "V"
+
+
 @dataclass(frozen=True)
 class Failure:
     """Where a diverged run stopped.
@@ -42,6 +48,8 @@ class RunInfo:
         loop, else None (the columns after position and velocity are z1, z2, ...)
     status : ``'ok'`` or why the run stopped
     failure : where a diverged run stopped, else None
+    signal_units : the unit of each controller signal by name, as its controller declares it
+        (None for a signal without a declared unit, or for a result saved without them)
     """
 
     controller: str
@@ -60,6 +68,12 @@ class RunInfo:
     state_names: tuple | None = None
     status: str = "ok"
     failure: Failure | None = None
+    signal_units: dict | None = None
+
+    @property
+    def u_unit(self) -> str:
+        """The unit of the control input (``input_unit(kf)``): V, or N when kf = 1."""
+        return input_unit(float(self.kf))
 
     @property
     def label(self) -> str:
