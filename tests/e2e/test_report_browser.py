@@ -75,8 +75,32 @@ def test_every_figure_loads_in_chromium(exe, report, tmp_path):  # exe first: sk
         assert "Summary of all runs" in dom
         # LINMOTOR_SCREENSHOT=path keeps the screenshot for a person to look at
         shot = Path(os.environ.get("LINMOTOR_SCREENSHOT") or tmp_path / "screenshot.png")
-        p = browse(exe, page, tmp_path, f"--screenshot={shot}", "--window-size=1280,2000", "--hide-scrollbars")
+        p = browse(exe, page, tmp_path, f"--screenshot={shot}", "--window-size=1400,2000", "--hide-scrollbars")
         assert p.returncode == 0 and shot.is_file() and shot.stat().st_size > 10_000, p.stderr[-2000:]
+
+
+def test_the_summary_table_shows_every_column_in_a_1400_px_window(exe, tmp_path):
+    """Every run of the reproduction (the stored records: the longest names, windowed metrics), a run
+    with a warning and one that diverged: no column hides behind a scroll bar at 1400 px."""
+    import json
+
+    from helpers import DATA
+    from linmotor.report import html
+
+    recs = json.loads((DATA / "reproduce_all_2s_metrics.json").read_text())
+    for r in recs:
+        r.update(sim_wall_s=0.52, status="ok", warnings=[])
+    recs[3]["warnings"] = ["saturation: the commanded input exceeded u_max = 10 V in 45.7 % of the samples (more "
+                           "than 1 %): the errors show the actuator's limit, not the controller's tracking"]
+    recs[4]["status"] = "diverged at t = 0.0123 s (sample 61): the position left the travel range"
+    page = html.write_report([], tmp_path / "report.html", records=recs)
+    text = page.read_text(encoding="utf-8")
+    assert "<th>warnings</th>" in text and "<td>saturation</td>" in text and "45.7 % of the samples" in text
+    p = browse(exe, page, tmp_path, "--window-size=1400,1000", "--virtual-time-budget=5000", "--dump-dom")
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert re.findall(r'class="table-wrap" data-overflow="(\w+)"', p.stdout) == ["no"]
+    p = browse(exe, page, tmp_path, "--window-size=900,1000", "--virtual-time-budget=5000", "--dump-dom")
+    assert re.findall(r'class="table-wrap" data-overflow="(\w+)"', p.stdout) == ["yes"]  # the check can fail
 
 
 def test_the_check_detects_a_missing_figure(tmp_path):

@@ -5,7 +5,8 @@ naming style, and the report holds every section, table and figure of both paper
 The stored copy (tests/data/reproduce_all_2s_metrics.json) is metrics.json of
 ``linmotor reproduce all --duration 2`` without the wall times. A change that is meant to move the
 reproduced numbers rewrites it (the command below) and says why in its commit; any other change
-must leave every number bit-identical:
+must leave every number bit-identical. The records' ``warnings`` field is newer than the stored copy:
+the test asserts it is empty for every run of the papers and compares the rest.
 
     linmotor reproduce all --duration 2 --out /tmp/rep2 -q && python - <<'PY'
     import json; r = json.load(open("/tmp/rep2/metrics.json"))
@@ -39,8 +40,11 @@ def test_reproduced_numbers_are_bit_identical_to_the_stored_copy(reproduced):
     want = json.loads(STORED.read_text())
     for r in got:
         r.pop("sim_wall_s", None)
+        # a field the stored copy predates: none of the papers' runs saturates or mismatches a period
+        assert r.pop("warnings") == [], (r["scenario"], r["controller"])
     assert [(r["scenario"], r["controller"]) for r in got] == [(r["scenario"], r["controller"]) for r in want]
     for g, w in zip(got, want):
+        w.pop("warnings", None)
         assert g == w, (g["scenario"], g["controller"], {k: (g.get(k), w.get(k)) for k in set(g) | set(w)
                                                          if g.get(k) != w.get(k)})
 

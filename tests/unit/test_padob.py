@@ -10,7 +10,7 @@ from linmotor.control import registry
 from linmotor.control.base import ControlContext
 from linmotor.control.padob import PADOB, learning_filter
 from linmotor.metrics import per_period_max
-from linmotor.reference import PointToPoint, Sinusoid
+from linmotor.reference import InitializationFilter, PointToPoint, Reference, Sinusoid
 
 TS = 2e-4
 REF = Sinusoid.cosine(0.1, math.pi, 0.1)
@@ -110,11 +110,38 @@ def test_learning_filter_is_zero_phase_unit_dc():
     assert learning_filter(None, 1, TS).tolist() == [1.0]
 
 
+class _Ramp(Reference):
+    """A reference that never repeats."""
+
+    def evaluate(self, t):
+        t = np.atleast_1d(np.asarray(t, float))
+        return np.column_stack((0.01 * t, np.full_like(t, 0.01), 0 * t, 0 * t))
+
+
 def test_no_period_raises():
-    ref = PointToPoint(distance=0.1, v_max=0.5, a_max=5.0)
-    assert ref.period is None
     with pytest.raises(ValueError, match=r"reference.period = None is invalid.*periodic reference"):
-        PADOB().compile(_ctx(ref))
+        PADOB().compile(_ctx(_Ramp()))
+
+
+def test_point_to_point_moves_give_padob_their_cycle_time():
+    """Back-and-forth moves repeat with their cycle time: PADOB learns over it (rounded to a sample)."""
+    ref = PointToPoint(distance=0.1, v_max=0.5, a_max=5.0, dwell=0.05, repeats=4, start_delay=0.1)
+    assert ref.period is None and ref.repeat_period == ref.cycle_time
+    cc = PADOB().compile(_ctx(ref))
+    p = cc.parameters()
+    assert p["N"] == round(ref.cycle_time / TS) and p["x_sp"] == pytest.approx(0.2)
+    assert cc.warnings == ()
+    filtered = PADOB().compile(_ctx(InitializationFilter(ref))).parameters()
+    assert filtered["N"] == p["N"] and filtered["x_sp"] == p["x_sp"]
+
+
+def test_a_period_other_than_the_references_is_a_warning():
+    """More than one sample away from the reference's period: the run says so; within one: not."""
+    cc = PADOB(period=1.5).compile(_ctx())
+    assert len(cc.warnings) == 1 and cc.warnings[0].startswith("period: PADOB's period = 1.5 s differs from the "
+                                                               "reference's period 2 s by 2500 samples")
+    assert PADOB(period=2.0 + TS).compile(_ctx()).warnings == ()
+    assert len(PADOB(period=2.0 + 2 * TS).compile(_ctx()).warnings) == 1
 
 
 @pytest.mark.parametrize("kw, words", [

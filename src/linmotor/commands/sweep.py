@@ -93,6 +93,15 @@ def cmd_sweep(args) -> int:
     table = report.percentiles(records, sweep.metrics)
     with __import__("pandas").option_context("display.width", 200, "display.max_columns", 20):
         print(table.to_string(float_format=lambda x: f"{x:.4g}") if len(table) else "(no runs)", file=dest)
+    short = [] if not len(table) else [(c, m, w) for (c, m), w in table["warnings"].items() if w]
+    for c, m, w in short:
+        print(f"warning: {c} {m}: percentiles {w} runs", file=dest)
+    warned = [r for r in records if r.get("warnings")]
+    for r in warned[:10]:
+        for w in r["warnings"]:
+            print(f"warning: case {r['case']} {r['controller']}: {w}", file=dest)
+    if len(warned) > 10:
+        print(f"... and {len(warned) - 10} more runs with warnings (see --json or the report)", file=dest)
     bad = [r for r in records if r.get("status", "ok") != "ok"]
     for r in bad[:10]:
         print(f"case {r['case']} {r['controller']}: {r['status']}", file=dest)

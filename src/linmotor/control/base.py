@@ -56,7 +56,10 @@ class CompiledController:
     name); without them they are the signal layout's names (a layout without blocks). Given a
     layout, an array must be one it packed (its length and block headers are checked here).
     ``signal_units`` gives the unit of signals by name (``"m/s"``; ``"{u}"`` stands for the run's
-    input unit, V or N: ``"{u}/(m/s^2)"``); a signal left out has no declared unit.
+    input unit, V or N: ``"{u}/(m/s^2)"``); a signal left out has no declared unit. ``warnings``:
+    what the controller, compiled for this run, finds may make its result mislead (one sentence
+    each, starting with a one-word topic and a colon: ``"period: ..."``); the run's result carries
+    them (``Result.info.warnings``, the records' ``warnings``).
     """
 
     step: Callable
@@ -67,6 +70,7 @@ class CompiledController:
     state_layout: Layout | None = field(default=None, kw_only=True)
     signals_layout: Layout | None = field(default=None, kw_only=True)
     signal_units: dict = field(default_factory=dict, kw_only=True)
+    warnings: tuple = field(default=(), kw_only=True)
 
     def __post_init__(self):
         self.params = np.ascontiguousarray(self.params, dtype=np.float64)
@@ -87,6 +91,7 @@ class CompiledController:
         if unknown:
             raise ValueError(f"signal_units names {', '.join(unknown)}, which {'is' if len(unknown) == 1 else 'are'} "
                              f"not a signal: accepted are units of the signals {', '.join(self.signal_names)}")
+        self.warnings = tuple(str(w) for w in self.warnings)
         if self.params.size == 0:
             self.params = np.zeros(1)
         if self.state.size == 0:

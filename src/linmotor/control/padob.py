@@ -27,11 +27,14 @@ learning cut-off (quantization noise, sampling-delay effects), which the pure pe
 integrator of (17)-(18) can. The filter is causal because ``m < N``: every sample it needs
 is at least one sample old.
 
-Memory: ``P_t`` = the reference's period (or the ``period`` parameter), ``N = P_t / Ts``
-samples (must be an integer to within 1e-6 sample: no interpolation), indexed by the
+Memory: ``P_t`` = the reference's repeat period (``Reference.repeat_period``: a sinusoid's
+period, the cycle time of back-and-forth moves, a periodic table's span; rounded to the nearest
+sample) or the ``period`` parameter (an integer number of samples to within 1e-6 sample: no
+interpolation), ``N = P_t / Ts`` samples, indexed by the
 absolute sample ``k`` so that ``k - N`` is exactly one period earlier. ``x_s`` is the sum of
 the measured position increments ``|y_k - y_{k-1}|``; ``x_sp`` the travel of the reference
-over one period (``int_0^P |xd'| dt``, 0.4 m for ``0.1 - 0.1 cos(pi t)``).
+over one period (``int_0^P |xd'| dt``, 0.4 m for ``0.1 - 0.1 cos(pi t)``; ``2 |distance|`` for
+back-and-forth moves, ``Reference.repeat_travel``).
 """
 
 from __future__ import annotations
@@ -174,7 +177,11 @@ class PADOB(DOBLaw):
         The DOB's Q-filter (:class:`linmotor.control.dob.QFilter`); these and Mn, Bn, K0,
         lam are the fields of :class:`linmotor.control.dob.DOBLaw`.
     period : float or None
-        Task period P_t [s], > 0; None takes the reference's period (an error if it has none).
+        Task period P_t [s], > 0, a whole number of samples; None takes the reference's
+        (``Reference.repeat_period``: a sinusoid's period, the cycle time of point-to-point moves,
+        a table's with ``periodic = true``; rounded to the nearest sample, an error if it has
+        none). A ``period`` more than one sample away from the reference's is a warning of the
+        run (the memory then compares the motion with another phase of itself).
     learning_cutoff : float or None
         Cut-off [Hz] of the zero-phase low-pass on the memory (robust variant); None for the
         paper's update.
@@ -222,24 +229,32 @@ class PADOB(DOBLaw):
 
     def compile(self, ctx: ControlContext) -> CompiledController:
         Ts = ctx.Ts
-        period = self.period if self.period is not None else ctx.reference.period
+        ref_period = ctx.reference.repeat_period
+        period = self.period if self.period is not None else ref_period
         if period is None:
             raise ValueError(
-                f"reference.period = None is invalid for {self.name}: accepted is a periodic reference "
-                "(or the controller parameter period > 0)")
+                f"reference.period = None is invalid for {self.name}: accepted is a periodic reference (a "
+                "sinusoid, point-to-point moves, a table with periodic = true), or the controller parameter "
+                "period > 0")
         V.positive("period", period)
+        what = "period" if self.period is not None else "the reference's period"
         Nf = period / Ts
         N = int(round(Nf))
-        if abs(Nf - N) > 1e-6 or N < 2:
-            what = "period" if self.period is not None else "the reference's period"
+        # the parameter must be a whole number of samples; the reference's is rounded (<= half a sample)
+        if (self.period is not None and abs(Nf - N) > 1e-6) or N < 2:
             raise ValueError(
                 f"{what} = {period!r} s is invalid at Ts = {Ts!r} s: accepted is an integer number (>= 2) of "
                 f"sample periods (period/Ts = {Nf!r}); change sim.Ts, the reference or the parameter period")
         if N > MAX_PERIOD_SAMPLES:
-            what = "period" if self.period is not None else "the reference's period"
             raise ValueError(
                 f"{what} = {period!r} s is invalid at Ts = {Ts!r} s: accepted is at most {MAX_PERIOD_SAMPLES:.0e} "
                 f"samples per period (the learning memory holds three periods of samples; got {N})")
+        warnings = ()
+        if self.period is not None and ref_period is not None and abs(self.period - ref_period) > Ts * (1 + 1e-9):
+            warnings = (f"period: {self.name}'s period = {self.period:g} s differs from the reference's period "
+                        f"{ref_period:.6g} s by {abs(self.period - ref_period) / Ts:.4g} samples (more than one): its "
+                        "memory compares each sample with another phase of the motion (leave period out to use "
+                        "the reference's)",)
         m = (self.learning_taps - 1) // 2 if self.learning_cutoff is not None else 0
         if m >= N:
             raise ValueError(
@@ -247,8 +262,10 @@ class PADOB(DOBLaw):
                 "taps (one period of samples)")
         q = learning_filter(self.learning_cutoff, self.learning_taps, Ts)
         m = (q.size - 1) // 2
-        tt = np.arange(N + 1) * Ts
-        xsp = float(np.trapezoid(np.abs(ctx.reference.evaluate(tt)[:, 1]), tt))
+        xsp = ctx.reference.repeat_travel()
+        if xsp is None:  # the travel of the first period, on the sample grid
+            tt = np.arange(N + 1) * Ts
+            xsp = float(np.trapezoid(np.abs(ctx.reference.evaluate(tt)[:, 1]), tt))
         if not xsp > 0.0:
             raise ValueError(f"x_sp = {xsp!r} m is invalid: accepted is a reference that moves (travel per period > 0)")
         pb, sb = self.dob_arrays(ctx)
@@ -260,7 +277,7 @@ class PADOB(DOBLaw):
         s = STATE.pack(x_s=0.0, y_prev=ctx.y0, phase=0.0, k_switch=-1.0, dob=sb, tau=np.zeros(N), a_M=np.zeros(L),
                        b_B=np.zeros(L))
         return CompiledController(padob_step, p, s, params_layout=PARAMS, state_layout=STATE,
-                                  signals_layout=SIGNALS, signal_units=SIGNAL_UNITS)
+                                  signals_layout=SIGNALS, signal_units=SIGNAL_UNITS, warnings=warnings)
 
 
 # the switch after two periods of time rather than of measured travel: docs/padob.md measures both

@@ -50,8 +50,21 @@ class Window:
 class Reference:
     """Base class of every reference trajectory."""
 
-    #: task period [s] of a periodic reference (None when not periodic)
+    #: task period [s] of a periodic reference (None when not periodic): the per-period metrics
+    #: and e_F's last period
     period: float | None = None
+
+    @property
+    def repeat_period(self) -> float | None:
+        """The time [s] after which the motion repeats, for a controller that learns from one
+        repetition to the next (PADOB's P_t): :attr:`period` for a periodic reference, the cycle
+        time of repeated moves (which need not be periodic from t = 0 on); None if it never repeats."""
+        return self.period
+
+    def repeat_travel(self) -> float | None:
+        """The travel [m] of one repetition (the integral of |y_d'| over :attr:`repeat_period`) when
+        the reference knows it exactly, else None (the caller integrates it from t = 0)."""
+        return None
 
     def evaluate(self, t) -> np.ndarray:  # pragma: no cover - abstract
         """Return an ``(len(t), 4)`` array: position, velocity, acceleration, jerk."""

@@ -156,6 +156,15 @@ class InitializationFilter(Reference):
         """The inner reference's period."""
         return self.inner.period
 
+    @property
+    def repeat_period(self) -> float | None:
+        """The inner reference's repeat period."""
+        return self.inner.repeat_period
+
+    def repeat_travel(self) -> float | None:
+        """The inner reference's travel per repetition (the filter's transient has died out)."""
+        return self.inner.repeat_travel()
+
     def windows(self, duration: float) -> list[Window]:
         """The inner reference's windows."""
         return self.inner.windows(duration)

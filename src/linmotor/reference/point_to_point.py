@@ -133,7 +133,9 @@ class PointToPoint(Reference):
     Notes
     -----
     Every move covers exactly ``distance``: the rest segments hold exactly ``start`` and
-    ``start + distance``. ``period`` is None: the motion is not periodic in the PADOB sense.
+    ``start + distance``. ``period`` is None (the motion rests before the first cycle and after
+    the last, so the per-period metrics do not apply); ``repeat_period`` is ``cycle_time``, the
+    period over which the cycles repeat (PADOB learns over it).
     """
 
     # checked in __post_init__ (distance != 0 has its own message); limit: a scenario's bounds
@@ -202,6 +204,15 @@ class PointToPoint(Reference):
         table = np.vstack(blocks)
         table.setflags(write=False)
         return table
+
+    @property
+    def repeat_period(self) -> float:
+        """``cycle_time``: the cycles repeat with it (PADOB's period on this reference)."""
+        return self.cycle_time
+
+    def repeat_travel(self) -> float:
+        """``2 |distance|``: out and back."""
+        return 2.0 * abs(self.distance)
 
     @property
     def move_starts(self) -> tuple[float, ...]:

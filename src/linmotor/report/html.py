@@ -22,16 +22,17 @@ from ..files import atomic_write
 
 __all__ = ["markdown_to_html", "write_report", "render_report", "find_assumptions"]
 
-SUMMARY_COLUMNS = ("paper", "scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
+SUMMARY_COLUMNS = ("scenario", "controller", "paper", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
                    "e_meas_max_um", "e_meas_rms_um", "u_rms", "u_peak", "u_unit", "saturated_fraction",
-                   "duration_s", "sim_wall_s", "status")
+                   "duration_s", "sim_wall_s", "status", "warnings")
 
 CSS = """
 :root { --fg:#1d2330; --muted:#5b6475; --line:#d9dde5; --accent:#2c5d9e; --bg:#fff; --alt:#f5f7fa; }
 * { box-sizing: border-box; }
 body { font: 15px/1.5 system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue", Arial, sans-serif;
        color: var(--fg); background: var(--bg); margin: 0; }
-main { max-width: 1200px; margin: 0 auto; padding: 24px 32px 64px; }
+main { max-width: 1400px; margin: 0 auto; padding: 24px 20px 64px; }
+main > p, main > ul, main > ol, .assumptions, figcaption, h3 + p { max-width: 1100px; }
 h1 { font-size: 26px; margin: 8px 0 4px; }
 h2 { font-size: 21px; margin: 40px 0 8px; padding-bottom: 4px; border-bottom: 2px solid var(--accent); }
 h3 { font-size: 17px; margin: 28px 0 8px; }
@@ -43,10 +44,18 @@ a { color: var(--accent); }
 table { border-collapse: collapse; margin: 8px 0 18px; font-size: 13px; font-variant-numeric: tabular-nums; }
 th, td { border: 1px solid var(--line); padding: 3px 8px; text-align: left; }
 th { background: var(--alt); font-weight: 600; vertical-align: bottom; }
-td.num { text-align: right; }
-table.data td { white-space: nowrap; }
+td.num { text-align: right; white-space: nowrap; }
+table.data { font-size: 12px; }
+table.data th, table.data td { padding: 3px 4px; }
+table.data td { background: var(--bg); }
 tbody tr:nth-child(even) td { background: #fafbfc; }
+/* the first column (a run's name) stays in view when a wide table scrolls sideways */
+table.data th:first-child, table.data td:first-child { position: sticky; left: 0; z-index: 1; }
+table.data th:first-child { background: var(--alt); }
+table.data td:first-child { white-space: nowrap; }
 .table-wrap { overflow-x: auto; }
+ul.warnings { font-size: 13px; margin-top: 0; }
+ul.warnings li { margin: 2px 0; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding: 4px 0; color: var(--fg); }
 figure { margin: 12px 0 24px; }
 figure img { max-width: 100%; height: auto; border: 1px solid var(--line); }
@@ -69,6 +78,9 @@ SCRIPT = """
       if (good) { ok++; } else { bad++; }
     });
     document.body.setAttribute('data-figures', imgs.length + ' total, ' + ok + ' loaded, ' + bad + ' failed');
+    document.querySelectorAll('.table-wrap').forEach(function (w) {  // columns hidden behind a scroll bar
+      w.setAttribute('data-overflow', w.scrollWidth > w.clientWidth + 1 ? 'yes' : 'no');
+    });
   }
   if (document.readyState === 'complete') { mark(); } else { window.addEventListener('load', mark); }
 })();
@@ -257,16 +269,37 @@ def _plain_index(frame) -> bool:
 
 
 def records_html(records: list) -> str:
+    """The summary table of every record (:data:`SUMMARY_COLUMNS`, then the windowed metrics); a
+    run's warnings by topic in the table and in full below it."""
     import pandas as pd
+
+    from ..sim.run_warnings import topics
 
     if not records:
         return "<p>(no runs)</p>"
     cols = [c for c in SUMMARY_COLUMNS if any(c in r for r in records)]
     win = sorted({k for r in records for k in r if k.endswith(("_e_max_um", "_e_rms_um", "_e_meas_max_um")) and k not in cols})
     df = pd.DataFrame([{c: r.get(c) for c in cols + win} for r in records])
-    if "status" in df and (df["status"].fillna("ok") == "ok").all():
+    failed = [r for r in records if r.get("status", "ok") not in ("ok", None)]
+    if "status" in df and not failed:
         df = df.drop(columns="status")
-    return frame_html(df.rename(columns=_label))
+    elif "status" in df:  # the table says how a run ended, the list below why
+        df["status"] = [str(r.get("status") or "ok").split()[0].rstrip(":") for r in records]
+    warned = [r for r in records if r.get("warnings")]
+    if "warnings" in df:
+        if warned:
+            df["warnings"] = [topics(r.get("warnings")) for r in records]
+            df = df[[c for c in df.columns if c != "warnings"] + ["warnings"]]
+        else:
+            df = df.drop(columns="warnings")
+    stops = "".join(f"<li><strong>{_h.escape(str(r.get('scenario', '')))} {_h.escape(str(r.get('controller', '')))}"
+                    f"</strong>: {_h.escape(str(r['status']))}</li>" for r in failed)
+    notes = "".join(f"<li><strong>{_h.escape(str(r.get('scenario', '')))} {_h.escape(str(r.get('controller', '')))}"
+                    f"</strong>: {_h.escape(w)}</li>" for r in warned for w in r["warnings"])
+    return frame_html(df.rename(columns=_label)) + (
+        f'<p class="bad">Runs that did not finish</p><ul class="warnings">{stops}</ul>' if stops else "") + (
+        f'<p class="bad">Warnings: where a run\'s numbers may mislead</p><ul class="warnings">{notes}</ul>'
+        if notes else "")
 
 
 def _label(field: str) -> str:
@@ -274,7 +307,7 @@ def _label(field: str) -> str:
     for suffix, unit in (("_um", " [µm]"), ("_s", " [s]")):
         if field.endswith(suffix):
             return field[: -len(suffix)].replace("_", " ") + unit
-    return {"u_rms": "u rms", "u_peak": "u peak", "u_unit": "u unit", "saturated_fraction": "saturated fraction"}.get(
+    return {"u_rms": "u rms", "u_peak": "u peak", "u_unit": "u unit", "saturated_fraction": "saturated [fraction]"}.get(
         field, field.replace("_", " "))
 
 

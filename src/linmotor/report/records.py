@@ -20,8 +20,9 @@ def record(result: Result, scenario: str | None = None) -> dict:
     x - y_d), e_meas_max_um, e_meas_rms_um, e_meas_final_um, e_meas_rms_final_um (measured
     error y - y_d), e_max_per_period_um and e_rms_per_period_um (and their e_meas_ twins) for
     periodic references, u_rms, u_peak, u_unit,
-    saturated_fraction, chattering, duration_s, sim_wall_s, and ``<window>_e_max_um`` /
-    ``<window>_e_rms_um`` / ``<window>_e_meas_max_um``.
+    saturated_fraction, chattering, duration_s, sim_wall_s, ``<window>_e_max_um`` /
+    ``<window>_e_rms_um`` / ``<window>_e_meas_max_um``, and ``warnings``: where the numbers may
+    mislead (``Result.info.warnings``, :mod:`linmotor.sim.run_warnings`; an empty list for none).
     """
     m = result.metrics()
     rec = {"scenario": scenario or result.info.scenario, "controller": result.controller}
@@ -31,6 +32,7 @@ def record(result: Result, scenario: str | None = None) -> dict:
         rec.setdefault(key, [])
     rec["u_unit"] = input_unit(float(result.info.kf))
     rec["sim_wall_s"] = float(result.info.sim_wall_s)
+    rec["warnings"] = list(result.info.warnings)
     return rec
 
 
@@ -44,8 +46,11 @@ def _cell(v) -> str:
 
 def table_text(records: list) -> str:
     """The summary table of records as fixed-width text: the :data:`TABLE_COLUMNS`, then every
-    windowed maximum (``<window>_e_max_um``), then ``status`` when a run did not end ``ok``
+    windowed maximum (``<window>_e_max_um``), then ``status`` when a run did not end ``ok``, then
+    ``warnings`` (their topics) when a run has any, each warning in full below the table
     (numbers right-aligned with 4 significant digits, text left-aligned, ``-`` for a missing value)."""
+    from ..sim.run_warnings import topics
+
     if not records:
         return "(no runs)"
     cols = list(TABLE_COLUMNS)
@@ -53,11 +58,21 @@ def table_text(records: list) -> str:
         cols += [k for k in r if k.endswith("_e_max_um") and k not in cols]
     if any(r.get("status", "ok") != "ok" for r in records):
         cols.append("status")
-    rows = [[_cell(r.get(c, "ok" if c == "status" else None)) for c in cols] for r in records]
+    warned = [r for r in records if r.get("warnings")]
+    if warned:
+        cols.append("warnings")
+
+    def value(r, c):
+        if c == "warnings":
+            return topics(r.get("warnings")) or "-"
+        return r.get(c, "ok" if c == "status" else None)
+
+    rows = [[_cell(value(r, c)) for c in cols] for r in records]
     widths = [max(len(c), *(len(row[j]) for row in rows)) for j, c in enumerate(cols)]
-    left = [c == "status" or isinstance(records[0].get(c), str) for c in cols]  # text left, numbers right
+    left = [c in ("status", "warnings") or isinstance(records[0].get(c), str) for c in cols]  # text left
 
     def line(cells):
         return "  ".join(f"{x:<{w}}" if lt else f"{x:>{w}}" for x, w, lt in zip(cells, widths, left)).rstrip()
 
-    return "\n".join([line(cols), *(line(row) for row in rows)])
+    notes = [f"warning: {r.get('scenario')} {r.get('controller')}: {w}" for r in warned for w in r["warnings"]]
+    return "\n".join([line(cols), *(line(row) for row in rows), *notes])

@@ -29,6 +29,7 @@ from ..control.base import ControlContext, Controller
 from ..plant.kernel import X
 from ..plant.stage import Stage
 from ..reference.base import Reference
+from . import run_warnings
 from .checks import check_compiled, check_labels, check_parts, check_timing, check_trajectory, reference_grid
 from .diagnosis import SimulationDiverged, StepFailed, diagnose, diverged, step_failed
 from .options import SimOptions
@@ -224,6 +225,12 @@ def _signal_units(cc, kf: float) -> dict:
     return {n: (cc.signal_units[n].replace("{u}", u) if n in cc.signal_units else None) for n in cc.signal_names}
 
 
+def _warnings(cc, u_cmd, u_max: float, unit: str) -> tuple:
+    """The controller's warnings for this run, then the run's own (:mod:`.run_warnings`)."""
+    sat = run_warnings.saturation(u_cmd, u_max, unit)
+    return tuple(cc.warnings) + ((sat,) if sat else ())
+
+
 def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str = "", title: str | None = None,
              windows=()) -> Result:
     """The :class:`Result` of a run from what the loop recorded (a diverged run's too).
@@ -251,6 +258,8 @@ def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str 
         state_names=_state_names(prep),
         status="ok" if failure is None else f"diverged at t = {failure.time:.6g} s (sample {k}): {failure.reason}",
         failure=failure, signal_units=_signal_units(prep.cc, float(stage.plant.motor.kf)),
+        warnings=_warnings(prep.cc, out.u[:n if failure is None else k + 1], li.limits.u_max,
+                           input_unit(float(stage.plant.motor.kf))),
     )
     names = prep.cc.signal_names
     if failure is None:

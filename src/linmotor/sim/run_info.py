@@ -50,6 +50,9 @@ class RunInfo:
     failure : where a diverged run stopped, else None
     signal_units : the unit of each controller signal by name, as its controller declares it
         (None for a signal without a declared unit, or for a result saved without them)
+    warnings : where the result may mislead although the run finished (saturation, a
+        controller's own, :mod:`linmotor.sim.run_warnings`): sentences, each starting with a
+        one-word topic and a colon
     """
 
     controller: str
@@ -69,6 +72,7 @@ class RunInfo:
     status: str = "ok"
     failure: Failure | None = None
     signal_units: dict | None = None
+    warnings: tuple = ()
 
     @property
     def u_unit(self) -> str:
@@ -85,6 +89,7 @@ class RunInfo:
         d = asdict(self)
         if self.state_names is not None:
             d["state_names"] = list(self.state_names)
+        d["warnings"] = list(self.warnings)
         return d
 
     @classmethod
@@ -104,6 +109,7 @@ class RunInfo:
             kw["status"] = status
         if kw.get("state_names") is not None:
             kw["state_names"] = tuple(kw["state_names"])
+        kw["warnings"] = tuple(kw.get("warnings") or ())
         if isinstance(kw.get("failure"), dict):
             kw["failure"] = Failure(**kw["failure"])
         return cls(**kw)

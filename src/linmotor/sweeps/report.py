@@ -28,9 +28,27 @@ def _ok(r) -> bool:
     return r.get("status", "ok") == "ok"
 
 
+def runs_needed(p: float) -> int:
+    """The fewest runs whose p-th percentile is not just the extreme run: 100 / min(p, 100 - p)
+    (p99 and p1 need 100, p90 10, p50 2)."""
+    return max(1, math.ceil(100.0 / min(p, 100.0 - p) - 1e-9))
+
+
+def percentile_warning(n: int, ps=PERCENTILES) -> str:
+    """'' when ``n`` runs are enough for every percentile ``ps``, else what each short one needs
+    (``from 12 runs: p99 needs >= 100``)."""
+    short = [p for p in ps if n < runs_needed(p)]
+    if not short:
+        return ""
+    return f"from {n} run{'' if n == 1 else 's'}: " + ", ".join(
+        (f"p{p} needs >= {runs_needed(p)}" if i == 0 else f"p{p} >= {runs_needed(p)}") for i, p in enumerate(short))
+
+
 def percentiles(records: list, metrics) -> "object":
     """A DataFrame: per (controller, metric) the number of runs, failed ones, p50/p90/p99/max
-    over the runs that finished (diverged or failed runs are counted, not included)."""
+    over the runs that finished (diverged or failed runs are counted, not included), and
+    ``warnings``: the percentiles taken from fewer runs than they need (:func:`runs_needed`),
+    '' for none."""
     import pandas as pd
 
     rows = []
@@ -45,6 +63,7 @@ def percentiles(records: list, metrics) -> "object":
             for p in PERCENTILES:
                 row[f"p{p}"] = float(np.percentile(x, p)) if x.size else math.nan
             row["max"] = float(x.max()) if x.size else math.nan
+            row["warnings"] = percentile_warning(int(x.size))
             rows.append(row)
     return pd.DataFrame(rows).set_index(["controller", "metric"]) if rows else pd.DataFrame()
 
@@ -144,7 +163,9 @@ def section(sweep, records: list, out_dir, title: str | None = None, stem: str |
             + (f" Fixed: {set_line(sweep.fixed)}." if sweep.fixed else "")
             + f" {len(records)} runs recorded, {failed} diverged or failed"
             + (f", {n_cases * n_ctrl - len(records)} not run yet" if len(records) < n_cases * n_ctrl else "")
-            + ". Percentiles are over the runs that finished; each worst case can be rerun with its command.")
+            + ". Percentiles are over the runs that finished; a p-th percentile needs at least 100/(100 − p) "
+            "of them (p90: 10, p99: 100), and the column warnings names those taken from fewer; each worst case "
+            "can be rerun with its command.")
     tables = [Table("Percentiles over the cases (50/90/99 % and max)", percentiles(records, sweep.metrics))]
     for m in sweep.metrics[:1]:
         w = worst(sweep, records, m)
