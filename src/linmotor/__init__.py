@@ -26,6 +26,7 @@ _EXPORTS = {
     # references
     "Sinusoid": "linmotor.reference", "PointToPoint": "linmotor.reference",
     "InitializationFilter": "linmotor.reference", "Reference": "linmotor.reference",
+    "TableReference": ("linmotor.reference", "Table"),
     "Window": "linmotor.reference.base",
     # controllers
     "Controller": "linmotor.control.base", "ControlContext": "linmotor.control.base",

@@ -20,6 +20,30 @@ from .source import parse, read_spec
 
 #: the longest chain of ``extends`` a scenario may have (a extends b extends c ...: 8 links)
 MAX_EXTENDS = 8
+#: the keys that name a file, a path relative to the scenario file that sets them (made absolute
+#: when the file is read, so a base's table is found beside the base, and a sweep's workers find it)
+FILE_KEYS = (("reference", "file"),)
+
+
+def anchor_files(data: dict, here: str) -> dict:
+    """``data`` with every relative path of :data:`FILE_KEYS` made absolute from ``here`` (the
+    directory of the file that sets it; the working directory for standard input or --set)."""
+    out = data
+    for path in FILE_KEYS:
+        node = out
+        for k in path[:-1]:
+            node = node.get(k) if isinstance(node, dict) else None
+        v = node.get(path[-1]) if isinstance(node, dict) else None
+        if isinstance(v, str) and v and not os.path.isabs(v):
+            if out is data:
+                import copy
+
+                out = copy.deepcopy(data)
+            node = out
+            for k in path[:-1]:
+                node = node[k]
+            node[path[-1]] = os.path.normpath(os.path.join(os.path.abspath(here or "."), v))
+    return out
 
 
 def _is_path(ref: str) -> bool:
@@ -82,6 +106,7 @@ def extend(data: dict, source: str, here: str, ident: str) -> Extended:
     """
     layers = []                       # (data without extends, source, directory), the file named first
     seen = [(ident, source)]
+    data = anchor_files(data, here)
     while "extends" in data:
         data = dict(data)
         ref = data.pop("extends")
@@ -111,7 +136,7 @@ def extend(data: dict, source: str, here: str, ident: str) -> Extended:
                                 "a chain that ends in a scenario without extends")
         seen.append((base_ident, base_source))
         source, here = base_source, base_here
-        data = parse(text, source)
+        data = anchor_files(parse(text, source), here)
     merged, origin = data, {}
     _origins(data, source, origin)
     files = [(data, source, here)] + layers[::-1]  # the base first
@@ -153,7 +178,7 @@ def resolved(spec: str) -> Resolved:
     text, source, here, ident = read_spec(spec)
     data = parse(text, source)
     ext = extend(data, source, here, ident)
-    if "extends" in data:
+    if "extends" in data or anchor_files(data, here) is not data:  # a file path: made absolute
         import tomli_w
 
         text = tomli_w.dumps(ext.data)

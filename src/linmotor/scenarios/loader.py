@@ -19,7 +19,7 @@ from .. import validate as V
 from ..errors import ScenarioError
 from . import schema as S
 from .build import at, build_controllers, build_options, build_reference, build_stage, import_plugins
-from .extends import read_extended
+from .extends import FILE_KEYS, anchor_files, read_extended
 from .overrides import parse_value, set_key
 from .scenario import Scenario
 from .validation import check_params, validate
@@ -48,6 +48,8 @@ def load_config(spec: str, overrides: dict | None = None,
         for path, value in overrides.items():  # each override sees the ones before it
             resolved = validate(data, source, origin, file).model_dump(mode="python")
             set_key(data, resolved, path, parse_value(value) if isinstance(value, str) else value, source)
+            if tuple(path.split(".")) in FILE_KEYS:  # a file named on the command line: from the working directory
+                data = anchor_files(data, os.getcwd())
         source = f"{source} with --set"
         if data.get("plugins") != [e.module for e in entries]:  # --set plugins=[...]: beside the named file
             here = plugin_dir or (str(Path(spec).resolve().parent) if Path(spec).is_file() else os.getcwd())

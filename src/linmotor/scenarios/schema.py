@@ -42,7 +42,7 @@ Omega = Annotated[float, Field(le=1e6)]
 #: a module name of the scenario's ``plugins`` key
 PLUGIN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$"
 
-_BASE = {"float": float, "int": int, "str": str, "tuple": list, "list": list}
+_BASE = {"float": float, "int": int, "str": str, "bool": bool, "tuple": list, "list": list}
 
 
 def _annotation(cls, f: dataclasses.Field, s: C.Spec):
@@ -53,7 +53,7 @@ def _annotation(cls, f: dataclasses.Field, s: C.Spec):
     base = [p for p in parts if p != "None"]
     if len(base) != 1 or base[0] not in _BASE:
         raise ValueError(f"{cls.__qualname__}.{f.name}: annotation {ann!r} is not a scenario type; accepted are "
-                         "float, int, str, tuple (with spec(item=...)) and X | None")
+                         "float, int, str, bool, tuple (with spec(item=...)) and X | None")
     kind = base[0]
     extra = {"allow_inf_nan": True} if s.inf else {}
     if s.choices is not None:
