@@ -21,6 +21,7 @@ from ..metrics import e_max, l2
 from ..report.base import Figure, PaperReport, Section, Table
 from ..report.figures import error_panels, plt, save
 from ..report.records import record
+from ..sim.result import pretty_unit
 from ..sim import simulate
 from .dcarc_truth import true_theta
 
@@ -54,9 +55,10 @@ def _theta_figure(results: list, truth: dict, title: str):
     Scalar panels: one colour per controller. The cogging panel: one colour per weight, one line
     style per controller. Legends sit to the right of the panels, never over the curves.
     """
-    groups = [("M", ["M"]), ("B", ["B"]), ("Af", ["Af"]), ("dn", ["dn"]),
-              ("cogging weights", [k for k in truth if k.startswith("Ar")])]
-    fig, axes = plt.subplots(len(groups), 1, figsize=(9.5, 1.7 * len(groups) + 0.6), sharex=True)
+    groups = [("mass M", ["M"]), ("viscous B", ["B"]), ("Coulomb A_f", ["Af"]), ("disturbance d_n", ["dn"]),
+              ("cogging A_r", [k for k in truth if k.startswith("Ar")])]
+    units = results[0].info.signal_units or {} if results else {}
+    fig, axes = plt.subplots(len(groups), 1, figsize=(9.5, 1.8 * len(groups) + 0.6), sharex=True)
     styles = ["-", (0, (4, 1.5)), ":", "-."]
     for ax, (label, keys) in zip(axes, groups):
         many = len(keys) > 1
@@ -68,12 +70,13 @@ def _theta_figure(results: list, truth: dict, title: str):
                             label=f"{r.controller} {k}" if many or len(results) > 1 else k)
         for ci, k in enumerate(keys):
             ax.axhline(truth[k], color=f"C{ci}" if many else "k", lw=0.7, ls=(0, (1, 3)), alpha=0.9)
-        ax.set_ylabel(label)
+        unit = units.get(keys[0]) if keys else None
+        ax.set_ylabel(f"{label}\n[{pretty_unit(unit)}]" if unit else label, fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=6, ncol=2 if many else 1, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                   borderaxespad=0.0)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title + f" (dotted: true values; dn's true value is the bias d = {truth['dn']:g} V only)", fontsize=9)
+    axes[-1].set_xlabel("time t [s]")
+    fig.suptitle(title + f" (dotted: true values; d_n's true value is the bias d = {truth['dn']:g} V only)", fontsize=9)
     fig.tight_layout()
     return fig
 

@@ -104,7 +104,7 @@ def _per_period_figure(tables: dict, title: str):
     for case, df in tables.items():
         for name, ls in zip(df.columns, ("-", ":", "-", "--")):
             ax.semilogy(df.index, df[name], ls, marker="o", ms=3, label=f"Case {case}: {name}")
-    ax.set_xlabel("period")
+    ax.set_xlabel(f"period number k (each P_t = {PERIOD:g} s long)")
     ax.set_ylabel("max |e| in the period [µm]")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)

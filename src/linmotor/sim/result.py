@@ -36,8 +36,8 @@ STATE_COLUMNS = {"x_motor": "m", "v_motor": "m/s", "z": "m", "x_load": "m", "v_l
 
 
 def pretty_unit(unit: str) -> str:
-    """A unit as a figure writes it: m/s^2 as m/s², um as µm."""
-    return unit.replace("^2", "²").replace("^3", "³").replace("um", "µm")
+    """A unit as a figure writes it: m/s^2 as m/s², um as µm, ohm as Ω."""
+    return unit.replace("^2", "²").replace("^3", "³").replace("um", "µm").replace("ohm", "Ω")
 
 
 def state_unit(name: str) -> str | None:

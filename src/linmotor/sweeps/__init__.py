@@ -66,6 +66,7 @@ class Sweep:
     fixed: dict           # the [set] overrides, flattened to key paths
     metrics: tuple        # metrics of the report (figures, worst cases)
     config: object        # the SweepCfg
+    labels: dict          # each varied key path's name and unit, as an axis says it ("payload [kg]")
 
     def __init__(self, base: str, vary: list, *, name: str | None = None, description: str = "",
                  controllers: list | None = None, design: str = "grid", samples: int | None = None,
@@ -287,6 +288,7 @@ def _config(keys: dict, source: str):
 def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
     """The fields of the Sweep of ``cfg``: the base scenario and every case, each validated."""
     from .. import scenarios
+    from ..scenarios.keys import label
     from .design import count, draw
 
     fixed = flatten(cfg.set)
@@ -352,7 +354,8 @@ def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
     shipped = _resolved(spec)
     return {"name": name, "source": source, "base": spec, "base_text": shipped.text,
             "plugin_dir": shipped.plugin_dir, "controllers": tuple(names), "cases": tuple(cases), "paths": paths,
-            "fixed": fixed, "metrics": tuple(cfg.metrics), "config": cfg}
+            "fixed": fixed, "metrics": tuple(cfg.metrics), "config": cfg,
+            "labels": {p: label(base.config, p) for p in paths}}
 
 
 def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None, max_cases: int = 1_000_000) -> Sweep:

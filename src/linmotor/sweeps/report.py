@@ -1,6 +1,7 @@
 """The sweep report: percentile tables, worst cases with the command that reproduces each,
-and per metric a figure of the metric against every varied parameter (each controller's
-runs as dots, their median and 10-90 % band over bins of the parameter)."""
+and per metric a figure of the metric against every varied parameter, named with its unit (each
+controller's runs as dots, their median and 10-90 % band over the bins of the parameter that hold
+enough runs)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,9 @@ from . import set_line
 
 PERCENTILES = (50, 90, 99)
 BAND = (10, 90)
+#: the fewest runs a bin of a sweep figure needs for its median and 10-90 % band (a 10th and a
+#: 90th percentile of fewer are a few extreme runs)
+BAND_RUNS = 20
 
 _LABELS = {"e_max_um": "e_M [µm]", "e_rms_um": "L2[e] [µm]", "e_final_um": "e_F [µm]",
            "e_rms_final_um": "L2[e] last period [µm]", "u_rms": "u rms [V]", "u_peak": "u peak [V]",
@@ -92,15 +96,39 @@ def _numeric(vals) -> bool:
     return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)
 
 
+def _unit_label(metric: str, records: list) -> str:
+    """The metric's axis label in the runs' input unit (u rms [N] for a force input)."""
+    units = {r.get("u_unit") for r in records if r.get("u_unit")}
+    text = label(metric)
+    return text.replace("[V]", f"[{units.pop()}]") if len(units) == 1 else text
+
+
+def _groups(x: np.ndarray, y: np.ndarray):
+    """Bins of the parameter: each value of a grid-like parameter, else up to 12 quantile bins of
+    :data:`BAND_RUNS` runs or more where there are enough; (centres, groups)."""
+    ux = np.unique(x)
+    if ux.size <= 12 and 2 * ux.size <= x.size:  # grid-like: each value is a group
+        return ux, [y[x == u] for u in ux]
+    nb = int(min(12, max(2, x.size // BAND_RUNS)))
+    edges = np.quantile(x, np.linspace(0, 1, nb + 1))
+    idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, nb - 1)
+    keep = [b for b in range(nb) if np.any(idx == b)]
+    return np.array([x[idx == b].mean() for b in keep]), [y[idx == b] for b in keep]
+
+
 def metric_figure(sweep, records: list, metric: str):
-    """One panel per varied parameter: metric against it, dots + median + 10-90 % band per controller."""
+    """One panel per varied parameter (its name and unit on the axis): the metric against it, every
+    run a dot, and per controller the median and 10-90 % band over the bins that hold at least
+    :data:`BAND_RUNS` runs (a bin with fewer shows its dots only)."""
     from ..report.figures import plt
 
     paths = list(sweep.paths)
+    labels = getattr(sweep, "labels", None) or {}
     ncol = min(3, len(paths))
     nrow = -(-len(paths) // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow + 0.5), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow + 0.6), squeeze=False, sharey=True)
     ctrls = list(dict.fromkeys(r["controller"] for r in records))
+    banded = False
     for j, path in enumerate(paths):
         ax = axes[j // ncol, j % ncol]
         allx = [r.get(path) for r in records]
@@ -114,32 +142,30 @@ def metric_figure(sweep, records: list, metric: str):
             y = np.array([r[metric] for r in good], float)
             color = f"C{ci}"
             ax.plot(x, y, ".", ms=4, alpha=0.45, color=color)
-            ux = np.unique(x)
-            if ux.size <= 12 and 2 * ux.size <= x.size:  # grid-like: each value is a group
-                centers = ux
-                groups = [y[x == u] for u in ux]
+            centers, groups = _groups(x, y)
+            enough = np.array([g.size >= BAND_RUNS for g in groups])
+            med = np.array([np.median(g) if ok else np.nan for g, ok in zip(groups, enough)])
+            lo = np.array([np.percentile(g, BAND[0]) if ok else np.nan for g, ok in zip(groups, enough)])
+            hi = np.array([np.percentile(g, BAND[1]) if ok else np.nan for g, ok in zip(groups, enough)])
+            if enough.any():
+                banded = True
+                ax.fill_between(centers, lo, hi, where=enough, color=color, alpha=0.18, lw=0)
+                ax.plot(centers, med, "-", color=color, lw=1.6, label=c)
+                ax.plot(centers[enough], med[enough], "o", color=color, ms=3)
             else:
-                nb = int(min(12, max(2, round(math.sqrt(x.size)))))
-                edges = np.quantile(x, np.linspace(0, 1, nb + 1))
-                idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, nb - 1)
-                centers = np.array([x[idx == b].mean() for b in range(nb) if np.any(idx == b)])
-                groups = [y[idx == b] for b in range(nb) if np.any(idx == b)]
-            med = [np.median(g) for g in groups]
-            lo = [np.percentile(g, BAND[0]) for g in groups]
-            hi = [np.percentile(g, BAND[1]) for g in groups]
-            ax.fill_between(centers, lo, hi, color=color, alpha=0.18, lw=0)
-            ax.plot(centers, med, "-", color=color, lw=1.6, label=c)
+                ax.plot([], [], ".", color=color, ms=6, label=c)
         if cats is not None:
             ax.set_xticks(range(len(cats)), cats, rotation=30, fontsize=7)
-        ax.set_xlabel(path, fontsize=8)
+        ax.set_xlabel(labels.get(path, path), fontsize=9)
         if j % ncol == 0:
-            ax.set_ylabel(label(metric))
+            ax.set_ylabel(_unit_label(metric, records))
         ax.grid(True, alpha=0.3)
     for k in range(len(paths), nrow * ncol):
         axes[k // ncol, k % ncol].set_visible(False)
     axes[0, 0].legend(fontsize=7, loc="best")
-    fig.suptitle(f"{sweep.name}: {label(metric)} per case (dots), median (line) and "
-                 f"{BAND[0]}-{BAND[1]} % band", fontsize=9)
+    what = (f"median (line) and {BAND[0]}-{BAND[1]} % band over the bins of at least {BAND_RUNS} runs"
+            if banded else f"no bin holds {BAND_RUNS} runs: no median or band")
+    fig.suptitle(f"{sweep.name}: {_unit_label(metric, records)}, each run a dot; {what}", fontsize=9)
     fig.tight_layout()
     return fig
 
