@@ -14,8 +14,9 @@ from stages import README_STAGE
 
 @pytest.mark.parametrize("spec, sets, needle", [
     ("stage", ["sim.Ts=4e-4"], "encoder: velocity_cutoff = 1500.0 Hz is invalid at Ts = 0.0004 s"),
-    ("padob-case1", ["sim.Ts=3e-4"], "period"),
-    ("padob-case1", ["reference.omega=3.0"], "period"),
+    # the parameter period must be a whole number of samples (the reference's is rounded to one)
+    ("padob-case1", ["controllers[PADOB].params.period=2.00003"], "period = 2.00003 s is invalid at Ts = 0.0002 s"),
+    ("padob-case1", ["sim.Ts=3e-4", "controllers[PADOB].params.period=2.0"], "period = 2.0 s is invalid at Ts"),
     ("padob-case1", ["controllers[DOB].params.q_bandwidth=3000.0"], "q_bandwidth = 3000.0 Hz is invalid"),
     ("padob-case1", ["controllers[PADOB].params.learning_cutoff=2600.0"], "learning_cutoff = 2600.0 Hz is invalid"),
     ("demo", ["sim.Ts=10.0"], "Ts = 10.0 s is invalid for duration = 2.0 s"),
