@@ -216,3 +216,40 @@ def test_dob_velocity_and_padob_switch_are_parameters():
         with pytest.raises(ValueError, match=next(iter(bad))):
             registry.make("PADOB", **bad)
     assert registry.make("PADOB").switch == "samples" and registry.make("PADOB-paper").switch == "travel"
+
+
+P2P_SCENARIO = """name = "p2p"
+duration = 3.0
+[plant]
+motor = { mass = 2.4, kf = 1.0 }
+forces = [{ type = "cogging_harmonics", pitch = 0.02, amplitudes = [4.0], phases = [0.3] },
+          { type = "friction", fc = 3.0 }]
+[sim]
+Ts = 1e-4
+[reference]
+type = "point_to_point"
+distance = 0.05
+v_max = 0.2
+a_max = 5.0
+j_max = 500.0
+dwell = 0.1
+repeats = 4
+start_delay = 0.1
+[[controllers]]
+name = "DOB"
+params = { Mn = 2.4, Bn = 0.0 }
+[[controllers]]
+name = "PADOB"
+params = { Mn = 2.4, Bn = 0.0 }
+"""
+
+
+def test_padob_learns_over_the_cycles_of_point_to_point_moves(tmp_path):
+    """No period to give: PADOB takes the moves' cycle time, and its last cycle beats the DOB's."""
+    f = tmp_path / "p2p.toml"
+    f.write_text(P2P_SCENARIO)
+    sc = scenarios.load(str(f))
+    dob, padob = sc.run("DOB"), sc.run("PADOB")
+    assert padob.info.warnings == ()
+    e_last = [r.metrics()["e_final_um"] for r in (dob, padob)]  # the last complete cycle
+    assert e_last[1] < 0.7 * e_last[0], e_last
