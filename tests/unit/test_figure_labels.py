@@ -72,7 +72,7 @@ def test_median_and_band_only_over_bins_of_twenty_runs(n, bands):
     title = fig._suptitle.get_text()
     assert ("no bin holds 20 runs" in title) == (bands == 0)
     if bands:
-        centers, groups = report._groups(np.array([r["payload"] for r in recs]), np.zeros(n))
+        centers, groups = report.bins(np.array([r["payload"] for r in recs]), np.zeros(n))
         assert len(groups) == 5 and all(g.size >= report.BAND_RUNS for g in groups)
     plt.close("all")
 

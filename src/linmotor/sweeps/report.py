@@ -103,7 +103,7 @@ def _unit_label(metric: str, records: list) -> str:
     return text.replace("[V]", f"[{units.pop()}]") if len(units) == 1 else text
 
 
-def _groups(x: np.ndarray, y: np.ndarray):
+def bins(x: np.ndarray, y: np.ndarray):
     """Bins of the parameter: each value of a grid-like parameter, else up to 12 quantile bins of
     :data:`BAND_RUNS` runs or more where there are enough; (centres, groups)."""
     ux = np.unique(x)
@@ -142,7 +142,7 @@ def metric_figure(sweep, records: list, metric: str):
             y = np.array([r[metric] for r in good], float)
             color = f"C{ci}"
             ax.plot(x, y, ".", ms=4, alpha=0.45, color=color)
-            centers, groups = _groups(x, y)
+            centers, groups = bins(x, y)
             enough = np.array([g.size >= BAND_RUNS for g in groups])
             med = np.array([np.median(g) if ok else np.nan for g, ok in zip(groups, enough)])
             lo = np.array([np.percentile(g, BAND[0]) if ok else np.nan for g, ok in zip(groups, enough)])
