@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from ..sim import Result
-from ..sim.run_info import input_unit  # noqa: F401 - the reports' name for it
+from ..sim.run_info import input_unit
 
 #: the columns of the metrics tables (command line and reports)
 TABLE_COLUMNS = ("scenario", "controller", "e_max_um", "e_rms_um", "e_final_um", "e_rms_final_um",
