@@ -19,7 +19,7 @@ from .. import validate as V
 from ..errors import ScenarioError
 from . import schema as S
 from .build import at, build_controllers, build_options, build_reference, build_stage, import_plugins
-from .extends import read_extended
+from .extends import FILE_KEYS, anchor_files, read_extended
 from .overrides import parse_value, set_key
 from .scenario import Scenario
 from .validation import check_params, validate
@@ -48,6 +48,8 @@ def load_config(spec: str, overrides: dict | None = None,
         for path, value in overrides.items():  # each override sees the ones before it
             resolved = validate(data, source, origin, file).model_dump(mode="python")
             set_key(data, resolved, path, parse_value(value) if isinstance(value, str) else value, source)
+            if tuple(path.split(".")) in FILE_KEYS:  # a file named on the command line: from the working directory
+                data = anchor_files(data, os.getcwd())
         source = f"{source} with --set"
         if data.get("plugins") != [e.module for e in entries]:  # --set plugins=[...]: beside the named file
             here = plugin_dir or (str(Path(spec).resolve().parent) if Path(spec).is_file() else os.getcwd())
@@ -57,12 +59,15 @@ def load_config(spec: str, overrides: dict | None = None,
     return cfg, source
 
 
-def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None) -> Scenario:
+def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None,
+         controllers=None) -> Scenario:
     """Load, validate and build a scenario (file path or built-in name).
 
     ``plugin_dir``: where the scenario's ``plugins`` are looked for first (default: beside the file
     that declares each); a sweep's workers load the base from a copy elsewhere and pass the
-    original's (:func:`linmotor.scenarios.extends.resolved`).
+    original's (:func:`linmotor.scenarios.extends.resolved`). ``controllers`` (names): build and
+    check only those of the scenario's controllers (``linmotor run -c NAME``); the scenario then
+    holds just them, in file order.
     """
     cfg, source = load_config(spec, overrides, plugin_dir)
     stage = build_stage(cfg, source)
@@ -77,7 +82,8 @@ def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None
         windows.append(w)
     sc = Scenario(
         name=cfg.name, description=cfg.description, paper=cfg.paper, stage=stage,
-        reference=build_reference(cfg.reference, source), controllers=build_controllers(cfg, source),
+        reference=build_reference(cfg.reference, source),
+        controllers=build_controllers(cfg, source, controllers),
         duration=cfg.duration, options=build_options(cfg, source), windows=tuple(windows), config=cfg,
     )
     sc.check(source=source)  # whatever a run would reject before its first sample
