@@ -26,7 +26,7 @@ _EXPORTS = {
     # references
     "Sinusoid": "linmotor.reference", "Cosine": "linmotor.reference.sinusoid", "PointToPoint": "linmotor.reference",
     "InitializationFilter": "linmotor.reference", "Reference": "linmotor.reference",
-    "TableReference": ("linmotor.reference", "Table"),
+    "TableReference": "linmotor.reference",
     "Window": "linmotor.reference.base",
     # controllers
     "Controller": "linmotor.control.base", "ControlContext": "linmotor.control.base",

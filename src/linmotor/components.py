@@ -299,7 +299,7 @@ def version() -> int:
 #: module of the package that registers one is here)
 BUILTIN_MODULES = ("linmotor.plant.forces", "linmotor.plant.dynamics", "linmotor.plant.sensors",
                    "linmotor.plant.actuator", "linmotor.sim.options", "linmotor.reference.sinusoid",
-                   "linmotor.reference.point_to_point", "linmotor.reference.init_filter")
+                   "linmotor.reference.point_to_point", "linmotor.reference.table", "linmotor.reference.init_filter")
 _builtins_loaded = False
 _entry_points_loaded = False
 

@@ -11,7 +11,7 @@ from linmotor import scenarios
 from linmotor.control.base import ControlContext
 from linmotor.control.padob import PADOB
 from linmotor.errors import ScenarioError
-from linmotor.reference import PointToPoint, Table
+from linmotor.reference import PointToPoint, TableReference
 from linmotor.scenarios.extends import resolved
 
 from helpers import cli
@@ -43,7 +43,7 @@ def planner(tmp_path):
 ])
 def test_a_sampled_s_curve_comes_back_between_its_rows(planner, columns, tol):
     t, rows, tmp = planner
-    tab = Table(str(write_table(tmp / "traj.csv", t, rows, columns)), periodic=True)
+    tab = TableReference(str(write_table(tmp / "traj.csv", t, rows, columns)), periodic=True)
     tt = np.arange(8000) * 1e-4  # the run's grid, ten samples per row
     got, want = tab.evaluate(tt), SCURVE.evaluate(tt)
     peak = np.max(np.abs(want), axis=0)
@@ -61,7 +61,7 @@ def test_a_sampled_s_curve_comes_back_between_its_rows(planner, columns, tol):
 
 def test_a_periodic_table_repeats_and_says_its_period(planner):
     t, rows, tmp = planner
-    tab = Table(str(write_table(tmp / "traj.csv", t, rows)), periodic=True)
+    tab = TableReference(str(write_table(tmp / "traj.csv", t, rows)), periodic=True)
     assert tab.period == tab.repeat_period == pytest.approx(CYCLE)
     tt = np.linspace(0.0, CYCLE, 333)
     np.testing.assert_allclose(tab.evaluate(tt + 2 * CYCLE), tab.evaluate(tt), atol=1e-9)
@@ -73,11 +73,11 @@ def test_a_periodic_table_repeats_and_says_its_period(planner):
 
 def test_a_table_that_ends_at_rest_rests_and_one_that_ends_moving_is_refused_past_its_end(planner):
     t, rows, tmp = planner
-    rest = Table(str(write_table(tmp / "traj.csv", t, rows)))
+    rest = TableReference(str(write_table(tmp / "traj.csv", t, rows)))
     assert rest.period is None and rest.repeat_period is None
     np.testing.assert_allclose(rest.evaluate([1.0, 5.0]), 0.0, atol=1e-12)
     half = t <= 0.55  # stops in the middle of the move back
-    moving = Table(str(write_table(tmp / "half.csv", t[half], rows[half])))
+    moving = TableReference(str(write_table(tmp / "half.csv", t[half], rows[half])))
     assert moving.evaluate([0.55]).shape == (1, 4)
     with pytest.raises(ValueError, match=r"half.csv ends at t = 0.55 s while still moving: accepted is a run of at "
                                          r"most 0.55 s, a table that ends at rest, or periodic = true"):
@@ -100,7 +100,7 @@ def test_a_bad_table_is_one_line_naming_the_file_row_and_column(tmp_path, text, 
     f = tmp_path / "bad.csv"
     f.write_text(text, encoding="utf-8")
     with pytest.raises(ValueError) as exc:
-        Table(str(f))
+        TableReference(str(f))
     msg = str(exc.value)
     assert msg.startswith(str(f)) and says in msg and "\n" not in msg
 
@@ -112,7 +112,7 @@ def test_a_velocity_column_in_other_units_is_refused(planner):
     f = write_table(tmp / "mm.csv", t, mm, ("position", "velocity"))
     with pytest.raises(ValueError, match=r"column 'velocity' is not the derivative of 'position': at t = .* the "
                                          r"spline of position gives"):
-        Table(str(f))
+        TableReference(str(f))
 
 
 def test_a_periodic_table_must_close_its_period(planner):
@@ -120,7 +120,7 @@ def test_a_periodic_table_must_close_its_period(planner):
     f = write_table(tmp / "open.csv", t[:600], rows[:600])
     with pytest.raises(ValueError, match=r"position = .* m at the last row \(t = 0.599 s\) is invalid for periodic "
                                          r"= true: accepted is the first row's 0.0"):
-        Table(str(f), periodic=True)
+        TableReference(str(f), periodic=True)
 
 
 SCENARIO = """name = "tab"

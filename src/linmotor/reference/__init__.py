@@ -5,6 +5,6 @@ from linmotor.reference.base import Reference, Window
 from linmotor.reference.init_filter import InitializationFilter
 from linmotor.reference.point_to_point import PointToPoint
 from linmotor.reference.sinusoid import Sinusoid
-from linmotor.reference.table import Table
+from linmotor.reference.table import TableReference
 
-__all__ = ["Reference", "Window", "Sinusoid", "PointToPoint", "InitializationFilter", "Table"]
+__all__ = ["Reference", "Window", "Sinusoid", "PointToPoint", "InitializationFilter", "TableReference"]

@@ -148,7 +148,7 @@ def _knots(path, cols: dict, periodic: bool) -> np.ndarray:
 
 @register("reference", "table")
 @dataclass(frozen=True)
-class Table(Reference):
+class TableReference(Reference):
     """A trajectory read from a CSV table (see the module's text for its form).
 
     Parameters
