@@ -115,7 +115,7 @@ def test_run_c_checks_and_runs_only_the_chosen_controllers(tmp_path):
     """Another controller's bad entry is not the chosen one's error; an unknown name still is."""
     bad = ("--set", "controllers[DOB].params.K0=-1")
     rc, out, err = cli("run", "padob-case1", *bad, "--duration", "0.05", "--quiet")
-    assert rc == 2 and "controllers[1] (DOB): K0 = -1 is invalid" in err
+    assert rc == 2 and "controllers[1] (DOB): K0 = -1.0 is invalid" in err
     rc, out, err = cli("run", "padob-case1", *bad, "-c", "PI-DOB", "--duration", "0.05", "--quiet",
                        "--json", tmp_path / "m.json")
     assert rc == 0, err
