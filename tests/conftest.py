@@ -16,6 +16,21 @@ import os
 # commands they start), and OpenBLAS's threads spin while they wait for a core (set before numpy)
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+# the stored numbers (tests/data) are compared bit for bit: they were written with OpenBLAS's
+# Haswell kernels and numpy's AVX2 loops, and a CPU with AVX-512 would take other kernels that
+# round differently in the last bit; pinning both makes the comparison the same on any x86-64
+# machine with AVX2 (the Makefile sets them too, before any Python starts)
+def _has_avx2() -> bool:
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            return " avx2" in f.read()
+    except OSError:
+        return False
+
+
+if _has_avx2():
+    os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
+    os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", "X86_V4 AVX512_ICL AVX512_SPR")
 
 import json  # noqa: E402
 import shlex

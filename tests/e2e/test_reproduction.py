@@ -5,8 +5,10 @@ naming style, and the report holds every section, table and figure of both paper
 The stored copy (tests/data/reproduce_all_2s_metrics.json) is metrics.json of
 ``linmotor reproduce all --duration 2`` without the wall times. A change that is meant to move the
 reproduced numbers rewrites it (the command below) and says why in its commit; any other change
-must leave every number bit-identical. The records' ``warnings`` field is newer than the stored copy:
-the test asserts it is empty for every run of the papers and compares the rest.
+must leave every number bit-identical. The test asserts the records' ``warnings`` are empty for
+every run of the papers and compares the rest. The numbers are those of OpenBLAS's Haswell kernels
+and numpy's AVX2 loops (pinned by tests/conftest.py and the Makefile): on a CPU that takes other
+kernels the PADOB cases' stick-slip amplifies last-bit differences to ~1e-4 relative.
 
     linmotor reproduce all --duration 2 --out /tmp/rep2 -q && python - <<'PY'
     import json; r = json.load(open("/tmp/rep2/metrics.json"))
