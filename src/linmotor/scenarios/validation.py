@@ -46,24 +46,31 @@ def validate(data: dict, source: str, origin: dict | None = None, file: str | No
     try:
         return S.ScenarioCfg.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = _loc(err["loc"]) + (_from_base(origin, err["loc"], file) if origin else "")
-        msg = err["msg"]
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key (check the spelling; see `linmotor show` for the accepted keys)"
-        got = err.get("input")
-        what = "" if err["type"] == "missing" else f"; got {got!r}"
-        if err["type"] == "missing":
-            msg = "required key is missing"
-        if err["type"] == "string_pattern_mismatch" and err["loc"][:1] == ("plugins",):
-            msg = ("is not a module name; accepted is a module name such as my_law or lab.controllers "
-                   "(the file my_law.py beside the scenario, not a path)")
-        rest = exc.errors()[1:]
-        more = ""
-        if rest:
-            shown = ", ".join(_loc(e["loc"]) for e in rest[:3])
-            more = f" (and {len(rest)} more: {shown}{', ...' if len(rest) > 3 else ''})"
-        raise ScenarioError(f"{source}: {loc}: {msg}{what}{more}") from None
+        raise first_error(exc, source, origin, file) from None
+
+
+def first_error(exc: ValidationError, source: str, origin: dict | None = None,
+                file: str | None = None) -> ScenarioError:
+    """The ScenarioError (one line: file, key path, message, value, how many more) of the first error of
+    a pydantic ValidationError of a scenario model."""
+    err = exc.errors()[0]
+    loc = _loc(err["loc"]) + (_from_base(origin, err["loc"], file) if origin else "")
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key (check the spelling; see `linmotor show` for the accepted keys)"
+    got = err.get("input")
+    what = "" if err["type"] == "missing" else f"; got {got!r}"
+    if err["type"] == "missing":
+        msg = "required key is missing"
+    if err["type"] == "string_pattern_mismatch" and err["loc"][:1] == ("plugins",):
+        msg = ("is not a module name; accepted is a module name such as my_law or lab.controllers "
+               "(the file my_law.py beside the scenario, not a path)")
+    rest = exc.errors()[1:]
+    more = ""
+    if rest:
+        shown = ", ".join(_loc(e["loc"]) for e in rest[:3])
+        more = f" (and {len(rest)} more: {shown}{', ...' if len(rest) > 3 else ''})"
+    return ScenarioError(f"{source}: {loc}: {msg}{what}{more}")
 
 
 def check_params(cfg: S.ScenarioCfg, source: str, origin: dict | None, file: str | None) -> None:

@@ -1,0 +1,263 @@
+"""Gantry scenario files: two ``[[axes]]`` (X, then Y), their arrangement, a 2-D ``[path]`` and the
+gantry's ``[[controllers]]`` (each axis's controller by name, and a contour loop or none).
+
+Each axis table has the one-axis scenario's ``plant``, ``encoder``, ``actuator`` and ``controllers``
+tables (validated by the same generated models and built by the same builders), and ``stator_mass``
+[kg]: the mass of the axis's stator and base, carried by the axis below it. ``arrangement``:
+
+* ``"stacked"`` (the DCARC paper's gantry, X on top of Y): Y carries the whole X axis, so Y's
+  moving mass gains X's mover, payload and stator (:func:`carried_mass`); X's force reacts on Y's
+  carriage at right angles to Y's motion and enters neither axis's equation;
+* ``"split"``: each axis carries only itself (X moves the tool, Y the work).
+
+A gantry controller entry ``{ name, axes = "PID", contour = { kp, ki, kd, mass_x, mass_y } }`` runs
+the axis controller named ``axes`` (default: the entry's name) on both axes, with the cross-coupled
+contour loop of :mod:`linmotor.gantry.contour_law` when ``contour`` is given.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal, Optional, Union
+
+from pydantic import Field, ValidationError, create_model
+
+from .. import validate as V
+from ..errors import ScenarioError
+from ..scenarios import schema as S
+from ..scenarios.build import at, build_controllers, build_stage
+from ..scenarios.overrides import parse_value, set_key
+from ..scenarios.validation import first_error
+from ..sim import SimOptions
+from ..sim.engine import check as check_run
+from .path import AXES, Circle, Path as GPath, Polyline
+from .sim import ContourLoop, GantryResult, axis_references, simulate_gantry
+
+ARRANGEMENTS = ("stacked", "split")
+
+
+def builtin_dir():
+    return resources.files("linmotor.gantry")
+
+
+def builtin_names() -> list[str]:
+    """The gantry scenarios shipped with the package."""
+    return sorted(p.name[:-5] for p in builtin_dir().iterdir() if p.name.endswith(".toml"))
+
+
+def _read(spec: str) -> tuple[dict, str]:
+    """(TOML data, source label) of a gantry built-in name or a file path."""
+    from ..files import read_text
+    from ..scenarios.source import MAX_BYTES, parse
+
+    p = Path(spec)
+    if spec in builtin_names() and not p.exists():
+        return parse((builtin_dir() / f"{spec}.toml").read_text(encoding="utf-8"), spec), f"{spec} (built-in)"
+    try:
+        text = read_text(spec, "a TOML scenario file", MAX_BYTES)
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    return parse(text, str(p)), str(p)
+
+
+def is_gantry(spec: str) -> bool:
+    """Whether ``spec`` names a gantry scenario: a gantry built-in, or a TOML file with ``[[axes]]``."""
+    p = Path(spec)
+    if spec in builtin_names() and not p.exists():
+        return True
+    if spec != "-" and p.is_file() and p.suffix == ".toml":
+        try:
+            with open(p, "rb") as f:
+                return "axes" in tomllib.load(f)
+        except (OSError, tomllib.TOMLDecodeError):
+            return False
+    return False
+
+
+def _models():
+    ns = S.models()
+    strict = ns.ControllerCfg.__base__  # the schema's strict base model (no unknown keys, strict types)
+    Pos = Annotated[float, Field(gt=0.0)]
+    init = (Optional[ns.InitFilterCfg], None)
+    circle = create_model("CirclePathCfg", __base__=strict, type=(Literal["circle"], ...), radius=(Pos, ...),
+                          speed=(Pos, ...), center=(list[float], [0.0, 0.0]), start_angle=(float, 0.0),
+                          direction=(Literal["ccw", "cw"], "ccw"), accel=(Optional[Pos], None), init_filter=init)
+    line = create_model("LinePathCfg", __base__=strict, type=(Literal["line"], ...), points=(list[list[float]], ...),
+                        speed=(Pos, ...), accel=(Pos, ...), corners=(Literal["sharp"], "sharp"),
+                        laps=(Annotated[int, Field(ge=1)], 1), init_filter=init)
+    path = Annotated[Union[circle, line], Field(discriminator="type")]
+    contour = create_model("ContourCfg", __base__=strict, kp=(float, 0.0), ki=(float, 0.0), kd=(float, 0.0),
+                           mass_x=(float, 1.0), mass_y=(float, 1.0))
+    axis = create_model("AxisCfg", __base__=strict, name=(Literal["X", "Y"], ...),
+                        stator_mass=(Annotated[float, Field(ge=0.0)], 0.0), plant=(ns.PlantCfg, ...),
+                        encoder=(ns.EncoderCfg, ns.EncoderCfg()), actuator=(ns.ActuatorCfg, ns.ActuatorCfg()),
+                        controllers=(Annotated[list[ns.ControllerCfg], Field(min_length=1)], ...))
+    ctl = create_model("GantryControllerCfg", __base__=strict,
+                       name=(Annotated[str, Field(min_length=1, max_length=100, pattern=S.NAME)], ...),
+                       axes=(Optional[str], None), contour=(Optional[contour], None))
+    return create_model(
+        "GantryCfg", __base__=strict,
+        name=(Annotated[str, Field(min_length=1, max_length=200, pattern=S.NAME)], ...), description=(str, ""),
+        paper=(Optional[Literal["dcarc", "padob"]], None), duration=(float, ...),
+        arrangement=(Literal[ARRANGEMENTS], "stacked"), sim=(ns.SimCfg, ns.SimCfg()), path=(path, ...),
+        axes=(Annotated[list[axis], Field(min_length=2, max_length=2)], ...),
+        controllers=(Annotated[list[ctl], Field(min_length=1)], ...))
+
+
+def _validate(data: dict, source: str):
+    try:
+        return _models().model_validate(data)
+    except ValidationError as exc:
+        raise first_error(exc, source) from None
+
+
+def carried_mass(axis_cfg) -> float:
+    """The mass [kg] an axis puts on the axis below it: its mover, payload and stator."""
+    m = axis_cfg.plant.motor
+    scale = m.kf if axis_cfg.plant.units == "V" else 1.0
+    return m.mass * scale + m.payload + axis_cfg.stator_mass
+
+
+def _carrying(axis_cfg, extra: float):
+    """``axis_cfg`` with ``extra`` kg added to its payload (the axes it carries)."""
+    m = axis_cfg.plant.motor
+    motor = m.model_copy(update={"payload": m.payload + extra})
+    return axis_cfg.model_copy(update={"plant": axis_cfg.plant.model_copy(update={"motor": motor})})
+
+
+def build_path(cfg, source: str) -> tuple[GPath, tuple | None]:
+    """The path of a validated ``[path]`` table and its init filter's beta (None: no filter)."""
+    with at(source, f"path ({cfg.type})"):
+        if cfg.type == "circle":
+            p = Circle(radius=cfg.radius, speed=cfg.speed, center=tuple(cfg.center), start_angle=cfg.start_angle,
+                       direction=cfg.direction, accel=cfg.accel)
+        else:
+            p = Polyline(points=tuple(tuple(x) for x in cfg.points), speed=cfg.speed, accel=cfg.accel,
+                         corners=cfg.corners, laps=cfg.laps)
+    return p, (None if cfg.init_filter is None else tuple(cfg.init_filter.beta))
+
+
+@dataclass(frozen=True)
+class GantryController:
+    """A gantry controller: the axis controller it runs on each axis and its contour loop (or None)."""
+
+    name: str
+    axes: str
+    contour: ContourLoop | None
+
+
+@dataclass(frozen=True)
+class GantryScenario:
+    """A runnable gantry scenario (:func:`load`)."""
+
+    name: str
+    description: str
+    arrangement: str
+    stages: dict            # "X", "Y" -> Stage
+    axis_controllers: dict  # "X", "Y" -> {name: Controller}
+    controllers: tuple      # GantryController
+    path: GPath
+    references: tuple       # each axis's Reference (X, Y)
+    duration: float
+    options: SimOptions
+    config: object
+
+    def controller(self, name: str) -> GantryController:
+        for c in self.controllers:
+            if c.name == name:
+                return c
+        raise ScenarioError(f"controller = {name!r} is invalid for scenario {self.name!r}: accepted is one of "
+                            + ", ".join(c.name for c in self.controllers))
+
+    def check(self, duration: float | None = None, source: str | None = None) -> None:
+        """Raise the ScenarioError a run of any controller would raise before its first sample."""
+        src = source or self.name
+        d = self.duration if duration is None else duration
+        for gc in self.controllers:
+            for i, a in enumerate(AXES):
+                with at(src, f"controllers[{gc.name}] on axes[{i}] ({a})"):
+                    check_run(self.stages[a], self.axis_controllers[a][gc.axes], self.references[i], d, self.options)
+
+    def run(self, controller: str, duration: float | None = None) -> GantryResult:
+        gc = self.controller(controller)
+        ctl = tuple(self.axis_controllers[a][gc.axes] for a in AXES)
+        return simulate_gantry(tuple(self.stages[a] for a in AXES), ctl, self.path, duration or self.duration,
+                               self.options, references=self.references, contour=gc.contour, scenario=self.name,
+                               name=gc.name)
+
+
+def load_config(spec: str, overrides: dict | None = None):
+    data, source = _read(spec)
+    if "extends" in data:
+        raise ScenarioError(f"{source}: extends: is invalid in a gantry scenario: accepted is a file with every "
+                            "table written out")
+    if overrides:
+        for path, value in overrides.items():
+            resolved = _validate(data, source).model_dump(mode="python")
+            set_key(data, resolved, path, parse_value(value) if isinstance(value, str) else value, source)
+        source = f"{source} with --set"
+    return _validate(data, source), source
+
+
+def load(spec: str, overrides: dict | None = None) -> GantryScenario:
+    """Load, validate, build and check a gantry scenario (built-in name or file path)."""
+    cfg, source = load_config(spec, overrides)
+    with at(source, "duration"):
+        V.positive("duration", cfg.duration)
+    names = [a.name for a in cfg.axes]
+    if names != list(AXES):
+        raise ScenarioError(f"{source}: axes: names {names!r} are invalid: accepted is X first, then Y")
+    axes = list(cfg.axes)
+    if cfg.arrangement == "stacked":  # Y carries the whole X axis
+        axes[1] = _carrying(axes[1], carried_mass(axes[0]))
+    stages, actl = {}, {}
+    for i, a in enumerate(axes):
+        src = f"{source}: axes[{i}] ({a.name})"
+        stages[a.name] = build_stage(a, src)
+        actl[a.name] = {c.name: c for c in build_controllers(a, src)}
+    options = _options(cfg, source)
+    path, beta = build_path(cfg.path, source)
+    with at(source, "path.init_filter"):
+        refs = axis_references(path, beta)
+    gcs, seen = [], set()
+    for i, c in enumerate(cfg.controllers):
+        if c.name in seen:
+            raise ScenarioError(f"{source}: controllers[{i}].name: {c.name!r} appears twice")
+        seen.add(c.name)
+        axis_name = c.axes or c.name
+        for j, a in enumerate(AXES):
+            if axis_name not in actl[a]:
+                raise ScenarioError(f"{source}: controllers[{i}] ({c.name}).axes: {axis_name!r} is invalid: axes[{j}] "
+                                    f"({a}) has no controller of that name; accepted is one of "
+                                    + ", ".join(actl[a]))
+        contour = None
+        if c.contour is not None:
+            with at(source, f"controllers[{i}] ({c.name}).contour"):
+                contour = ContourLoop(**c.contour.model_dump())
+        gcs.append(GantryController(c.name, axis_name, contour))
+    sc = GantryScenario(name=cfg.name, description=cfg.description, arrangement=cfg.arrangement, stages=stages,
+                        axis_controllers=actl, controllers=tuple(gcs), path=path, references=refs,
+                        duration=cfg.duration, options=options, config=cfg)
+    sc.check(source=source)
+    return sc
+
+
+def _options(cfg, source: str) -> SimOptions:
+    from .. import components as C
+    from ..scenarios.build import build_component
+
+    with at(source, "sim"):
+        return build_component(C.entry("sim"), cfg.sim)
+
+
+def description(name: str) -> str:
+    """The ``description`` of a built-in gantry scenario."""
+    d = tomllib.loads((builtin_dir() / f"{name}.toml").read_text(encoding="utf-8")).get("description", "")
+    return d if isinstance(d, str) else ""
+
+
+__all__ = ["ARRANGEMENTS", "GantryController", "GantryScenario", "builtin_names", "carried_mass", "description",
+           "is_gantry", "load", "load_config"]
