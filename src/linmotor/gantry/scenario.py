@@ -37,6 +37,7 @@ from .path import AXES, Circle, Path as GPath, Polyline
 from .sim import ContourLoop, GantryResult, axis_references, simulate_gantry
 
 ARRANGEMENTS = ("stacked", "split")
+PATH_TYPES = ("circle", "line")
 
 
 def builtin_dir():
@@ -111,7 +112,11 @@ def _validate(data: dict, source: str):
     try:
         return _models().model_validate(data)
     except ValidationError as exc:
-        raise first_error(exc, source) from None
+        err = first_error(exc, source)
+        text = str(err)
+        for tag in PATH_TYPES:  # the union's tag is no key of the file
+            text = text.replace(f"path.{tag}.", "path.").replace(f"path.{tag}:", "path:")
+        raise ScenarioError(text) from None
 
 
 def carried_mass(axis_cfg) -> float:

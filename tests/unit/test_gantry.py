@@ -1,0 +1,224 @@
+"""The two-axis gantry: paths and their contour error, the stacked arrangement against one-axis runs
+(bit for bit), the steady contour error of two identical PID axes on a circle against the formula, the
+cross-coupled contour loop, the scenario files and their errors."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from linmotor import scenarios
+from linmotor.errors import ScenarioError
+from linmotor.gantry import scenario as GS
+from linmotor.gantry.metrics import record, table_text
+from linmotor.gantry.path import Circle, Polyline
+from linmotor.sim import simulate
+
+PLANT = '''
+[axes.plant]
+units = "V"
+motor = { mass = 0.1, viscous = 0.2, kf = 69.0, payload = 0.0 }
+forces = [
+  { type = "cogging_harmonics", pitch = 0.05, amplitudes = [0.02, 0.04, 0.03, 0.006, 0.004], phases = [0.3, 1.0, 2.0, 0.7, 1.9] },
+  { type = "friction", fc = 0.1 },
+]
+external = { bias = 0.02 }
+x0 = 0.15
+
+[axes.encoder]
+resolution = 0.5e-6
+
+[[axes.controllers]]
+name = "PID"
+
+[[axes.controllers]]
+name = "DCARC1"
+'''
+
+
+def _write(tmp_path: Path, path: str, arrangement: str = "stacked", extra: str = "") -> str:
+    text = f'''name = "g"
+duration = 0.3
+arrangement = "{arrangement}"
+[sim]
+Ts = 2e-4
+substeps = 10
+[path]
+{path}
+[[axes]]
+name = "X"
+stator_mass = 6.9
+{PLANT}
+[[axes]]
+name = "Y"
+{PLANT}
+[[controllers]]
+name = "PID"
+[[controllers]]
+name = "DCARC1"
+{extra}
+'''
+    f = tmp_path / "g.toml"
+    f.write_text(text)
+    return str(f)
+
+
+def test_circle_rows_are_the_derivatives_of_each_other_and_on_the_circle():
+    c = Circle(0.05, 1.0, center=(0.1, 0.15), accel=5.0, direction="cw", start_angle=0.3)
+    t = np.arange(0.0, 0.6, 1e-5)
+    steady = np.abs(t - c.steady_from) > 1e-3
+    for r in c.rows(t):
+        for j in range(3):
+            d = np.gradient(r[:, j], t) - r[:, j + 1]
+            assert np.abs(d[steady][5:-5]).max() < 1e-5 * max(1.0, np.abs(r[:, j + 1]).max())
+    rx, ry = c.rows(t)
+    eps, near = c.contour(rx[:, 0], ry[:, 0])
+    assert np.abs(eps).max() < 1e-15
+    assert rx[0, 1] == 0.0 and ry[0, 1] == 0.0  # from rest
+    # 1 mm outside a clockwise circle is to the left of the direction of travel
+    eps, near = c.contour(np.array([0.1 + 0.051]), np.array([0.15]))
+    assert eps[0] == pytest.approx(1e-3) and near[0] == pytest.approx([0.15, 0.15])
+
+
+def test_polyline_stops_at_each_corner_and_its_contour_error_is_the_distance_to_the_nearest_segment():
+    sq = Polyline(((0, 0), (0.1, 0), (0.1, 0.1), (0, 0.1), (0, 0)), speed=0.2, accel=2.0)
+    assert sq.total == pytest.approx(4 * (0.1 / 0.2 + 0.2 / 2.0))
+    t_corner = 0.1 / 0.2 + 0.2 / 2.0
+    rx, ry = sq.rows(np.array([t_corner, sq.total + 1.0]))
+    assert rx[0, 0] == pytest.approx(0.1) and rx[0, 1] == pytest.approx(0.0, abs=1e-12)
+    assert (rx[1, 0], ry[1, 0]) == (0.0, 0.0)
+    eps, near = sq.contour(np.array([0.05, 0.05, 0.11]), np.array([0.01, -0.01, 0.05]))
+    assert eps == pytest.approx([0.01, -0.01, -0.01])
+    assert near[2] == pytest.approx([0.1, 0.05])
+    assert len(sq.corner_points()) == 4
+    with pytest.raises(ValueError, match="points\\[1\\]"):
+        Polyline(((0, 0), (0, 0)), speed=0.2, accel=2.0)
+
+
+@pytest.mark.parametrize("moving", ["X", "Y"])
+def test_a_stacked_axis_whose_other_axis_holds_still_is_the_one_axis_run_with_the_added_mass(tmp_path, moving):
+    end = "[0.19, 0.15]" if moving == "X" else "[0.15, 0.19]"
+    spec = _write(tmp_path, f'type = "line"\npoints = [[0.15, 0.15], {end}]\nspeed = 0.2\naccel = 2.0')
+    g = GS.load(spec)
+    carried = GS.carried_mass(g.config.axes[0])
+    assert carried == pytest.approx(0.1 * 69.0 + 6.9)
+    assert g.stages["Y"].plant.motor.total_mass == 6.9 + carried
+    for ctl in ("PID", "DCARC1"):
+        res = g.run(ctl)
+        for i, axis in enumerate(("X", "Y")):
+            added = carried if axis == "Y" else 0.0
+            one = scenarios.load("dcarc-case1-set1", {"plant.motor.payload": added, "plant.x0": 0.15})
+            want = simulate(one.stage, one.controller(ctl), g.references[i], 0.3, one.options)
+            got = res.axes[axis]
+            assert np.array_equal(got.state, want.state), (ctl, axis)
+            assert np.array_equal(got.u, want.u) and np.array_equal(got.y, want.y), (ctl, axis)
+            assert all(np.array_equal(got.signals[k], want.signals[k]) for k in want.signals)
+        still = res.axes["Y" if moving == "X" else "X"]
+        assert np.ptp(still.ref[:, 0]) == 0.0  # the other axis is told to hold still
+
+
+def _identical_axes(tmp_path, kp, ki, kd, m, b, r, v):
+    axis = f'''
+[axes.plant]
+units = "N"
+motor = {{ mass = {m}, viscous = {b}, kf = 1.0 }}
+x0 = {r}
+[axes.encoder]
+resolution = 0.0
+[axes.actuator]
+u_max = 1e9
+[[axes.controllers]]
+name = "PD"
+preset = "PID"
+params = {{ kp = {kp}, ki = {ki}, kd = {kd}, mass_ff = 0.0, viscous_ff = 0.0, coulomb_ff = 0.0 }}
+'''
+    text = f'''name = "two-identical"
+duration = 1.0
+arrangement = "split"
+[sim]
+Ts = 2e-4
+substeps = 10
+[path]
+type = "circle"
+radius = {r}
+speed = {v}
+center = [0.0, 0.0]
+[[axes]]
+name = "X"
+{axis}
+[[axes]]
+name = "Y"
+{axis.replace(f"x0 = {r}", "x0 = 0.0")}
+[[controllers]]
+name = "PD"
+'''
+    f = tmp_path / "two.toml"
+    f.write_text(text)
+    return str(f)
+
+
+def test_two_identical_pid_axes_on_a_circle_have_the_steady_contour_error_of_their_closed_loop_response(tmp_path):
+    """Both axes follow r e^{j w k Ts} through the same sampled loop H(z): the tool runs a circle of
+    radius |H(e^{j w Ts})| r, so eps_c = r (1 - |H|) (counter-clockwise, left = inside, positive)."""
+    from scipy.signal import cont2discrete
+
+    kp, ki, kd, m, b, r, v = 2e5, 1e7, 1500.0, 5.0, 10.0, 0.01, 0.2
+    g = GS.load(_identical_axes(tmp_path, kp, ki, kd, m, b, r, v))
+    res = g.run("PD")
+    Ts, w = 2e-4, v / r
+    num, den, _ = cont2discrete(([1.0], [m, b, 0.0]), Ts, method="zoh")
+    z = np.exp(1j * w * Ts)
+    pd = np.polyval(np.ravel(num), z) / np.polyval(den, z)
+    ci = ki * Ts * z / (z - 1.0)
+    h = pd * (kp + ci + kd * 1j * w) / (1.0 + pd * (kp + ci + kd * (1.0 - 1.0 / z) / Ts))
+    want = r * (1.0 - abs(h))
+    eps, _ = res.contour()
+    last = res.t >= res.t[-1] - 2 * math.pi / w
+    assert abs(want) > 1e-7  # a contour error the test can see (not zero by symmetry)
+    assert np.abs(eps[last] - want).max() < 1e-4 * abs(want), (want, eps[last].min(), eps[last].max())
+
+
+def test_the_contour_loop_lowers_the_contour_error_and_records_its_estimate(tmp_path):
+    spec = _write(tmp_path, 'type = "circle"\nradius = 0.02\nspeed = 0.4\ncenter = [0.13, 0.15]\naccel = 4.0',
+                  extra='[[controllers]]\nname = "CCC"\naxes = "PID"\n'
+                        'contour = { kp = 300000.0, kd = 1000.0, mass_x = 0.1, mass_y = 0.3 }')
+    g = GS.load(spec)
+    plain, ccc = g.run("PID"), g.run("CCC")
+    rp, rc = record(plain), record(ccc)
+    assert rc["contour_rms_um"] < rp["contour_rms_um"]
+    eps, _ = ccc.contour()
+    # the loop's estimate (measured position, frame at the desired point) follows the exact contour error
+    est = ccc.contour_record["eps_hat"]
+    assert np.abs(est - eps).max() < 2e-6
+    assert plain.contour_record == {}
+    text = table_text([rp, rc])
+    assert "contour_rms_um" in text.splitlines()[0] and "CCC" in text
+
+
+def test_builtin_gantry_scenarios_load_and_name_their_controllers():
+    assert {"gantry-circle", "gantry-corner"} <= set(GS.builtin_names())
+    for name in ("gantry-circle", "gantry-corner"):
+        g = GS.load(name)
+        assert [c.name for c in g.controllers] == ["PID", "DCARC1", "DCARC1-raw", "CCC-DCARC1"]
+        assert g.arrangement == "stacked"
+        assert g.stages["Y"].plant.motor.total_mass == pytest.approx(0.3 * 69.0)
+        assert GS.is_gantry(name) and not GS.is_gantry("dcarc-case1-set1")
+    assert set(GS.builtin_names()).isdisjoint(scenarios.builtin_names())
+
+
+@pytest.mark.parametrize("sets, match", [
+    ({"axes[0].plant.motor.mass": -1.0}, r"axes\[0\] \(X\): plant.motor: mass = -1.0 is invalid"),
+    ({"axes[Y].stator_mass": -2.0}, r"axes\[1\]\.stator_mass: Input should be greater than or equal to 0"),
+    ({"path.radius": "big"}, r"path\.radius: Input should be a valid number"),
+    ({"controllers[CCC-DCARC1].axes": "LQR"}, r"controllers\[3\] \(CCC-DCARC1\)\.axes: 'LQR' is invalid: axes\[0\] "
+                                              r"\(X\) has no controller of that name; accepted is one of PID, DCARC1"),
+    ({"controllers[CCC-DCARC1].contour.kp": -1.0}, r"contour: kp = -1.0 is invalid: accepted is a finite number >= 0"),
+    ({"arrangement": "hanging"}, r"arrangement: Input should be 'stacked' or 'split'; got 'hanging'"),
+])
+def test_a_bad_gantry_value_is_one_line_naming_its_key(sets, match):
+    with pytest.raises(ScenarioError, match=match) as exc:
+        GS.load("gantry-circle", sets)
+    assert "\n" not in str(exc.value)
