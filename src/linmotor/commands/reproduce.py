@@ -1,4 +1,5 @@
-"""``linmotor reproduce dcarc|padob|all``: every case of a paper; tables, figures, report.html.
+"""``linmotor reproduce dcarc|padob|gantry|all``: every case of a paper (all: both papers; gantry: the
+DCARC testbed's X-Y gantry, by name only); tables, figures, report.html.
 
 Every paper's module is checked before anything runs; the output directory (default
 ``results/``) is written as one set: the figures of each paper, metrics.json/.csv and
@@ -13,12 +14,15 @@ import sys
 from .common import UsageError, check_json_dest, check_out_dir, duration, error, quiet_option, show_progress
 
 PAPERS = {"dcarc": "linmotor.papers.dcarc", "padob": "linmotor.papers.padob"}
-"""Paper name -> module with ``reproduce(out_dir, duration=None, progress=None) -> PaperReport``."""
+"""Paper name -> module with ``reproduce(out_dir, duration=None, progress=None) -> PaperReport`` (``all``)."""
+STUDIES = {"gantry": "linmotor.papers.gantry"}
+"""Reproductions beyond the papers' own experiments, run by name only: the X-Y gantry of the DCARC
+paper's testbed (two axes, contour error), whose axes and controllers the paper does not report."""
 
 
 def register(sub) -> None:
     sp = sub.add_parser("reproduce", help="every case of a paper: tables, figures, report.html")
-    sp.add_argument("paper", choices=[*PAPERS, "all"])
+    sp.add_argument("paper", choices=[*PAPERS, *STUDIES, "all"])
     sp.add_argument("--out", metavar="DIR", help="output directory (default: results/)")
     sp.add_argument("--json", metavar="FILE", help="also write the metrics records as JSON (- for stdout)")
     sp.add_argument("--duration", type=duration, metavar="S", help="shorten every run to S seconds (for tests)")
@@ -31,7 +35,7 @@ def _paper_module(name: str):
     import importlib
     import importlib.util
 
-    mod = PAPERS[name]
+    mod = PAPERS[name] if name in PAPERS else STUDIES[name]
     try:
         found = mod in sys.modules or importlib.util.find_spec(mod) is not None
     except (ModuleNotFoundError, ValueError):
@@ -97,6 +101,12 @@ def cmd_reproduce(args) -> int:
     if args.json:
         write_json(records, args.json)
     stream = sys.stderr if args.json == "-" else sys.stdout
-    print_text(table_text(records), stream)
+    axes = [r for r in records if r.get("paper") in STUDIES]
+    text = table_text([r for r in records if r.get("paper") not in STUDIES]) if len(axes) < len(records) else ""
+    if axes:
+        from ..gantry.metrics import table_text as gantry_table
+
+        text = "\n\n".join(x for x in (text, gantry_table(axes)) if x)
+    print_text(text, stream)
     print_text(f"report: {(out / 'report.html').resolve()}", stream)
     return 0

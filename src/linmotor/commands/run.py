@@ -60,6 +60,10 @@ def cmd_run(args) -> int:
 
     if args.controller and len(set(args.controller)) != len(args.controller):
         raise UsageError("--controller: a controller is named twice")
+    from ..gantry.scenario import is_gantry
+
+    if is_gantry(args.scenario):
+        return _run_gantry(args)
     # only the chosen controllers are built and checked (another entry's error is not this run's)
     s = load_scenario(args.scenario, args.set, args.quiet, controllers=args.controller)
     names = args.controller or [c.name for c in s.controllers]
@@ -92,6 +96,69 @@ def cmd_run(args) -> int:
             staged.publish()
         info(f"wrote {out}/: {file_stem(s.name)}_error.png/.svg, {file_stem(s.name)}_<controller>.npz, "
              "metrics.json, metrics.csv, report.html", args.quiet)
+    if failed:
+        error(failed)
+        return 1
+    return 0
+
+
+def _run_gantry(args) -> int:
+    """``linmotor run`` of a gantry scenario (``[[axes]]``): the contour and per-axis table; ``--out``: the
+    XY and contour figures, one ``.npz`` per run and axis, metrics.json/.csv, report.html."""
+    from ..errors import ScenarioError
+    from ..files import OutputSet, file_stem, print_text, write_csv, write_json
+    from ..gantry import scenario as GS
+    from ..gantry.metrics import record, table_text
+    from ..gantry.sim import GantryDiverged
+    from .common import overrides
+
+    s = GS.load(args.scenario, overrides(args.set))
+    names = args.controller or [c.name for c in s.controllers]
+    for n in names:
+        s.controller(n)  # an unknown name: one line naming the accepted ones
+    check_stems(names, s.name)
+    out = check_out_dir(args.out)
+    check_json_dest(args.json)
+    duration = args.duration or s.duration
+    if args.duration is not None:
+        try:
+            s.check(duration, source=f"{args.scenario} with --duration {args.duration:g}")
+        except ScenarioError as exc:
+            raise UsageError(str(exc)) from None
+    results, records, failed = [], [], None
+    for n in names:
+        try:
+            r = s.run(n, duration)
+        except GantryDiverged as exc:
+            failed = failed or f"{s.name}: {n}: {exc}"
+            records.append({"scenario": s.name, "controller": n, "status": str(exc), "warnings": []})
+            continue
+        results.append(r)
+        rec = record(r, s.name)
+        rec["status"] = "ok"
+        records.append(rec)
+    print_text(table_text(records), sys.stderr if args.json == "-" else sys.stdout)
+    if args.json:
+        write_json(records, args.json)
+    if out is not None:
+        from ..gantry.report import section
+        from ..report import html
+        from ..report.base import PaperReport
+
+        with OutputSet(out) as staged:
+            rep = PaperReport(paper="gantry", title=s.name)
+            if results:
+                rep.sections.append(section(s.name, s.description, results, [record(r, s.name) for r in results],
+                                            staged.path, s.name))
+            for r in results:
+                for a, res in r.axes.items():
+                    res.save(staged.path / f"{file_stem(s.name, r.controller, a)}.npz")
+            write_json(records, staged.path / "metrics.json")
+            write_csv(records, staged.path / "metrics.csv")
+            html.write_report([rep], staged.path / "report.html", records=records)
+            staged.publish()
+        info(f"wrote {out}/: {file_stem(s.name)}_xy.png/.svg, {file_stem(s.name)}_contour.png/.svg, "
+             f"{file_stem(s.name)}_<controller>_<axis>.npz, metrics.json, metrics.csv, report.html", args.quiet)
     if failed:
         error(failed)
         return 1

@@ -12,20 +12,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
-
 from ..gantry import scenario as GS
-from ..gantry.figures import write_figures
 from ..gantry.metrics import record
-from ..report.base import Figure, PaperReport, Section, Table
+from ..gantry.report import section
+from ..report.base import PaperReport
 
 #: (label, built-in scenario, overrides) of the runs
 CASES = (("gantry-circle at 1 m/s", "gantry-circle", {}),
          ("gantry-circle at 0.5 m/s", "gantry-circle", {"path.speed": 0.5}),
          ("gantry-corner", "gantry-corner", {}))
-
-COLUMNS = ("controller", "contour_max_um", "contour_rms_um", "contour_rms_steady_um", "contour_corner_max_um",
-           "x_e_rms_um", "y_e_rms_um", "x_u_peak", "y_u_peak")
 
 
 def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
@@ -44,14 +39,8 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
         recs = [record(r, scen) for r in results]
         report.records += recs
         stem = label.replace(" at ", "_").replace(" m/s", "mps").replace(".", "p").replace("-", "_")
-        xy, ce, factor = write_figures(results, out_dir, stem, label)
-        frame = pd.DataFrame([{c: r.get(c) for c in COLUMNS} for r in recs])
         cmd = "linmotor run " + name + "".join(f" --set {k}={v}" for k, v in sets.items())
-        report.sections.append(Section(
-            title=label,
-            text=(f"{sc.description} Contour error eps_c: the normal distance of the true tool position from the "
-                  f"path (exact). 'steady': once at constant speed. The same runs: `{cmd}`."),
-            tables=[Table(f"{label}: contour error and per-axis errors [µm], peak inputs [V]", frame)],
-            figures=[Figure(f"{label}: the tool's path, contour error magnified ×{factor}", xy),
-                     Figure(f"{label}: contour error along the path", ce)]))
+        text = (f"{sc.description} Contour error eps_c: the normal distance of the true tool position from the "
+                f"path (exact). 'steady': once at constant speed. The same runs: `{cmd}`.")
+        report.sections.append(section(label, text, results, recs, out_dir, stem))
     return report
