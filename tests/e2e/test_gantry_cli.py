@@ -1,0 +1,61 @@
+"""`linmotor run` of a gantry scenario and `linmotor reproduce gantry`: the contour table, --json records,
+the --out set, the one-line errors; on gantry-circle at 1 m/s the three controllers' contour RMS."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from helpers import cli, one_line_error
+
+
+@pytest.mark.slow
+def test_run_gantry_circle_prints_the_contour_table_and_writes_the_records(tmp_path):
+    out = tmp_path / "o"
+    rc, stdout, err = cli("run", "gantry-circle", "--duration", "0.4", "-c", "PID", "-c", "CCC-DCARC1",
+                          "--json", tmp_path / "r.json", "--out", out, "-q")
+    assert rc == 0, err
+    head = stdout.splitlines()[0].split()
+    assert head[:4] == ["scenario", "controller", "contour_max_um", "contour_rms_um"]
+    recs = json.loads((tmp_path / "r.json").read_text())
+    assert [r["controller"] for r in recs] == ["PID", "CCC-DCARC1"]
+    for r in recs:
+        assert r["duration_s"] == pytest.approx(0.4) and r["warnings"] == [] and r["status"] == "ok"
+        assert 0.0 < r["contour_rms_um"] <= r["contour_max_um"]
+        assert r["x_e_max_um"] > 0.0 and r["y_e_max_um"] > 0.0
+    for f in ("gantry_circle_xy.png", "gantry_circle_xy.svg", "gantry_circle_contour.png", "gantry_circle_pid_x.npz",
+              "gantry_circle_ccc_dcarc1_y.npz", "metrics.json", "metrics.csv", "report.html"):
+        assert (out / f).is_file(), f
+    assert "magnified ×" in (out / "report.html").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("args, says", [
+    (("--set", "path.speed=-1"), "path.speed: Input should be greater than 0; got -1"),
+    (("-c", "LQR"), "controller = 'LQR' is invalid for scenario 'gantry-circle'"),
+    (("--set", "axes[X].plant.motor.kf=0"), "axes[0] (X): plant.motor.kf: kf = 0.0 is invalid"),
+])
+def test_a_bad_gantry_run_is_one_line_and_exit_2(args, says):
+    rc, _, err = cli("run", "gantry-circle", *args)
+    assert rc == 2 and one_line_error(err) and says in err, err
+
+
+def test_on_gantry_circle_at_1_m_s_the_contour_loop_beats_per_axis_dcarc1_which_beats_per_axis_pid(tmp_path):
+    rc, _, err = cli("run", "gantry-circle", "-c", "PID", "-c", "DCARC1", "-c", "CCC-DCARC1", "--json",
+                     tmp_path / "r.json", "-q")
+    assert rc == 0, err
+    rms = {r["controller"]: r["contour_rms_um"] for r in json.loads((tmp_path / "r.json").read_text())}
+    assert rms["CCC-DCARC1"] < rms["DCARC1"] < rms["PID"], rms
+
+
+@pytest.mark.slow
+def test_reproduce_gantry_writes_the_three_cases(tmp_path):
+    rc, stdout, err = cli("reproduce", "gantry", "--duration", "0.3", "--out", tmp_path / "g", "--json",
+                          tmp_path / "g.json", "-q")
+    assert rc == 0, err
+    recs = json.loads((tmp_path / "g.json").read_text())
+    assert {r["paper"] for r in recs} == {"gantry"} and len(recs) == 12
+    assert {r["scenario"] for r in recs} == {"gantry-circle", "gantry-circle (path.speed = 0.5)", "gantry-corner"}
+    assert "contour_rms_um" in stdout.splitlines()[0]
+    for stem in ("gantry_circle_1mps_xy", "gantry_circle_0p5mps_contour", "gantry_corner_xy"):
+        assert (tmp_path / "g" / "gantry" / f"{stem}.png").is_file(), stem
