@@ -24,6 +24,11 @@ def cmd_list(args) -> int:
         except (ValueError, OSError) as exc:  # a broken built-in must not hide the others
             desc = f"(invalid: {exc})"
         print(f"  {n:<{w}}  {' '.join(desc.split())}")
+    from ..gantry import builtin as gantry
+
+    print("Gantry scenarios, two axes (linmotor run NAME; docs/gantry.md):")
+    for n in gantry.builtin_names():
+        print(f"  {n:<{w}}  {' '.join(gantry.description(n).split())}")
     print("Controllers (preset = NAME in a scenario's [[controllers]]; --controller picks among a scenario's):")
     for n, p in sorted(registry.presets().items()):
         print(f"  {n:<{w}}  {' '.join(p.description.split())}")

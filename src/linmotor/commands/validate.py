@@ -14,6 +14,18 @@ def register(sub) -> None:
 
 
 def cmd_validate(args) -> int:
+    from ..gantry.scenario import is_gantry
+
+    if is_gantry(args.file):
+        from ..gantry import scenario as GS
+        from .common import overrides
+
+        g = GS.load(args.file, overrides(args.set))
+        check_stems([c.name for c in g.controllers], g.name)
+        print(f"{args.file}: OK: gantry scenario {g.name!r} ({g.arrangement}), {len(g.controllers)} controller(s) "
+              f"({', '.join(c.name for c in g.controllers)}), duration {g.duration:g} s, Ts {g.options.Ts:g} s, "
+              f"{g.options.substeps} substeps")
+        return 0
     s = load_scenario(args.file, args.set, args.quiet)
     check_stems([c.name for c in s.controllers], s.name)
     label = "<stdin>" if args.file == "-" else args.file

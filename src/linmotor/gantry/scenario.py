@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
 
@@ -33,20 +32,12 @@ from ..scenarios.overrides import parse_value, set_key
 from ..scenarios.validation import first_error
 from ..sim import SimOptions
 from ..sim.engine import check as check_run
+from .builtin import builtin_dir, builtin_names, description
 from .path import AXES, Circle, Path as GPath, Polyline
 from .sim import ContourLoop, GantryResult, axis_references, simulate_gantry
 
 ARRANGEMENTS = ("stacked", "split")
 PATH_TYPES = ("circle", "line")
-
-
-def builtin_dir():
-    return resources.files("linmotor.gantry")
-
-
-def builtin_names() -> list[str]:
-    """The gantry scenarios shipped with the package."""
-    return sorted(p.name[:-5] for p in builtin_dir().iterdir() if p.name.endswith(".toml"))
 
 
 def _read(spec: str) -> tuple[dict, str]:
@@ -256,12 +247,6 @@ def _options(cfg, source: str) -> SimOptions:
 
     with at(source, "sim"):
         return build_component(C.entry("sim"), cfg.sim)
-
-
-def description(name: str) -> str:
-    """The ``description`` of a built-in gantry scenario."""
-    d = tomllib.loads((builtin_dir() / f"{name}.toml").read_text(encoding="utf-8")).get("description", "")
-    return d if isinstance(d, str) else ""
 
 
 __all__ = ["ARRANGEMENTS", "GantryController", "GantryScenario", "builtin_names", "carried_mass", "description",
