@@ -14,7 +14,7 @@ from linmotor import scenarios
 from linmotor.errors import ScenarioError
 from linmotor.gantry import scenario as GS
 from linmotor.gantry.metrics import record, table_text
-from linmotor.gantry.path import Circle, Polyline
+from linmotor.gantry.path import Circle, Ellipse, Figure8, Polyline
 from linmotor.sim import simulate
 
 PLANT = '''
@@ -222,3 +222,39 @@ def test_a_bad_gantry_value_is_one_line_naming_its_key(sets, match):
     with pytest.raises(ScenarioError, match=match) as exc:
         GS.load("gantry-circle", sets)
     assert "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("path", [Ellipse(0.05, 0.03, 0.5, center=(0.1, 0.15), accel=5.0),
+                                  Figure8(0.05, 0.5, center=(0.1, 0.15), accel=5.0, direction="cw")])
+def test_a_sampled_curve_has_analytic_rows_and_the_distance_of_a_point_off_its_normal(path):
+    t = np.arange(0.0, 1.2, 1e-5)
+    steady = np.abs(t - path.steady_from) > 1e-3
+    rx, ry = path.rows(t)
+    for r in (rx, ry):
+        for j in range(3):
+            d = np.gradient(r[:, j], t) - r[:, j + 1]
+            assert np.abs(d[steady][5:-5]).max() < 1e-5 * max(1.0, np.abs(r[:, j + 1]).max())
+    tan, nrm, _ = path.frame(t[::97])
+    on = np.column_stack((rx[::97, 0], ry[::97, 0]))
+    assert np.abs(path.contour(on[:, 0], on[:, 1])[0]).max() < 1e-9
+    off = on + 1e-4 * nrm  # 0.1 mm to the left (away from the figure-eight's crossing)
+    far = np.hypot(on[:, 0] - 0.1, on[:, 1] - 0.15) > 2e-3
+    eps = path.contour(off[:, 0], off[:, 1])[0]
+    assert np.abs(eps[far] - 1e-4).max() < 1e-9
+
+
+def test_the_same_pid_on_unequal_axes_draws_the_circle_out_of_round(tmp_path):
+    """Stacked, Y carries X (three times X's moving mass) under the same PID: the axes' lags differ and
+    the tool leaves the circle by an amount that changes along it (the elliptic distortion), far more
+    than two equal axes (split) do."""
+    swing = {}
+    for arr in ("stacked", "split"):
+        d = tmp_path / arr
+        d.mkdir()
+        g = GS.load(_write(d, 'type = "ellipse"\na = 0.02\nb = 0.02\nspeed = 0.4\ncenter = [0.13, 0.15]\n'
+                              'accel = 4.0', arrangement=arr))
+        assert isinstance(g.path, Ellipse)
+        r = g.run("PID")
+        eps, _ = r.contour()
+        swing[arr] = np.ptp(eps[r.t > g.path.steady_from + 0.02])
+    assert swing["stacked"] > 5 * swing["split"], swing

@@ -269,6 +269,151 @@ class Polyline(Path):
         return np.vstack((inner, pts[:1])) if closed else inner
 
 
+class Parametric(Path):
+    """A smooth closed curve r(theta), theta in [0, 2 pi), run at the constant angular rate that gives
+    the mean ``speed`` over a lap (``omega = 2 pi speed / perimeter``), optionally from rest with the
+    start ramp ``accel`` (theta speeds up at ``omega accel / speed``); ``direction`` ``"ccw"`` runs theta
+    up, ``"cw"`` down. Subclasses give :meth:`curve`: r and its first three theta-derivatives.
+
+    Its contour error is the distance to the nearest point of the curve sampled at
+    :data:`SAMPLES` points per lap, refined by projection on the chords beside the four nearest samples (the
+    chord's sagitta kappa h^2 / 8 is below 1e-11 m at the sizes here).
+    """
+
+    SAMPLES = 1 << 16
+
+    def curve(self, th):  # pragma: no cover - abstract
+        """(x and its theta-derivatives 1 to 3) and (y and its): two tuples of arrays."""
+        raise NotImplementedError
+
+    def _check(self):
+        object.__setattr__(self, "center", tuple(float(v) for v in V.finite_array("center", self.center, length=2)))
+        V.positive("speed", self.speed)
+        if self.speed > SPEED:
+            raise ValueError(f"speed = {self.speed!r} is invalid: accepted is a speed <= {SPEED:g} m/s")
+        V.choice("direction", self.direction, ("ccw", "cw"))
+        V.finite("start_angle", self.start_angle)
+        if self.accel is not None:
+            V.positive("accel", self.accel)
+
+    @property
+    def sigma(self) -> float:
+        return 1.0 if self.direction == "ccw" else -1.0
+
+    @property
+    def perimeter(self) -> float:
+        th = np.linspace(0.0, 2.0 * math.pi, self.SAMPLES + 1)
+        (x, _, _, _), (y, _, _, _) = self.curve(th)
+        return float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+
+    @property
+    def lap(self) -> float:
+        return self.perimeter / self.speed
+
+    @property
+    def steady_from(self) -> float:
+        return 0.0 if self.accel is None else self.speed / self.accel
+
+    def _angle(self, t):
+        w = 2.0 * math.pi / self.lap
+        a = None if self.accel is None else w * self.accel / self.speed
+        s, ds, dds, d3s = _ramp(as_times(t), w, a)
+        g = self.sigma
+        return self.start_angle + g * s, g * ds, g * dds, g * d3s
+
+    def rows(self, t):
+        th, w, a, j = self._angle(t)
+        out = []
+        for c, c1, c2, c3 in self.curve(th):
+            out.append(np.column_stack((c, c1 * w, c2 * w * w + c1 * a, c3 * w ** 3 + 3.0 * c2 * w * a + c1 * j)))
+        return out[0], out[1]
+
+    def frame(self, t):
+        th = self._angle(t)[0]
+        (_, dx, ddx, _), (_, dy, ddy, _) = self.curve(th)
+        g = self.sigma
+        nv = np.hypot(dx, dy)
+        tan = np.column_stack((g * dx / nv, g * dy / nv))
+        return tan, np.column_stack((-tan[:, 1], tan[:, 0])), g * (dx * ddy - dy * ddx) / nv ** 3
+
+    def contour(self, x, y):
+        from scipy.spatial import cKDTree
+
+        n = self.SAMPLES
+        th = np.arange(n) * (2.0 * math.pi / n)
+        (cx, _, _, _), (cy, _, _, _) = self.curve(th)
+        pts = np.column_stack((cx, cy))
+        p = np.column_stack((np.asarray(x, float), np.asarray(y, float)))
+        nearest = cKDTree(pts).query(p, k=4)[1]  # four: where the curve crosses itself, both branches
+        best = np.full(len(p), np.inf)
+        signed = np.zeros(len(p))
+        near = np.zeros_like(p)
+        g = self.sigma
+        for j0, j1 in [((i - 1) % n, i) for i in nearest.T] + [(i, (i + 1) % n) for i in nearest.T]:
+            a, b = pts[j0], pts[j1]
+            u = b - a
+            ln = np.hypot(u[:, 0], u[:, 1])
+            u = u / ln[:, None]
+            w = p - a
+            s = np.clip(np.sum(w * u, axis=1), 0.0, ln)
+            q = a + s[:, None] * u
+            d = np.hypot(*(p - q).T)
+            side = g * np.sign(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0])  # theta runs up from a to b
+            take = d < best
+            best = np.where(take, d, best)
+            signed = np.where(take, np.where(side < 0, -d, d), signed)
+            near[take] = q[take]
+        return signed, near
+
+
+@dataclass(frozen=True)
+class Ellipse(Parametric):
+    """An ellipse of semi-axes ``a`` (along x) and ``b`` (along y) [m] about ``center``:
+    ``x = cx + a cos theta``, ``y = cy + b sin theta``."""
+
+    a: float
+    b: float
+    speed: float
+    center: tuple = (0.0, 0.0)
+    start_angle: float = 0.0
+    direction: str = "ccw"
+    accel: float | None = None
+
+    def __post_init__(self):
+        V.positive("a", self.a)
+        V.positive("b", self.b)
+        self._check()
+
+    def curve(self, th):
+        c, s = np.cos(th), np.sin(th)
+        a, b = self.a, self.b
+        return ((self.center[0] + a * c, -a * s, -a * c, a * s), (self.center[1] + b * s, b * c, -b * s, -b * c))
+
+
+@dataclass(frozen=True)
+class Figure8(Parametric):
+    """A figure-eight (lemniscate of Gerono) of half-width ``a`` [m] about ``center``:
+    ``x = cx + a sin theta``, ``y = cy + (a/2) sin 2 theta`` (it crosses itself at the centre)."""
+
+    a: float
+    speed: float
+    center: tuple = (0.0, 0.0)
+    start_angle: float = 0.0
+    direction: str = "ccw"
+    accel: float | None = None
+
+    def __post_init__(self):
+        V.positive("a", self.a)
+        self._check()
+
+    def curve(self, th):
+        s, c = np.sin(th), np.cos(th)
+        s2, c2 = np.sin(2 * th), np.cos(2 * th)
+        a = self.a
+        return ((self.center[0] + a * s, a * c, -a * s, -a * c),
+                (self.center[1] + 0.5 * a * s2, a * c2, -2.0 * a * s2, -4.0 * a * c2))
+
+
 @dataclass(frozen=True, eq=False)
 class PathAxis(Reference):
     """Coordinate ``index`` (0: X, 1: Y) of a 2-D path as a one-axis reference."""

@@ -33,11 +33,11 @@ from ..scenarios.validation import first_error
 from ..sim import SimOptions
 from ..sim.engine import check as check_run
 from .builtin import builtin_dir, builtin_names, description
-from .path import AXES, Circle, Path as GPath, Polyline
+from .path import AXES, Circle, Ellipse, Figure8, Path as GPath, Polyline
 from .sim import ContourLoop, GantryResult, axis_references, simulate_gantry
 
 ARRANGEMENTS = ("stacked", "split")
-PATH_TYPES = ("circle", "line")
+PATH_TYPES = ("circle", "line", "ellipse", "figure8")
 
 
 def _read(spec: str) -> tuple[dict, str]:
@@ -80,7 +80,12 @@ def _models():
     line = create_model("LinePathCfg", __base__=strict, type=(Literal["line"], ...), points=(list[list[float]], ...),
                         speed=(Pos, ...), accel=(Pos, ...), corners=(Literal["sharp"], "sharp"),
                         laps=(Annotated[int, Field(ge=1)], 1), init_filter=init)
-    path = Annotated[Union[circle, line], Field(discriminator="type")]
+    smooth = dict(speed=(Pos, ...), center=(list[float], [0.0, 0.0]), start_angle=(float, 0.0),
+                  direction=(Literal["ccw", "cw"], "ccw"), accel=(Optional[Pos], None), init_filter=init)
+    ellipse = create_model("EllipsePathCfg", __base__=strict, type=(Literal["ellipse"], ...), a=(Pos, ...),
+                           b=(Pos, ...), **smooth)
+    figure8 = create_model("Figure8PathCfg", __base__=strict, type=(Literal["figure8"], ...), a=(Pos, ...), **smooth)
+    path = Annotated[Union[circle, line, ellipse, figure8], Field(discriminator="type")]
     contour = create_model("ContourCfg", __base__=strict, kp=(float, 0.0), ki=(float, 0.0), kd=(float, 0.0),
                            mass_x=(float, 1.0), mass_y=(float, 1.0))
     axis = create_model("AxisCfg", __base__=strict, name=(Literal["X", "Y"], ...),
@@ -130,6 +135,10 @@ def build_path(cfg, source: str) -> tuple[GPath, tuple | None]:
         if cfg.type == "circle":
             p = Circle(radius=cfg.radius, speed=cfg.speed, center=tuple(cfg.center), start_angle=cfg.start_angle,
                        direction=cfg.direction, accel=cfg.accel)
+        elif cfg.type in ("ellipse", "figure8"):
+            kw = dict(speed=cfg.speed, center=tuple(cfg.center), start_angle=cfg.start_angle, direction=cfg.direction,
+                      accel=cfg.accel)
+            p = Ellipse(a=cfg.a, b=cfg.b, **kw) if cfg.type == "ellipse" else Figure8(a=cfg.a, **kw)
         else:
             p = Polyline(points=tuple(tuple(x) for x in cfg.points), speed=cfg.speed, accel=cfg.accel,
                          corners=cfg.corners, laps=cfg.laps)
