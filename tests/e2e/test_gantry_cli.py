@@ -59,3 +59,26 @@ def test_reproduce_gantry_writes_the_three_cases(tmp_path):
     assert "contour_rms_um" in stdout.splitlines()[0]
     for stem in ("gantry_circle_1mps_xy", "gantry_circle_0p5mps_contour", "gantry_corner_xy"):
         assert (tmp_path / "g" / "gantry" / f"{stem}.png").is_file(), stem
+
+
+def test_a_gantry_run_that_leaves_its_travel_is_exit_1_naming_the_axis(tmp_path):
+    rc, stdout, err = cli("run", "gantry-circle", "-c", "PID", "--set", "sim.travel=0.01", "--json", tmp_path / "d.json")
+    assert rc == 1
+    assert "axis Y: simulation of 'PID' diverged" in err and "left the travel range" in err
+    (rec,) = json.loads((tmp_path / "d.json").read_text())
+    assert rec["status"].startswith("axis Y: simulation of 'PID' diverged")
+    assert stdout.splitlines()[0].split()[-1] == "status"
+
+
+def test_show_resolves_a_gantry_scenario_that_validate_reads_back(tmp_path):
+    rc, text, err = cli("show", "gantry-corner", "--set", "path.speed=0.1")
+    assert rc == 0, err
+    f = tmp_path / "corner.toml"
+    f.write_text(text)
+    rc, out, err = cli("validate", f)
+    assert rc == 0 and "OK: gantry scenario 'gantry-corner' (stacked), 4 controller(s)" in out, err
+    from linmotor.gantry import scenario as GS
+
+    assert GS.load(str(f)).path == GS.load("gantry-corner", {"path.speed": 0.1}).path
+    rc, out, _ = cli("list")
+    assert "gantry-circle" in out and "gantry-corner" in out

@@ -17,6 +17,12 @@ def register(sub) -> None:
 
 def cmd_show(args) -> int:
     from .. import scenarios
+    from ..gantry import scenario as gantry
+
+    if gantry.is_gantry(args.scenario):
+        cfg, _ = gantry.load_config(args.scenario, overrides(args.set))
+        sys.stdout.write(gantry.to_toml(cfg))
+        return 0
 
     cfg, _ = scenarios.load_config(args.scenario, overrides(args.set))  # imports its plugins too
     sys.stdout.write(scenarios.to_toml(cfg))

@@ -87,6 +87,8 @@ def table_text(records: list) -> str:
     if not records:
         return "(no runs)"
     cols = [c for c in TABLE_COLUMNS if any(r.get(c) is not None for r in records)]
+    if any(r.get("status", "ok") != "ok" for r in records):
+        cols.append("status")
 
     def cell(v):
         if v is None or (isinstance(v, float) and math.isnan(v)):
@@ -95,7 +97,7 @@ def table_text(records: list) -> str:
 
     rows = [[cell(r.get(c)) for c in cols] for r in records]
     w = [max(len(c), *(len(row[j]) for row in rows)) for j, c in enumerate(cols)]
-    left = [isinstance(records[0].get(c), str) for c in cols]
+    left = [c == "status" or isinstance(records[0].get(c), str) for c in cols]
 
     def line(cells):
         return "  ".join(f"{x:<{n}}" if lt else f"{x:>{n}}" for x, n, lt in zip(cells, w, left)).rstrip()

@@ -258,5 +258,14 @@ def _options(cfg, source: str) -> SimOptions:
         return build_component(C.entry("sim"), cfg.sim)
 
 
+def to_toml(cfg) -> str:
+    """The resolved gantry configuration (defaults filled in) as TOML text (``load`` reads it back)."""
+    import tomli_w
+
+    d = cfg.model_dump(mode="python", exclude_none=True)
+    return (f"# Gantry scenario {cfg.name!r}, resolved (every default filled in; keys whose default is none are\n"
+            "# left out). The layout of every key: docs/gantry.md\n" + tomli_w.dumps(d))
+
+
 __all__ = ["ARRANGEMENTS", "GantryController", "GantryScenario", "builtin_names", "carried_mass", "description",
-           "is_gantry", "load", "load_config"]
+           "is_gantry", "load", "load_config", "to_toml"]
