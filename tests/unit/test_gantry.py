@@ -14,7 +14,7 @@ from linmotor import scenarios
 from linmotor.errors import ScenarioError
 from linmotor.gantry import scenario as GS
 from linmotor.gantry.metrics import record, table_text
-from linmotor.gantry.path import Circle, Ellipse, Figure8, Polyline
+from linmotor.gantry.path import Blended, Circle, Ellipse, Figure8, Polyline
 from linmotor.sim import simulate
 
 PLANT = '''
@@ -258,3 +258,34 @@ def test_the_same_pid_on_unequal_axes_draws_the_circle_out_of_round(tmp_path):
         eps, _ = r.contour()
         swing[arr] = np.ptp(eps[r.t > g.path.steady_from + 0.02])
     assert swing["stacked"] > 5 * swing["split"], swing
+
+
+def test_a_blended_square_runs_its_arcs_at_speed_squared_over_radius_and_its_contour_error_is_exact():
+    sq = Blended(((0.15, 0.15), (0.25, 0.15), (0.25, 0.25), (0.15, 0.25), (0.15, 0.16)), speed=0.2, accel=2.0,
+                 radius=0.005)
+    assert sq.length == pytest.approx(0.1 - 0.005 + 2 * (0.1 - 0.01) + 0.09 - 0.005 + 3 * (0.5 * math.pi * 0.005))
+    t = np.arange(0.0, sq.total, 1e-5)
+    rx, ry = sq.rows(t)
+    for r in (rx, ry):
+        assert np.abs(np.gradient(r[:, 0], t) - r[:, 1])[1:-1].max() < 1e-4
+        smooth = np.abs(np.diff(r[:, 2], prepend=r[0, 2])) < 1e-3  # away from the acceleration's steps
+        smooth &= np.roll(smooth, 1) & np.roll(smooth, -1)
+        assert np.abs(np.gradient(r[:, 1], t) - r[:, 2])[smooth][1:-1].max() < 1e-4
+    assert np.hypot(rx[:, 2], ry[:, 2]).max() == pytest.approx(0.2 ** 2 / 0.005)
+    tan, nrm, kappa = sq.frame(t[::37])
+    on = np.column_stack((rx[::37, 0], ry[::37, 0]))
+    assert np.abs(sq.contour(on[:, 0], on[:, 1])[0]).max() < 1e-15
+    for off in (1e-4, -1e-4):
+        q = on + off * nrm
+        assert np.abs(sq.contour(q[:, 0], q[:, 1])[0] - off).max() < 1e-12
+    assert len(sq.corner_points()) == 3
+    with pytest.raises(ValueError, match="radius = 0.2 is invalid"):
+        Blended(((0, 0), (0.1, 0), (0.1, 0.1)), speed=0.2, accel=2.0, radius=0.2)
+
+
+def test_gantry_corner_with_blended_corners_loads_from_its_keys():
+    g = GS.load("gantry-corner", {"path.corners": "blended", "path.radius": 0.005,
+                                  "path.points": [[0.15, 0.15], [0.25, 0.15], [0.25, 0.25], [0.15, 0.25], [0.15, 0.16]]})
+    assert isinstance(g.path, Blended) and g.path.radius == 0.005
+    with pytest.raises(ScenarioError, match="path \\(line\\): corners = 'blended' with radius = None"):
+        GS.load("gantry-corner", {"path.corners": "blended"})

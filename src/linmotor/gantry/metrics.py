@@ -5,8 +5,8 @@ desired path (:meth:`linmotor.gantry.path.Path.contour`: exact for circles and p
 sample instant. A record holds
 
 * ``contour_max_um``, ``contour_rms_um``: max |eps_c| and its RMS over the run;
-* ``contour_max_steady_um``, ``contour_rms_steady_um``: the same once the path is at its constant
-  speed (after a start ramp; the whole run without one);
+* ``contour_max_steady_um``, ``contour_rms_steady_um``: the same after the path's start ramp
+  (``Path.steady_from``; the whole run of a path without one, such as sharp corners);
 * ``contour_max_per_rev_um``, ``contour_rms_per_rev_um``: per full lap of a closed path, laps counted
   from the end of the start ramp;
 * ``contour_corner_max_um``: max |eps_c| where the desired point is within ``CORNER_RADIUS`` of a

@@ -269,6 +269,170 @@ class Polyline(Path):
         return np.vstack((inner, pts[:1])) if closed else inner
 
 
+@dataclass(frozen=True)
+class Blended(Path):
+    """Straight segments through ``points`` [m] with each inner corner replaced by the circular arc of
+    ``radius`` [m] tangent to both its segments, run at constant ``speed`` [m/s] along the whole path
+    with one speed-up from rest at ``accel`` [m/s^2] at its start and one slow-down to rest at its end
+    (``corners = "blended"``). The tool's normal acceleration on an arc is speed^2 / radius.
+
+    Rows from the arc length s(t): ``p' = s' t``, ``p'' = s'' t + s'^2 kappa n``,
+    ``p''' = s''' t + 3 s' s'' kappa n - s'^3 kappa^2 t`` (t, n: unit tangent and left normal; kappa: the
+    signed curvature, 0 on a segment). Its contour error is exact: the distance to the nearest segment
+    or arc.
+    """
+
+    points: tuple
+    speed: float
+    accel: float
+    radius: float
+    _pieces: tuple = field(default=(), init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        pts = np.asarray(self.points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
+            raise ValueError(f"points = {self.points!r} is invalid: accepted is a list of at least 2 [x, y] pairs of "
+                             "finite numbers [m]")
+        V.positive("speed", self.speed)
+        V.positive("accel", self.accel)
+        V.positive("radius", self.radius)
+        object.__setattr__(self, "points", tuple(tuple(p) for p in pts.tolist()))
+        d = np.diff(pts, axis=0)
+        lengths = np.hypot(d[:, 0], d[:, 1])
+        if np.any(lengths <= 0.0):
+            i = int(np.argmax(lengths <= 0.0))
+            raise ValueError(f"points[{i + 1}] = {pts[i + 1].tolist()!r} is invalid: it repeats points[{i}]; "
+                             "accepted are consecutive points that differ")
+        u = d / lengths[:, None]
+        # each inner corner: turn angle, tangent length R tan(turn / 2), turn sign
+        cut = np.zeros(len(pts))
+        turns = []
+        for i in range(1, len(pts) - 1):
+            cross = u[i - 1, 0] * u[i, 1] - u[i - 1, 1] * u[i, 0]
+            ang = math.atan2(cross, float(u[i - 1] @ u[i]))
+            if abs(abs(ang) - math.pi) < 1e-9:
+                raise ValueError(f"points[{i}] = {pts[i].tolist()!r} is invalid: the path turns back on itself there; "
+                                 "accepted is a corner of less than 180 degrees")
+            cut[i] = self.radius * math.tan(abs(ang) / 2.0)
+            turns.append(ang)
+        pieces = []  # (kind, start point, unit tangent or centre, length, sign, start angle)
+        for i in range(len(lengths)):
+            a, b = cut[i], cut[i + 1]
+            if a + b > lengths[i] + 1e-12:
+                raise ValueError(f"radius = {self.radius!r} is invalid for points[{i}]..points[{i + 1}]: the arcs at "
+                                 f"both ends need {a + b:.6g} m of a {lengths[i]:.6g} m segment; accepted is a smaller "
+                                 "radius")
+            p0 = pts[i] + a * u[i]
+            if lengths[i] - a - b > 0.0:
+                pieces.append(("line", p0, u[i], lengths[i] - a - b, 0.0, 0.0))
+            if i + 1 < len(pts) - 1 and turns[i] != 0.0:
+                ang = turns[i]
+                g = 1.0 if ang > 0 else -1.0
+                start = pts[i + 1] - b * u[i]
+                n = np.array([-u[i, 1], u[i, 0]]) * g  # towards the centre
+                c = start + self.radius * n
+                phi0 = math.atan2(start[1] - c[1], start[0] - c[0])
+                pieces.append(("arc", c, None, self.radius * abs(ang), g, phi0))
+        s0 = np.concatenate(([0.0], np.cumsum([p[3] for p in pieces])))
+        object.__setattr__(self, "_pieces", (tuple(pieces), s0))
+
+    @property
+    def length(self) -> float:
+        return float(self._pieces[1][-1])
+
+    @property
+    def steady_from(self) -> float:
+        return min(self.speed, math.sqrt(self.length * self.accel)) / self.accel
+
+    @property
+    def total(self) -> float:
+        """Time to run the path [s]."""
+        L, v, a = self.length, self.speed, self.accel
+        return L / v + v / a if L >= v * v / a else 2.0 * math.sqrt(L / a)
+
+    def _s(self, t):
+        L, a = self.length, self.accel
+        vp = min(self.speed, math.sqrt(L * a))
+        t1, T = vp / a, self.total
+        t = np.clip(as_times(t), 0.0, T)
+        acc_ph, dec_ph = t < t1, t > T - t1
+        s = np.where(acc_ph, 0.5 * a * t * t, np.where(dec_ph, L - 0.5 * a * (T - t) ** 2, 0.5 * vp * t1 + vp * (t - t1)))
+        ds = np.where(acc_ph, a * t, np.where(dec_ph, a * (T - t), vp))
+        dds = np.where(acc_ph, a, np.where(dec_ph, -a, 0.0))
+        return np.clip(s, 0.0, L), ds, dds
+
+    def _at(self, s):
+        """Position, unit tangent, signed curvature at arc lengths s."""
+        pieces, s0 = self._pieces
+        j = np.clip(np.searchsorted(s0, s, side="right") - 1, 0, len(pieces) - 1)
+        pos, tan, kap = np.zeros((len(s), 2)), np.zeros((len(s), 2)), np.zeros(len(s))
+        for k, (kind, p0, u, length, g, phi0) in enumerate(pieces):
+            m = j == k
+            if not np.any(m):
+                continue
+            r = s[m] - s0[k]
+            if kind == "line":
+                pos[m] = p0 + r[:, None] * u
+                tan[m] = u
+            else:
+                phi = phi0 + g * r / self.radius
+                pos[m] = p0 + self.radius * np.column_stack((np.cos(phi), np.sin(phi)))
+                tan[m] = g * np.column_stack((-np.sin(phi), np.cos(phi)))
+                kap[m] = g / self.radius
+        return pos, tan, kap
+
+    def rows(self, t):
+        s, ds, dds = self._s(t)
+        pos, tan, kap = self._at(s)
+        nrm = np.column_stack((-tan[:, 1], tan[:, 0]))
+        vel = ds[:, None] * tan
+        acc = dds[:, None] * tan + (ds * ds * kap)[:, None] * nrm
+        jerk = (3.0 * ds * dds * kap)[:, None] * nrm - (ds ** 3 * kap * kap)[:, None] * tan
+        rx = np.column_stack((pos[:, 0], vel[:, 0], acc[:, 0], jerk[:, 0]))
+        ry = np.column_stack((pos[:, 1], vel[:, 1], acc[:, 1], jerk[:, 1]))
+        return rx, ry
+
+    def frame(self, t):
+        _, tan, kap = self._at(self._s(t)[0])
+        return tan, np.column_stack((-tan[:, 1], tan[:, 0])), kap
+
+    def corner_points(self):
+        """The middle of each blended corner's arc."""
+        out = []
+        for kind, c, _, length, g, phi0 in self._pieces[0]:
+            if kind == "arc":
+                phi = phi0 + g * 0.5 * length / self.radius
+                out.append(c + self.radius * np.array([math.cos(phi), math.sin(phi)]))
+        return np.array(out).reshape(-1, 2)
+
+    def contour(self, x, y):
+        p = np.column_stack((np.asarray(x, float), np.asarray(y, float)))
+        best = np.full(len(p), np.inf)
+        signed = np.zeros(len(p))
+        near = np.zeros_like(p)
+        for kind, p0, u, length, g, phi0 in self._pieces[0]:
+            if kind == "line":
+                w = p - p0
+                s = np.clip(w @ u, 0.0, length)
+                q = p0 + s[:, None] * u
+                side = np.sign(u[0] * w[:, 1] - u[1] * w[:, 0])
+            else:
+                w = p - p0
+                ang = np.arctan2(w[:, 1], w[:, 0])
+                rel = np.mod(g * (ang - phi0), 2.0 * math.pi)  # along the arc from its start
+                span = length / self.radius
+                rel = np.where(rel <= span, rel, np.where(rel - span < 2.0 * math.pi - rel, span, 0.0))
+                phi = phi0 + g * rel
+                q = p0 + self.radius * np.column_stack((np.cos(phi), np.sin(phi)))
+                side = g * np.sign(self.radius - np.hypot(w[:, 0], w[:, 1]))  # inside is left of a left turn
+            d = np.hypot(*(p - q).T)
+            take = d < best
+            best = np.where(take, d, best)
+            signed = np.where(take, np.where(side < 0, -d, d), signed)
+            near[take] = q[take]
+        return signed, near
+
+
 class Parametric(Path):
     """A smooth closed curve r(theta), theta in [0, 2 pi), run at the constant angular rate that gives
     the mean ``speed`` over a lap (``omega = 2 pi speed / perimeter``), optionally from rest with the

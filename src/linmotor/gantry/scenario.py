@@ -33,7 +33,7 @@ from ..scenarios.validation import first_error
 from ..sim import SimOptions
 from ..sim.engine import check as check_run
 from .builtin import builtin_dir, builtin_names, description
-from .path import AXES, Circle, Ellipse, Figure8, Path as GPath, Polyline
+from .path import AXES, Blended, Circle, Ellipse, Figure8, Path as GPath, Polyline
 from .sim import ContourLoop, GantryResult, axis_references, simulate_gantry
 
 ARRANGEMENTS = ("stacked", "split")
@@ -78,7 +78,8 @@ def _models():
                           speed=(Pos, ...), center=(list[float], [0.0, 0.0]), start_angle=(float, 0.0),
                           direction=(Literal["ccw", "cw"], "ccw"), accel=(Optional[Pos], None), init_filter=init)
     line = create_model("LinePathCfg", __base__=strict, type=(Literal["line"], ...), points=(list[list[float]], ...),
-                        speed=(Pos, ...), accel=(Pos, ...), corners=(Literal["sharp"], "sharp"),
+                        speed=(Pos, ...), accel=(Pos, ...), corners=(Literal["sharp", "blended"], "sharp"),
+                        radius=(Optional[Pos], None),
                         laps=(Annotated[int, Field(ge=1)], 1), init_filter=init)
     smooth = dict(speed=(Pos, ...), center=(list[float], [0.0, 0.0]), start_angle=(float, 0.0),
                   direction=(Literal["ccw", "cw"], "ccw"), accel=(Optional[Pos], None), init_filter=init)
@@ -139,7 +140,16 @@ def build_path(cfg, source: str) -> tuple[GPath, tuple | None]:
             kw = dict(speed=cfg.speed, center=tuple(cfg.center), start_angle=cfg.start_angle, direction=cfg.direction,
                       accel=cfg.accel)
             p = Ellipse(a=cfg.a, b=cfg.b, **kw) if cfg.type == "ellipse" else Figure8(a=cfg.a, **kw)
+        elif cfg.corners == "blended":
+            if cfg.radius is None or cfg.laps != 1:
+                raise ValueError(f"corners = 'blended' with radius = {cfg.radius!r}, laps = {cfg.laps!r} is invalid: "
+                                 "accepted is a blend radius [m] and one lap")
+            p = Blended(points=tuple(tuple(x) for x in cfg.points), speed=cfg.speed, accel=cfg.accel,
+                        radius=cfg.radius)
         else:
+            if cfg.radius is not None:
+                raise ValueError(f"radius = {cfg.radius!r} is invalid with corners = 'sharp': accepted is no radius "
+                                 "(or corners = 'blended')")
             p = Polyline(points=tuple(tuple(x) for x in cfg.points), speed=cfg.speed, accel=cfg.accel,
                          corners=cfg.corners, laps=cfg.laps)
     return p, (None if cfg.init_filter is None else tuple(cfg.init_filter.beta))
