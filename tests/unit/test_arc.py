@@ -64,7 +64,8 @@ def test_presets_and_names():
     (dict(k1=-3.0), ["k1", "-3.0", "> 0"]),
     (dict(ks1=-1.0), ["ks1", "-1.0", ">= 0"]),
     (dict(epsilon=0.0), ["epsilon", "0.0", "> 0"]),
-    (dict(harmonics=2), ["gamma", "4 + 2*harmonics = 8", "got 10"]),
+    (dict(harmonics=2, gamma=[1.0] * 10), ["harmonics = 2", "gamma", "4 + 2*harmonics = 8", "theta0, theta_min, theta_max and gamma",
+                                          "theta0 8, theta_min 8, theta_max 8, gamma 10"]),
     (dict(harmonics=-1), ["harmonics", "-1"]),
     (dict(velocity="central"), ["velocity", "'central'", "'raw'"]),
     (dict(adaptation="x"), ["adaptation", "'integration_by_parts'"]),
@@ -142,3 +143,19 @@ def test_eq37_matches_p_based_update_for_smooth_signals():
     drift = np.abs(out[0] - np.array([0.1, 0.2, 0.1] + [0] * 7))
     assert np.max(drift) > 1e-4  # the adaptation moved
     np.testing.assert_allclose(out[1], out[0], atol=0.01 * np.max(drift))
+
+
+def test_harmonics_sizes_the_preset_vectors_together():
+    """harmonics = q alone resizes theta0, theta_min, theta_max and gamma of the preset (the paper's
+    M, B, Af, d_n entries kept, its cogging value in each of the 2q weights)."""
+    for q in (0, 1, 2, 5):
+        c = registry.make("DCARC1", harmonics=q)
+        assert len(c.theta0) == len(c.theta_min) == len(c.theta_max) == len(c.gamma) == 4 + 2 * q
+        assert c.gamma[:3] == PAPER_GAMMA[:3] and c.gamma[-1] == PAPER_GAMMA[-1]
+        assert c.theta_max[3:-1] == (0.1,) * (2 * q) and c.theta_min[-1] == -0.5
+    assert registry.make("DCARC2", harmonics=2).gamma == (1.0, 10.0, 10.0, 0.0, 0.0, 0.0, 0.0, 1000.0)
+    # a vector the user wrote is not resized: one message naming all four
+    with pytest.raises(ValueError) as exc:
+        registry.make("DCARC1", harmonics=2, theta0=[0.1, 0.2, 0.1, 0.0, 0.0, 0.0])
+    msg = str(exc.value)
+    assert "theta0" in msg and "theta0 6, theta_min 8, theta_max 8, gamma 8" in msg and "= 8 numbers" in msg

@@ -228,6 +228,18 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
     return ua + us1 + us2
 
 
+#: the vectors that harmonics sizes together
+SIZED = ("theta0", "theta_min", "theta_max", "gamma")
+
+
+def resize_theta(vector, q: int) -> tuple:
+    """A theta-sized vector of a preset (M, B, Af, one value for every cogging weight, dn) for ``q``
+    harmonics: its M, B, Af and dn entries, and its cogging value in each of the 2q weights."""
+    v = tuple(float(x) for x in vector)
+    cog = v[3] if len(v) > 4 else 0.0
+    return v[:3] + (cog,) * (2 * q) + v[-1:]
+
+
 def _as_tuple(name, value):
     try:
         return tuple(float(x) for x in value)
@@ -286,13 +298,18 @@ class _AdaptiveRobust(Controller):
             )
         n = 4 + 2 * q
         names = theta_names(q)
-        for attr in ("gamma", "theta0", "theta_min", "theta_max"):
-            val = _as_tuple(attr, getattr(self, attr))
-            if len(val) != n:
-                raise ValueError(
-                    f"{attr} = {list(val)!r} is invalid: accepted is 4 + 2*harmonics = {n} numbers "
-                    f"for harmonics = {q} ({', '.join(names)}), got {len(val)}"
-                )
+        vectors = {attr: _as_tuple(attr, getattr(self, attr)) for attr in SIZED}
+        for attr, val in vectors.items():   # a preset's vector (not the user's) follows harmonics
+            if len(val) != n and val in _RESIZABLE:
+                vectors[attr] = resize_theta(val, q)
+        wrong = [a for a in SIZED if len(vectors[a]) != n]
+        if wrong:
+            got = ", ".join(f"{a} {len(vectors[a])}" for a in SIZED)
+            raise ValueError(
+                f"harmonics = {q} is invalid with the {' and '.join(wrong)} given: accepted is 4 + 2*harmonics = {n} "
+                f"numbers in each of theta0, theta_min, theta_max and gamma ({', '.join(names)}); got {got}"
+            )
+        for attr, val in vectors.items():
             object.__setattr__(self, attr, val)
         for i, g in enumerate(self.gamma):
             if not (math.isfinite(g) and g >= 0.0):
@@ -543,6 +560,9 @@ FAST_GAMMA = (100.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 1000.
 
 
 _DCARC2_GAMMA = PAPER_GAMMA[:3] + (0.0,) * 6 + PAPER_GAMMA[9:]  # cogging rates 0
+#: the presets' own vectors (for q = 3): given unchanged with another ``harmonics``, they are resized
+#: (:func:`resize_theta`); a vector the user wrote must have the size harmonics asks for
+_RESIZABLE = {PAPER_GAMMA, PAPER_THETA0, PAPER_THETA_MIN, PAPER_THETA_MAX, FAST_GAMMA, _DCARC2_GAMMA}
 
 preset("ARC", ARC, "ARC with state regressor, DCARC paper eqs (12)-(22), paper's DCARC1 settings")
 preset("DCARC1", DCARC, "DCARC with cogging compensation, DCARC paper Section V (eqs (24)-(35))")
