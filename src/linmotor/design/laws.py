@@ -83,6 +83,9 @@ class Design:
     nominal: Nominal
     notes: tuple = field(default=())
 
+    def __post_init__(self):
+        object.__setattr__(self, "params", {k: _tidy(v) for k, v in self.params.items()})
+
     def build(self, name: str | None = None):
         """The controller (``registry.make`` of the preset with the designed parameters)."""
         from ..control import registry
@@ -104,6 +107,15 @@ class Design:
         return {"controller": self.controller, **self.params, "bandwidth_hz": self.bandwidth_hz,
                 "structure": self.structure, "rate_rad_s": self.rate, "pattern": self.pattern,
                 "nominal": self.nominal.as_dict(), "notes": list(self.notes)}
+
+
+def _tidy(v):
+    """A designed number to 12 significant digits (0.8 x 0.1 is 0.08, not 0.08000000000000002)."""
+    if isinstance(v, float) and math.isfinite(v):
+        return float(f"{v:.12g}")
+    if isinstance(v, (list, tuple)):
+        return [_tidy(x) for x in v]
+    return v
 
 
 def nominal_of(plant, Ts: float | None = None) -> Nominal:
