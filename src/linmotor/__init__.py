@@ -7,6 +7,7 @@ import itself stays light)::
     res = lm.simulate(stage, lm.PIDFF(kp=36000, kd=112), lm.Sinusoid(0.05, 6.0), duration=1.0)
     sc = lm.load_scenario("dcarc-case1-set1"); r = sc.run("DCARC1")
     df = r.to_pandas(); fig = r.plot(); r.save("run.npz"); r = lm.load_result("run.npz")
+    d = lm.design.pid(sc, bandwidth=60.0); d.params["kp"]; ctrl = d.build()
 """
 
 from __future__ import annotations
@@ -47,6 +48,8 @@ _EXPORTS = {
     "ScenarioError": "linmotor.errors", "builtin_scenarios": ("linmotor.scenarios", "builtin_names"),
     # sweeps: many runs of one scenario with key paths varied
     "Sweep": "linmotor.sweeps",
+    # controllers designed from the plant: lm.design.pid(stage, bandwidth=50), ...
+    "design": ("linmotor.design", None),
 }
 
 __all__ = sorted(_EXPORTS)
@@ -57,7 +60,8 @@ def __getattr__(name: str):
     if where is None:
         raise AttributeError(f"module 'linmotor' has no attribute {name!r}")
     mod, attr = where if isinstance(where, tuple) else (where, name)
-    value = getattr(importlib.import_module(mod), attr)
+    module = importlib.import_module(mod)
+    value = module if attr is None else getattr(module, attr)
     globals()[name] = value
     return value
 
