@@ -95,7 +95,8 @@ def _estimate(path: str):
     try:
         text = read_text(path, "--from-estimate")
     except ValueError as exc:
-        raise UsageError(str(exc)) from None
+        msg = str(exc)
+        raise UsageError(msg if msg.startswith("--from-estimate") else f"--from-estimate {msg}") from None
     try:
         rec = json.loads(text)
     except json.JSONDecodeError as exc:
