@@ -160,8 +160,8 @@ def _text(s, d, loop, reference: bool) -> str:
     nom = d.nominal
     u = nom.unit
     ref = f" (no --bandwidth: the reference design, {REFERENCE[d.structure]})" if reference else ""
-    lines = [f"{s.name}: {d.controller} designed for a crossover of {d.bandwidth_hz:.4g} Hz{ref} "
-             f"(pattern rate w = {d.rate:.6g} rad/s)",
+    lines = [f"{s.name}: {d.controller} designed for a crossover of {d.bandwidth_hz:.4g} Hz, pattern rate "
+             f"w = {d.rate:.6g} rad/s{ref}",
              f"  nominal plant ({nom.source}): M = {nom.M:.6g} {u}/(m/s^2), B = {nom.B:.6g} {u}/(m/s), "
              f"Af = {nom.Af:.6g} {u}" + (f", kf = {nom.kf:g} N/{u}" if u != "N" else "")
              + (f", cogging pitch {nom.pitch:g} m, largest amplitude {nom.cogging:.4g} {u}" if nom.pitch else "")
