@@ -98,6 +98,8 @@ def test_an_identified_plant_is_the_nominal_one(tmp_path):
     (["-c", "DOB", "--bandwidth", "4000"], ["bandwidth = 4000 Hz is invalid for DOB", "Nyquist"]),
     (["-c", "PID", "--from-estimate", "nonexistent.json"], ["--from-estimate", "nonexistent.json"]),
     (["-c", "PID", "--scenario-out", "-"], ["--scenario-out '-' is invalid", "a file path"]),
+    (["-c", "PID", "--from-estimate", ""], ["--from-estimate '': is an empty path"]),
+    (["-c", "PID", "--from-estimate", "."], ["--from-estimate .: is a directory, accepted is the JSON file"]),
 ])
 def test_bad_input_is_one_line(tmp_path, args, words):
     r = cli("design", MY_STAGE, *args, cwd=tmp_path)

@@ -83,7 +83,7 @@ def _check_file_dest(opt: str, dest: str | None) -> None:
     try:
         check_writable_file(Path(dest), opt)
     except ValueError as exc:
-        raise UsageError(str(exc)) from None
+        raise UsageError(str(exc).replace(" or - (standard output)", "")) from None
 
 
 def _estimate(path: str):
@@ -93,10 +93,9 @@ def _estimate(path: str):
     from ..files import read_text
 
     try:
-        text = read_text(path, "--from-estimate")
+        text = read_text(path, "the JSON file of linmotor identify motion --json")
     except ValueError as exc:
-        msg = str(exc)
-        raise UsageError(msg if msg.startswith("--from-estimate") else f"--from-estimate {msg}") from None
+        raise UsageError(f"--from-estimate {exc}") from None
     try:
         rec = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -222,6 +221,18 @@ def _check_loads(text: str, dest: str) -> None:
     from .. import scenarios
 
     parent = Path(dest).resolve().parent
+    if not (parent.is_dir() and os.access(parent, os.W_OK)) or (Path(dest).exists() and not Path(dest).is_file()):
+        with tempfile.TemporaryDirectory() as d:   # a new directory, or a device: checked elsewhere
+            return _check_in(text, dest, Path(d))
+    return _check_in(text, dest, parent)
+
+
+def _check_in(text: str, dest: str, parent: Path) -> None:
+    import os
+    import tempfile
+
+    from .. import scenarios
+
     fd, tmp = tempfile.mkstemp(prefix=".design.", suffix=".toml", dir=parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
@@ -253,7 +264,10 @@ def cmd_design(args) -> int:
         if getattr(args, opt) is not None and not adaptive:
             raise UsageError(f"--{opt} is invalid for {args.controller}: accepted only for DCARC1, DCARC2, "
                              "DCARC1-fast and ARC")
-    est = _estimate(args.from_estimate) if args.from_estimate else None
+    if args.from_estimate == "":
+        raise UsageError("--from-estimate '': is an empty path; accepted is the JSON file of linmotor identify "
+                         "motion --json")
+    est = _estimate(args.from_estimate) if args.from_estimate is not None else None
     s = scenarios.load(args.scenario, overrides(args.set), controllers=())
     nom = from_stage(s.stage, s.options, source=f"the plant of scenario {s.name!r}")
     if est is not None:
