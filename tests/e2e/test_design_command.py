@@ -143,3 +143,21 @@ def test_the_chain_on_a_stage_of_its_own(tmp_path):
     assert abs(loop["crossover_hz"] / 50.0 - 1) < 0.1 and loop["phase_margin_deg"] >= 30, loop
     r = cli("run", new, "-c", "DCARC1", "--duration", "0.5")
     assert r.returncode == 0, r.stderr
+
+
+def test_harmonics_in_a_scenario_sizes_the_vectors_or_names_all_four(tmp_path):
+    f = tmp_path / "q2.toml"
+    f.write_text('extends = "dcarc-case1-set1"\n[[controllers]]\nname = "DCARC1"\nparams = { harmonics = 2 }\n')
+    r = cli("validate", f)
+    assert r.returncode == 0, r.stderr
+    import linmotor as lm
+
+    c = lm.load_scenario(str(f)).controller("DCARC1")
+    assert len(c.theta0) == len(c.theta_min) == len(c.theta_max) == len(c.gamma) == 8
+    f.write_text('extends = "dcarc-case1-set1"\n[[controllers]]\nname = "DCARC1"\n'
+                 'params = { harmonics = 2, gamma = [1, 10, 10, 100, 100, 100, 100, 100, 100, 1000] }\n')
+    r = cli("validate", f)
+    assert r.returncode == 2 and one_line_error(r.stderr), r.stderr
+    for w in ("controllers[0] (DCARC1)", "harmonics = 2 is invalid with the gamma given",
+              "theta0, theta_min, theta_max and gamma", "got theta0 8, theta_min 8, theta_max 8, gamma 10"):
+        assert w in r.stderr, r.stderr

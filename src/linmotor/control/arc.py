@@ -299,8 +299,8 @@ class _AdaptiveRobust(Controller):
         n = 4 + 2 * q
         names = theta_names(q)
         vectors = {attr: _as_tuple(attr, getattr(self, attr)) for attr in SIZED}
-        for attr, val in vectors.items():   # a preset's vector (not the user's) follows harmonics
-            if len(val) != n and val in _RESIZABLE:
+        for attr, val in vectors.items():   # a preset's own vector (the very object, not the user's) follows harmonics
+            if len(val) != n and any(getattr(self, attr) is d for d in _PRESET_VECTORS):
                 vectors[attr] = resize_theta(val, q)
         wrong = [a for a in SIZED if len(vectors[a]) != n]
         if wrong:
@@ -310,7 +310,9 @@ class _AdaptiveRobust(Controller):
                 f"numbers in each of theta0, theta_min, theta_max and gamma ({', '.join(names)}); got {got}"
             )
         for attr, val in vectors.items():
-            object.__setattr__(self, attr, val)
+            raw = getattr(self, attr)
+            if not (isinstance(raw, tuple) and raw == val):   # a preset's own object stays itself
+                object.__setattr__(self, attr, val)
         for i, g in enumerate(self.gamma):
             if not (math.isfinite(g) and g >= 0.0):
                 raise ValueError(
@@ -560,9 +562,10 @@ FAST_GAMMA = (100.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 1000.
 
 
 _DCARC2_GAMMA = PAPER_GAMMA[:3] + (0.0,) * 6 + PAPER_GAMMA[9:]  # cogging rates 0
-#: the presets' own vectors (for q = 3): given unchanged with another ``harmonics``, they are resized
-#: (:func:`resize_theta`); a vector the user wrote must have the size harmonics asks for
-_RESIZABLE = {PAPER_GAMMA, PAPER_THETA0, PAPER_THETA_MIN, PAPER_THETA_MAX, FAST_GAMMA, _DCARC2_GAMMA}
+#: the presets' own vectors (for q = 3): left to the preset with another ``harmonics``, they are
+#: resized (:func:`resize_theta`); a vector the user wrote (another object, even if equal) must
+#: have the size harmonics asks for
+_PRESET_VECTORS = (PAPER_GAMMA, PAPER_THETA0, PAPER_THETA_MIN, PAPER_THETA_MAX, FAST_GAMMA, _DCARC2_GAMMA)
 
 preset("ARC", ARC, "ARC with state regressor, DCARC paper eqs (12)-(22), paper's DCARC1 settings")
 preset("DCARC1", DCARC, "DCARC with cogging compensation, DCARC paper Section V (eqs (24)-(35))")
