@@ -161,3 +161,14 @@ def test_harmonics_in_a_scenario_sizes_the_vectors_or_names_all_four(tmp_path):
     for w in ("controllers[0] (DCARC1)", "harmonics = 2 is invalid with the gamma given",
               "theta0, theta_min, theta_max and gamma", "got theta0 8, theta_min 8, theta_max 8, gamma 10"):
         assert w in r.stderr, r.stderr
+
+
+def test_a_bandwidth_the_loop_cannot_carry_is_warned(tmp_path):
+    """At 500 Hz on the paper's 5 kHz stage the sampling leaves less than 30 degrees of phase margin:
+    the design is still printed and written, with a warning on stderr and in the JSON."""
+    out = tmp_path / "d.json"
+    r = cli("design", "dcarc-case1-set1", "-c", "PID", "--bandwidth", "500", "--json", out)
+    assert r.returncode == 0, r.stderr
+    assert "linmotor: warning: the designed loop's phase margin is" in r.stderr and "lower --bandwidth" in r.stderr
+    rec = json.loads(out.read_text())
+    assert rec["loop"]["phase_margin_deg"] < 30 and any("phase margin" in w for w in rec["warnings"])

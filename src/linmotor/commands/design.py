@@ -218,8 +218,6 @@ def _check_loads(text: str, dest: str) -> None:
     import os
     import tempfile
 
-    from .. import scenarios
-
     parent = Path(dest).resolve().parent
     if not (parent.is_dir() and os.access(parent, os.W_OK)) or (Path(dest).exists() and not Path(dest).is_file()):
         with tempfile.TemporaryDirectory() as d:   # a new directory, or a device: checked elsewhere
@@ -284,7 +282,7 @@ def cmd_design(args) -> int:
     text_out = None
     entry = args.name or d.controller
     if args.scenario_out:
-        src = f"the {'estimate ' + args.from_estimate if est is not None else 'scenario' + chr(39) + 's plant'}"
+        src = f"the estimate {args.from_estimate}" if est is not None else "the scenario's plant"
         text_out = _scenario_text(s, d, entry, src, args.scenario_out)
         _check_loads(text_out, args.scenario_out)
     notes = list(d.notes)
