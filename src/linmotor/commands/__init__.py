@@ -16,7 +16,7 @@ from __future__ import annotations
 import importlib
 
 #: the modules of the subcommands, in the order ``linmotor --help`` lists them
-MODULES = ("list", "show", "validate", "run", "reproduce", "analyze", "identify", "sweep", "tune")
+MODULES = ("list", "show", "validate", "run", "reproduce", "analyze", "identify", "sweep", "tune", "export")
 
 
 def _module(name: str):

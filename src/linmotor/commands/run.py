@@ -23,12 +23,23 @@ def register(sub) -> None:
     sp.add_argument("--duration", type=duration, metavar="S", help="simulated time [s] (default: the scenario's)")
     sp.add_argument("--out", metavar="DIR", help="write the error figure (PNG, SVG), results (.npz), metrics.json")
     sp.add_argument("--json", metavar="FILE", help="write the metrics records as JSON (- for stdout)")
+    sp.add_argument("--backend", default="compiled", metavar="B",
+                    help="compiled (default: the numba loop) or c (the loop calling the exported C step, "
+                         "compiled with gcc: software in the loop)")
+    sp.add_argument("--precision", default="float64", metavar="P",
+                    help="with --backend c: float64 (default) or float32; float32 prints the change of L2[e], e_M "
+                         "and u against the double run")
     quiet_option(sp)
     sp.set_defaults(func=cmd_run)
 
 
-def _run_controllers(s, controllers, duration, quiet, label):
-    """Run controllers of a scenario; (results, records, failure message or None)."""
+BACKENDS = ("compiled", "c")
+PRECISIONS = ("float64", "float32")
+
+
+def _run_controllers(s, controllers, duration, quiet, label, runner=None):
+    """Run controllers of a scenario (``runner(scenario, name, duration)``: the scenario's own by
+    default); (results, records, failure message or None)."""
     from tqdm import tqdm
 
     from ..report.records import record
@@ -40,7 +51,7 @@ def _run_controllers(s, controllers, duration, quiet, label):
     for c in bar:
         bar.set_postfix_str(c)
         try:
-            res = s.run(c, duration)
+            res = s.run(c, duration) if runner is None else runner(s, c, duration)
             status = "ok"
         except SimulationDiverged as exc:
             res, status = exc.result, str(exc)
@@ -60,6 +71,13 @@ def cmd_run(args) -> int:
 
     if args.controller and len(set(args.controller)) != len(args.controller):
         raise UsageError("--controller: a controller is named twice")
+    if args.backend not in BACKENDS:
+        raise UsageError(f"--backend {args.backend!r} is invalid: accepted is one of {', '.join(BACKENDS)}")
+    if args.precision not in PRECISIONS:
+        raise UsageError(f"--precision {args.precision!r} is invalid: accepted is one of {', '.join(PRECISIONS)}")
+    if args.precision != "float64" and args.backend != "c":
+        raise UsageError(f"--precision {args.precision} is invalid with --backend {args.backend}: accepted is "
+                         "--backend c (the simulator computes in double)")
     # only the chosen controllers are built and checked (another entry's error is not this run's)
     s = load_scenario(args.scenario, args.set, args.quiet, controllers=args.controller)
     names = args.controller or [c.name for c in s.controllers]
@@ -73,10 +91,42 @@ def cmd_run(args) -> int:
         except ScenarioError as exc:
             raise UsageError(str(exc)) from None
 
-    results, records, failed = _run_controllers(s, names, duration, args.quiet, s.name)
+    runner = None
+    if args.backend == "c":
+        from ..codegen.build import compiler
+        from ..deploy.sil import run_c
 
+        compiler()  # a missing compiler is one line before any run
+        try:
+            from ..deploy.export import module_of
+
+            for n in names:
+                module_of(s, n, args.precision)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+
+        def runner(sc, name, d):
+            return run_c(sc, name, d, args.precision)
+
+    results, records, failed = _run_controllers(s, names, duration, args.quiet, s.name, runner)
+    if args.backend == "c":
+        for rec in records:
+            rec["backend"] = "c" if args.precision == "float64" else "c-float32"
     table = table_text(records)
-    print_text(table, sys.stderr if args.json == "-" else sys.stdout)
+    stream = sys.stderr if args.json == "-" else sys.stdout
+    if args.precision == "float32":
+        from ..deploy.precision import precision_change
+
+        lines = []
+        for r, rec in zip(results, records):
+            ch = precision_change(s, r.controller, duration, float32=r)
+            rec["float32_change"] = ch
+            lines.append(f"{r.controller}: float32 - float64: L2[e] {ch['dL2_um']:+.4g} um "
+                         f"({ch['L2_um']:.4g} -> {ch['L2_float32_um']:.4g}), e_M {ch['deM_um']:+.4g} um "
+                         f"({ch['eM_um']:.4g} -> {ch['eM_float32_um']:.4g}), u: max |du| {ch['du_max']:.3g} "
+                         f"{ch['u_unit']} (closed loop), {ch['du_replay_max']:.3g} {ch['u_unit']} (same inputs)")
+        table = table + "\n" + "\n".join(lines)
+    print_text(table, stream)
     if args.json:
         write_json(records, args.json)
     if out is not None:
