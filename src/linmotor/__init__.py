@@ -45,6 +45,8 @@ _EXPORTS = {
     # scenarios
     "load_scenario": ("linmotor.scenarios", "load"), "Scenario": "linmotor.scenarios",
     "ScenarioError": "linmotor.errors", "builtin_scenarios": ("linmotor.scenarios", "builtin_names"),
+    # deployment: the C export, software and hardware in the loop
+    "export_c": "linmotor.deploy.export", "runtime": "linmotor.deploy.runtime", "Runtime": "linmotor.deploy.runtime",
     # sweeps: many runs of one scenario with key paths varied
     "Sweep": "linmotor.sweeps",
 }

@@ -40,7 +40,7 @@ def test_a_command_builds_its_own_parser_only_and_help_builds_them_all():
 def test_the_commands_come_from_the_modules_in_help_order(capsys):
     parser = cli.build_parser()
     assert parser.commands == ("list", "show", "validate", "run", "reproduce", "analyze", "identify", "experiment",
-                               "sweep", "tune")
+                               "sweep", "tune", "export")
     assert cli.main([]) == 2
     err = capsys.readouterr().err
     assert f"a command is missing: accepted are {', '.join(parser.commands)} (see `linmotor --help`)" in err

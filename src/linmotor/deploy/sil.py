@@ -10,6 +10,7 @@ bit the numba run.
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import dataclasses
 
@@ -17,7 +18,6 @@ import numpy as np
 
 from ..codegen import PRECISIONS, CModule, generate
 from ..codegen.build import Library, build
-from ..control.base import CompiledController
 from ..sim.engine import prepare, run
 from ..sim.result import Result
 
@@ -81,9 +81,8 @@ def run_c(scenario, controller: str, duration: float | None = None, precision: s
     crun = prepare_c(scenario, controller, duration, precision)
     cc = crun.prep.cc
     step = _wrapper(crun)
-    c_cc = CompiledController(step, cc.params, cc.state, cc.signal_names, params_layout=cc.params_layout,
-                              state_layout=cc.state_layout, signals_layout=cc.signals_layout,
-                              signal_units=cc.signal_units, warnings=cc.warnings)
+    c_cc = copy.copy(cc)  # the same arrays, layouts, names, units and warnings; the C step
+    c_cc.step = step
     prep = dataclasses.replace(crun.prep, cc=c_cc)
     c = crun.prep.controller
     res = run(prep, scenario=scenario.name, title=f"{scenario.name}: {c.name}",
