@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_engine.py
 	$(PY) benchmarks/bench_startup.py
 	$(PY) benchmarks/bench_sweep.py
+	$(PY) benchmarks/bench_deploy.py
 
 clean: clean-cache
 	rm -rf $(VENV) results build src/*.egg-info
