@@ -187,11 +187,26 @@ def design_dob_filters(q: QFilter, Mn: float, Bn: float, Ts: float) -> dict:
     return {"bu": bu, "au": au, "bx": bx, "ax": ax, "n": n}
 
 
-#: the DOB's filters (``n + 1`` coefficients each, ``a[0] = 1``): what :func:`dob_block` reads
-FILTER = Layout("DOBFilter", Block("bu"), Block("au"), Block("bx"), Block("ax"))
-#: the filters' states (``n`` each): u path, x path
-FILTER_STATE = Layout("DOBFilterState", Block("zu"), Block("zx"))
+#: the DOB's filters (``n + 1`` coefficients each, ``a[0] = 1``): what :func:`dob_block` reads;
+#: ``bxd``: the x path's numerator divided by ``1 - z^-1`` (its zero at z = 1, the s of Pn^-1), the
+#: filter of the position's increments that the single-precision C export runs instead (docs/deploy.md)
+FILTER = Layout("DOBFilter", Block("bu"), Block("au"), Block("bx"), Block("ax"), Block("bxd"))
+#: the filters' states (``n`` each): u path, x path; ``y_hi + y_lo``: the last position as two
+#: floats (the single-precision C export's increments; unused here)
+FILTER_STATE = Layout("DOBFilterState", "y_hi", "y_lo", Block("zu"), Block("zx"))
 F, FS = FILTER.at, FILTER_STATE.at
+
+
+def increment_numerator(bx: np.ndarray) -> np.ndarray:
+    """``bxd`` with ``bx(z) = (1 - z^-1) bxd(z)`` (``n + 1`` entries, the last 0): the x path as a
+    filter of the position's increments ``y_k - y_{k-1}``."""
+    bx = np.asarray(bx, float)
+    out = np.zeros(bx.size)
+    acc = 0.0
+    for i in range(bx.size - 1):
+        acc += bx[i]
+        out[i] = acc
+    return out
 
 
 def pack_dob(f: dict, y0: float) -> tuple[np.ndarray, np.ndarray]:
@@ -200,9 +215,10 @@ def pack_dob(f: dict, y0: float) -> tuple[np.ndarray, np.ndarray]:
     from scipy import signal  # slow to import: only when a filter is designed
 
     n = f["n"]
-    p = FILTER.pack(bu=f["bu"], au=f["au"], bx=f["bx"], ax=f["ax"])
+    p = FILTER.pack(bu=f["bu"], au=f["au"], bx=f["bx"], ax=f["ax"], bxd=increment_numerator(f["bx"]))
     zx = signal.lfilter_zi(f["bx"], f["ax"]) * y0 if n else np.zeros(0)
-    s = FILTER_STATE.pack(zu=np.zeros(n), zx=zx)
+    hi = float(np.float32(y0))
+    s = FILTER_STATE.pack(y_hi=hi, y_lo=float(np.float32(y0 - hi)), zu=np.zeros(n), zx=zx)
     return p, s
 
 

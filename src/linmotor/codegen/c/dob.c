@@ -3,7 +3,7 @@
 LM_STEP_SIGNATURE
 {
     const real Ts = p->Ts, Mn = p->Mn, lam = p->lam;
-    const real tau_hat = lm_dob_block((real)y, u_prev, p->dob, s->dob);
+    const real tau_hat = lm_dob_block(y, u_prev, p->dob, s->dob);
     const real e = LM_ERR(y, ref[RF_pos]);
     const real de = v - ((real)ref[RF_vel] - p->half_sample * Ts * (real)ref[RF_acc]);
     const real Sk = de + lam * e;           /* S of eq (14) */
@@ -15,4 +15,10 @@ LM_STEP_SIGNATURE
     s->sig[G(S)] = Sk;
     s->sig[G(int_S)] = s->int_S;
     return u;
+}
+
+static void lm_init(const params_t *p, state_t *s)
+{
+    (void)p;
+    lm_dob_init(s->dob);
 }

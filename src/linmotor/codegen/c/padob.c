@@ -29,7 +29,7 @@ LM_STEP_SIGNATURE
     long i, j, jm;
     (void)t;
 
-    tau_hat = lm_dob_block((real)y, u_prev, p->dob, s->dob);
+    tau_hat = lm_dob_block(y, u_prev, p->dob, s->dob);
     /* Property 1: total passed trajectory from the measured position */
     s->x_s += LM_FABS(LM_ERR(y, s->y_prev));
     s->y_prev = (real)y;
@@ -74,4 +74,10 @@ LM_STEP_SIGNATURE
     s->sig[G(phase)] = s->phase;
     s->sig[G(x_s)] = s->x_s;
     return u;
+}
+
+static void lm_init(const params_t *p, state_t *s)
+{
+    (void)p;
+    lm_dob_init(s->dob);
 }
