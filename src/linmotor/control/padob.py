@@ -62,8 +62,9 @@ PARAMS = Layout("PADOBParams", "Ts", "Mn", "Bn", "K0", "lam", "K1", "K2", "N", "
                 "switch_periods", "half_sample", "switch_samples", Block("q"), Block("dob"))
 #: x_s: passed trajectory; y_prev: the last position; phase: 0 (DOB), 1 (PADOB); k_switch: the
 #: sample of the switch (-1 before); dob: the DOB's filter states; tau: the DOB output of the
-#: last period (N, indexed k mod N); a_M, b_B: the estimates (L, indexed k mod L)
-STATE = Layout("PADOBState", "x_s", "y_prev", "phase", "k_switch", Block("dob"), Block("tau"), Block("a_M"),
+#: last period (N, indexed k mod N); a_M, b_B: the estimates (L, indexed k mod L); x_s_c: the
+#: compensation of the single-precision C export's sum x_s (docs/deploy.md; 0 here)
+STATE = Layout("PADOBState", "x_s", "y_prev", "phase", "k_switch", "x_s_c", Block("dob"), Block("tau"), Block("a_M"),
                Block("b_B"))
 SIGNALS = Layout("PADOBSignals", "tau_hat", "a_M", "b_B", "S", "phase", "x_s", header=False)
 #: the signals' units ({u}: the run's input unit; phase is 0 or 1)
@@ -273,7 +274,7 @@ class PADOB(DOBLaw):
                         m=m, x_sp=xsp, forgetting=self.forgetting, switch_periods=self.switch_periods,
                         half_sample=self.half_sample, switch_samples=1.0 if self.switch == "samples" else 0.0,
                         q=q, dob=pb)
-        s = STATE.pack(x_s=0.0, y_prev=ctx.y0, phase=0.0, k_switch=-1.0, dob=sb, tau=np.zeros(N), a_M=np.zeros(L),
+        s = STATE.pack(x_s=0.0, y_prev=ctx.y0, phase=0.0, k_switch=-1.0, x_s_c=0.0, dob=sb, tau=np.zeros(N), a_M=np.zeros(L),
                        b_B=np.zeros(L))
         return CompiledController(padob_step, p, s, params_layout=PARAMS, state_layout=STATE,
                                   signals_layout=SIGNALS, signal_units=SIGNAL_UNITS, warnings=warnings)

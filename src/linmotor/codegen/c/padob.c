@@ -29,9 +29,24 @@ LM_STEP_SIGNATURE
     long i, j, jm;
     (void)t;
 
+#if LM_FLOAT32
+    /* the last position exactly, as the DOB's x path keeps it (two floats): a float y_prev would err by
+     * up to 7.5 nm per sample in |y_k - y_{k-1}| */
+    const double y_last = (double)s->dob[FS_y_hi] + (double)s->dob[FS_y_lo];
+#endif
     tau_hat = lm_dob_block(y, u_prev, p->dob, s->dob);
     /* Property 1: total passed trajectory from the measured position */
+#if LM_FLOAT32
+    {   /* compensated (Kahan) sum: in float, the increments of 0.5 um onto x_s ~ 0.8 m would lose up to
+         * 3e-8 m each and move the switch x_s >= 2 x_sp by samples (docs/deploy.md) */
+        const real inc = LM_FABS(LM_ERR(y, y_last)) - s->x_s_c;
+        const real sum = s->x_s + inc;
+        s->x_s_c = (sum - s->x_s) - inc;
+        s->x_s = sum;
+    }
+#else
     s->x_s += LM_FABS(LM_ERR(y, s->y_prev));
+#endif
     s->y_prev = (real)y;
     e = LM_ERR(y, ref[RF_pos]);
     de = v - ((real)ref[RF_vel] - p->half_sample * Ts * (real)ref[RF_acc]);
