@@ -81,11 +81,12 @@ class LoopModel:
 def _ss_eval(sys, z) -> np.ndarray:
     A, B, C, D = (np.asarray(m, float) for m in (sys.A, sys.B, sys.C, sys.D))
     n = A.shape[0]
-    out = np.empty(z.shape, complex)
-    eye = np.eye(n)
-    for i, zi in enumerate(z.flat):
-        out.flat[i] = (D[0, 0] + (C @ np.linalg.solve(zi * eye - A, B))[0, 0]) if n else D[0, 0]
-    return out
+    z = np.asarray(z, complex)
+    if not n:
+        return np.full(z.shape, D[0, 0], complex)
+    # (z_i I - A) x_i = B for every z_i at once (one batched LAPACK solve)
+    x = np.linalg.solve(z.reshape(-1, 1, 1) * np.eye(n) - A, np.broadcast_to(B.astype(complex), (z.size, n, 1)))
+    return (D[0, 0] + (C @ x)[:, 0, 0]).reshape(z.shape)
 
 
 def _ct():

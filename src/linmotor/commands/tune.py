@@ -2,8 +2,11 @@
 
 Minimizes L2[e] of the measured error (``e_meas_rms_um``; ``--objective e_meas_max_um`` for e_M,
 ``e_rms_um`` for the true error) of one scenario, or the
-mean or worst case over a sweep's cases (``--robust``), under constraints on the saturated
-fraction (default: never saturate), the chattering index and the input peak. The study is
+mean or worst case over a sweep's cases (``--robust``), under constraints on the loop's stability
+margins (every trial is analysed with the loop model of ``linmotor analyze`` first and pruned,
+unsimulated, when it is unstable or misses a margin on any case: default phase margin >= 30 deg,
+gain margin >= 6 dB, peak |S| <= 6 dB), the saturated fraction (default: never saturate), the
+chattering index and the input peak. The study is
 kept in ``--storage`` (SQLite) and continues when the same command is run again. Ends with
 the best parameters as a scenario snippet and a comparison with the starting gains;
 ``--evaluate SWEEPFILE`` also runs both on the cases of another sweep. See docs/sweeps.md.
@@ -19,6 +22,27 @@ from .common import UsageError, check_json_dest, info, integer, nonnegative, ove
 
 _positive_int = integer(1)
 _limit = nonnegative
+
+#: the margin options: (option, Limits field, default, unit, what it bounds)
+MARGIN_OPTIONS = (("--min-phase-margin", "min_phase_margin", 30.0, "DEG", "deg", "phase margin"),
+                  ("--min-gain-margin", "min_gain_margin", 6.0, "DB", "dB", "gain margin"),
+                  ("--max-sensitivity-db", "max_sensitivity_db", 6.0, "DB", "dB", "peak |S|"))
+
+
+def _margin_limit(text: str):
+    """A margin option's value: a number >= 0, ``0`` or ``none`` switching the constraint off (None)."""
+    import argparse
+
+    if text.strip().lower() == "none":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0, or 0 or none to "
+                                         "switch the constraint off")
+    return None if v == 0 else v
 
 
 def register(sub) -> None:
@@ -43,6 +67,11 @@ def register(sub) -> None:
                     help="constraint: saturated fraction of the samples (default 0: never saturate)")
     sp.add_argument("--max-chattering", type=_limit, metavar="X", help="constraint: chattering index")
     sp.add_argument("--max-u", type=_limit, metavar="V", help="constraint: peak input |u|")
+    for opt, dest, default, metavar, unit, what in MARGIN_OPTIONS:
+        sp.add_argument(opt, dest=dest, type=_margin_limit, default=default, metavar=metavar,
+                        help=f"constraint on every case's loop model: {what} "
+                             f"{'<=' if opt.startswith('--max') else '>='} {metavar} {unit} (default {default:g}; "
+                             "0 or none: off)")
     sp.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a value (repeatable)")
     sp.add_argument("--duration", type=_limit, metavar="S", help="simulated time of every run [s]")
     sp.add_argument("--workers", "-j", type=_positive_int, default=1, metavar="N",
@@ -139,11 +168,12 @@ def cmd_tune(args) -> int:
             raise UsageError(f"--robust {args.robust}: {exc}") from None
         base_text, label, plugins_at = sw.base_text, f"{sw.name} ({len(sw.cases)} cases)", sw.plugin_dir
         cases = [{**c.overrides, **over} for c in sw.cases]
+    limits, margin_notes = _limits(args, base_text, cases, plugins_at, start)
     problem = tune.Problem(base_text=base_text, base_label=label, controller=args.controller, params=params,
                            ranges=ranges, cases=cases, start=start, objective=args.objective,
                            aggregate=args.aggregate if args.robust else "mean",
                            max_saturated=args.max_saturated, max_chattering=args.max_chattering, max_u=args.max_u,
-                           plugin_dir=plugins_at)
+                           plugin_dir=plugins_at, limits=limits)
     # every parameter at both ends of its range must give a valid scenario (e.g. kd >= 0)
     for p, (lo, hi) in ranges.items():
         for v in (lo, hi):
@@ -156,12 +186,17 @@ def cmd_tune(args) -> int:
     info(f"tune {args.controller} on {label}: {', '.join(f'{p} in [{lo:g}, {hi:g}]' for p, (lo, hi) in ranges.items())}; "
          f"minimize {(problem.aggregate + ' ') if args.robust else ''}{args.objective} with saturated fraction <= "
          f"{args.max_saturated:g}" + (f", chattering <= {args.max_chattering:g}" if args.max_chattering is not None else "")
-         + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "") + f"; {args.trials} trials", args.quiet)
+         + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "")
+         + (f", {limits.describe()} on {'every case' if args.robust else 'the loop model'}" if limits else "")
+         + f"; {args.trials} trials", args.quiet)
+    for note in margin_notes:
+        info(f"note: {note}", args.quiet)
 
     def progress(number, j):
         if not args.quiet and sys.stderr.isatty():
             v = j.get("value")
-            print(f"\r  trial {number}: {'failed' if v is None else f'{v:.4g}'}   ", end="", file=sys.stderr)
+            what = f"pruned ({j['pruned']})" if "pruned" in j else "failed" if v is None else f"{v:.4g}"
+            print(f"\r  trial {number}: {what}   ", end="", file=sys.stderr)
 
     try:
         out = tune.tune(problem, args.trials, storage=args.storage, workers=args.workers, seed=args.seed,
@@ -174,20 +209,35 @@ def cmd_tune(args) -> int:
         print(file=sys.stderr)
     dest = sys.stderr if args.json == "-" else sys.stdout
     preset = s.config.controllers[[c.name for c in s.config.controllers].index(args.controller)].preset or args.controller
-    print(f"# best of {out.trials} trials ({out.feasible} met the constraints), study {out.study_name}", file=dest)
+    for note in out.margin_notes:
+        info(f"note: {note}", args.quiet)
+    print(f"# best of {out.trials} trials ({out.feasible} met the constraints"
+          + (f", {out.pruned} pruned by the margins before simulation" if limits else "")
+          + f"), study {out.study_name}", file=dest)
     print(tune.snippet(args.controller, preset, out.best_params), file=dest, end="")
+    print("# best parameters: " + ", ".join(f"{k} = {float(v)!r}" for k, v in out.best_params.items()), file=dest)
     ratio = out.start_value / out.best_value if out.start_value and out.best_value > 0 else math.nan
     print(f"# {args.objective}: start {out.start_value:.4g} -> best {out.best_value:.4g} ({ratio:.2f}x better)"
           if out.start_value is not None else f"# {args.objective}: best {out.best_value:.4g}", file=dest)
     for name, m in (("start", out.start_metrics), ("best", out.best_metrics)):
         if m:
             print(f"#   {name}: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items()), file=dest)
+    for name, m in (("start", out.start_margins), ("best", out.best_margins)):
+        if m:
+            print(f"#   {name} margins{' (worst case)' if args.robust else ''}: " + _margin_text(m), file=dest)
+    if not limits:
+        print("# margins: not constrained" + (f" ({margin_notes[0]})" if margin_notes else ""), file=dest)
     result = {"scenario": label, "controller": args.controller, "objective": args.objective,
               "aggregate": problem.aggregate, "best_params": out.best_params, "best_value": out.best_value,
               "start_params": start, "start_value": out.start_value, "improvement": ratio, "trials": out.trials,
               "feasible_trials": out.feasible, "best_metrics": out.best_metrics, "start_metrics": out.start_metrics,
               "constraints": {"max_saturated": args.max_saturated, "max_chattering": args.max_chattering,
-                              "max_u": args.max_u}, "study": out.study_name, "evaluation": None}
+                              "max_u": args.max_u, "min_phase_margin_deg": args.min_phase_margin,
+                              "min_gain_margin_db": args.min_gain_margin,
+                              "max_sensitivity_db": args.max_sensitivity_db},
+              "margins_constrained": limits is not None, "margin_notes": list(margin_notes) + list(out.margin_notes),
+              "pruned_trials": out.pruned, "best_margins": out.best_margins, "start_margins": out.start_margins,
+              "study": out.study_name, "evaluation": None}
     if args.evaluate:
         ev = sweeps.load(args.evaluate)
         ev_cases = [{**c.overrides, **({"duration": args.duration} if args.duration else {})} for c in ev.cases]
@@ -208,6 +258,33 @@ def cmd_tune(args) -> int:
 
         write_json(result, args.json)
     return 0
+
+
+def _margin_text(m: dict) -> str:
+    def f(key, fmt, unit=""):
+        v = m.get(key)
+        return "none" if v is None else f"{v:{fmt}}{unit}"
+
+    return (f"stable {'yes' if m.get('closed_loop_stable') else 'no'}, crossover_hz {f('crossover_hz', '.4g')}, "
+            f"phase_margin_deg {f('phase_margin_deg', '.4g')}, gain_margin_db {f('gain_margin_db', '.4g')}, "
+            f"sensitivity_peak_db {f('sensitivity_peak_db', '.4g')}, modulus_margin {f('modulus_margin', '.4g')}")
+
+
+def _limits(args, base_text: str, cases: list, plugin_dir, start: dict):
+    """The margin constraints of the options (None: no loop model) and the notes to print."""
+    from ..sweeps import margins, tune
+
+    notes = []
+    for opt, dest, _default, _mv, _unit, what in MARGIN_OPTIONS:
+        if getattr(args, dest) is None:
+            notes.append(f"{opt} off: the {what} is not constrained")
+    probe = tune.Problem(base_text=base_text, base_label="", controller=args.controller, params=tuple(start),
+                         ranges={}, cases=cases[:1], start=start, plugin_dir=plugin_dir)
+    chk = margins.case_margins(probe.tasks(start)[0])
+    if chk["status"] == "no_linear_part":
+        return None, [f"{args.controller}: {chk['message']}: tuned without margin constraints"]
+    limits = margins.Limits(args.min_phase_margin, args.min_gain_margin, args.max_sensitivity_db)
+    return limits, notes
 
 
 def _check_storage(path: str) -> None:

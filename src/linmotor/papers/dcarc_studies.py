@@ -5,7 +5,8 @@
    has 5 kg) and the viscous coefficient B within +-30 % of 0.2 V/(m/s), a Latin hypercube of
    24 cases (seed 7), every run the full 10.1 s.
 2. A tuned PID: Optuna (30 trials) tunes Kp, Ki, Kd of the paper's PID (eq (39)) for the least
-   L2[e] on Case 1 set 2 (5 kg) without saturating; the tuned gains then run on the same Monte
+   L2[e] on Case 1 set 2 (5 kg) without saturating and within the default margins of
+   ``linmotor tune`` (:class:`linmotor.sweeps.margins.Limits`); the tuned gains then run on the same Monte
    Carlo cases as the paper's PID and DCARC1, so they are judged on cases they were not tuned on.
 
 ``duration`` (quick runs) shortens every run and uses 4 cases and 6 trials.
@@ -20,6 +21,7 @@ from ..report.base import Figure, Section, Table
 from ..report.figures import save
 from ..sweeps import report as sweep_report
 from ..sweeps import runner
+from ..sweeps import margins as tuning_margins
 from ..sweeps import tune as tuning
 from ..sweeps.store import Store
 
@@ -87,7 +89,7 @@ def sections(out_dir, duration=None, progress=None) -> list:
     start = {k: float(v) for k, v in tuning.controller_fields(s2, "PID").items() if k in ("kp", "ki", "kd")}
     problem = tuning.Problem(base_text=base2, base_label="dcarc-case1-set2", controller="PID",
                              params=("kp", "ki", "kd"), ranges={p: (v / 10, v * 10) for p, v in start.items()},
-                             cases=[dict(fixed)], start=start)
+                             cases=[dict(fixed)], start=start, limits=tuning_margins.Limits())
     out = tuning.tune(problem, trials, workers=1 if quick else runner.default_workers(), seed=0)
     gains = out.best_params
     if progress:
@@ -98,14 +100,21 @@ def sections(out_dir, duration=None, progress=None) -> list:
     table = sweep_report.percentiles(both, ["e_rms_um", "e_max_um", "saturated_fraction", "chattering"])
     gains_t = pd.DataFrame({"paper (eq (39)-(41))": pd.Series(start), "tuned": pd.Series(gains)})
     gains_t.loc["L2[e] on set 2 [um]"] = [out.start_value, out.best_value]
+    for key, label in (("crossover_hz", "crossover [Hz]"), ("phase_margin_deg", "phase margin [deg]"),
+                       ("gain_margin_db", "gain margin [dB]"), ("sensitivity_peak_db", "peak |S| [dB]")):
+        gains_t.loc[label] = [(m or {}).get(key) for m in (out.start_margins, out.best_margins)]
     figs = [Figure("L2[e] of the tuned PID beside the paper's PID and DCARC1 on the Monte Carlo cases",
                    save(sweep_report.metric_figure(sw, both, "e_rms_um"), out_dir, "dcarc_case1_tuned_pid"))]
     text = (f"Optuna (TPE, seed 0, {out.trials} trials, the paper's gains first) minimized L2[e] of PID on Case 1 set 2 "
-            f"over Kp, Ki, Kd (log-uniform within a factor 10 of the paper's) subject to no saturation: "
+            f"over Kp, Ki, Kd (log-uniform within a factor 10 of the paper's) subject to no saturation and to "
+            f"the default margins of `linmotor tune` on the loop model (phase margin >= 30 deg, gain margin >= 6 dB, "
+            f"peak |S| <= 6 dB; {out.pruned} trials pruned by them): "
             f"L2[e] {out.start_value:.3g} -> {out.best_value:.3g} um "
             f"({out.start_value / out.best_value:.1f}x). Then the tuned gains ran on the Monte Carlo cases above. "
             "Larger gains pass more of the encoder's 0.5 um quantization to the input: compare the chattering "
-            "index (the paper's PID and DCARC1 keep theirs low); `linmotor tune --max-chattering` bounds it.")
+            "index (the paper's PID and DCARC1 keep theirs low). The stage model is a rigid mover with an ideal "
+            "current loop, on which these margins allow a crossover of hundreds of Hz; with a structural mode or "
+            "a slower current loop they would not (docs/analysis.md, docs/sweeps.md).")
     tuned_sec = Section("Tuned PID beside the paper's PID and DCARC1", text,
                         [Table("Gains and L2[e] on set 2 (the tuning case)", gains_t),
                          Table("Percentiles over the Monte Carlo cases", table)], figs)

@@ -40,7 +40,7 @@ class SweepAborted(RuntimeError):
     """The executor broke (e.g. a worker process was killed); committed rows are kept."""
 
 
-def _base_file(text: str) -> str:
+def base_file(text: str) -> str:
     """The base scenario's text as a file in this worker process (written once per process)."""
     key = hashlib.sha256(text.encode()).hexdigest()
     path = _BASE_FILES.get(key)
@@ -64,7 +64,7 @@ def warm(base_text: str, overrides: dict, controllers: tuple, plugin_dir: str | 
     from ..sim.engine import SimulationDiverged
 
     try:
-        s = scenarios.load(_base_file(base_text), overrides, plugin_dir)
+        s = scenarios.load(base_file(base_text), overrides, plugin_dir)
         for c in controllers:
             try:
                 s.run(c, duration=WARM_DURATION_SAMPLES * s.options.Ts)
@@ -133,7 +133,7 @@ def execute(task: dict) -> dict:
     row = {k: task[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
     rec, loop = None, None
     try:
-        s = scenarios.load(_base_file(task["base_text"]), task["overrides"], task.get("plugin_dir"))
+        s = scenarios.load(base_file(task["base_text"]), task["overrides"], task.get("plugin_dir"))
         try:
             res = s.run(task["controller"])
             status, message = "ok", None

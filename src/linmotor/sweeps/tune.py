@@ -12,6 +12,10 @@ evaluate, since a real stage has no true position) by default, or any scalar met
 ``run --json`` (e.g. ``e_rms_um`` for the true error, ``e_meas_max_um`` for e_M). Constraints
 (the worst over the cases): ``saturated_fraction <= max_saturated`` (default 0: never saturate),
 and optionally ``chattering <= max_chattering``, ``u_peak <= max_u``. A trial whose run diverges fails.
+With ``limits`` (:class:`linmotor.sweeps.margins.Limits`) every trial is first analysed with the
+loop model of ``linmotor analyze`` on every case: a trial whose loop is unstable or misses a margin
+on any case is pruned before it is simulated (the starting gains are simulated unless unstable, for
+the comparison, but cannot be the best when they miss a margin).
 The first trial is the starting gains, so the comparison with them is always at hand.
 The search space of a parameter is log-uniform over [start/10, 10 start] unless given.
 """
@@ -51,6 +55,7 @@ class Problem:
     max_u: float | None = None
     log: dict = field(default_factory=dict)
     plugin_dir: str | None = None  # where the base's ``plugins`` are found first
+    limits: object = None          # margins.Limits: margin constraints on every case (None: no analysis)
 
     def key(self) -> str:
         """A study name that changes whenever the problem does."""
@@ -58,6 +63,8 @@ class Problem:
              "ranges": {k: list(v) for k, v in self.ranges.items()}, "cases": self.cases,
              "objective": self.objective, "aggregate": self.aggregate, "sat": self.max_saturated,
              "chat": self.max_chattering, "u": self.max_u}
+        if self.limits is not None:
+            d["limits"] = [self.limits.min_phase_margin, self.limits.min_gain_margin, self.limits.max_sensitivity_db]
         h = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
         return f"linmotor-tune-{self.controller}-{h}"
 
@@ -83,11 +90,11 @@ class Problem:
                                                       "u_peak", "saturated_fraction", "chattering")}
         metrics[self.objective] = agg(self.objective, self.aggregate)
         worst = {m: agg(m, "worst") for m in ("saturated_fraction", "chattering", "u_peak")}
-        cons = [worst["saturated_fraction"] - self.max_saturated]
+        cons = {"saturated": worst["saturated_fraction"] - self.max_saturated}
         if self.max_chattering is not None:
-            cons.append(worst["chattering"] - self.max_chattering)
+            cons["chattering"] = worst["chattering"] - self.max_chattering
         if self.max_u is not None:
-            cons.append(worst["u_peak"] - self.max_u)
+            cons["u_max"] = worst["u_peak"] - self.max_u
         return {"value": metrics[self.objective], "constraints": cons, "metrics": metrics,
                 "worst": worst}
 
@@ -106,7 +113,11 @@ def controller_fields(scenario, name: str) -> dict:
 
 
 def _constraints(trial):
-    return trial.user_attrs.get("constraints", [1.0])
+    return list(trial.user_attrs.get("constraints", {"none": 1.0}).values())
+
+
+def _feasible(trial) -> bool:
+    return all(c <= 0 for c in trial.user_attrs.get("constraints", {"none": 1.0}).values())
 
 
 class Evaluator:
@@ -126,15 +137,15 @@ class Evaluator:
                                             initargs=(problem.base_text, problem.cases[0], (problem.controller,),
                                                       os.getpid(), problem.plugin_dir))
 
-    def map(self, tasks: list) -> list:
-        from .runner import execute
+    def map(self, tasks: list, fn=None) -> list:
+        """``fn`` (default :func:`linmotor.sweeps.runner.execute`) of every task, in order."""
+        from .runner import execute, single_threaded_children
 
-        from .runner import single_threaded_children
-
+        fn = execute if fn is None else fn
         if self.pool is None:
-            return [execute(t) for t in tasks]
+            return [fn(t) for t in tasks]
         with single_threaded_children():
-            futs = [self.pool.submit(execute, t) for t in tasks]
+            futs = [self.pool.submit(fn, t) for t in tasks]
         return [f.result() for f in futs]
 
     def close(self):
@@ -152,11 +163,17 @@ class Outcome:
     best_metrics: dict
     start_metrics: dict | None
     study_name: str
+    pruned: int = 0                     # trials pruned by the margins before any simulation
+    best_margins: dict | None = None    # worst-case margins over the cases (margins.summary)
+    start_margins: dict | None = None
+    margin_notes: tuple = ()            # e.g. the linear part a PADOB is constrained on
 
 
 def tune(problem: Problem, trials: int, storage: str | None = None, workers: int = 1, seed: int = 0,
          progress=None) -> Outcome:
-    """Run (or continue) the study up to ``trials`` finished trials; the best feasible trial."""
+    """Run (or continue) the study up to ``trials`` finished trials; the best feasible trial.
+
+    Finished trials are those completed, pruned by the margins, or failed with a message."""
     import optuna
     from optuna.trial import TrialState
 
@@ -181,52 +198,115 @@ def tune(problem: Problem, trials: int, storage: str | None = None, workers: int
             for p, (lo, hi) in problem.ranges.items()}
 
     def finished():
-        return [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.FAIL))
-                if t.state == TrialState.COMPLETE or "message" in t.user_attrs]
+        return [t for t in study.get_trials(deepcopy=False,
+                                            states=(TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL))
+                if t.state != TrialState.FAIL or "message" in t.user_attrs]
 
+    def constrain(tr, cons):
+        tr.set_user_attr("constraints", cons)
+        if native:
+            for name, c in cons.items():
+                tr.set_constraint(name, c)
+
+    notes = set()
     ev = Evaluator(problem, workers)
     try:
         while len(finished()) < trials:
             n = min(max(1, workers), trials - len(finished()))
             batch = [study.ask(dist) for _ in range(n)]
-            tasks, spans = [], []
-            for tr in batch:
-                ts = problem.tasks({p: tr.params[p] for p in problem.params})
+            values = [{p: tr.params[p] for p in problem.params} for tr in batch]
+            checks = _check_margins(problem, values, ev)
+            notes.update(n for c in checks if c for n in c.get("notes", ()))
+            tasks, spans, run = [], [], []
+            for tr, vals, chk in zip(batch, values, checks):
+                if chk is not None:
+                    tr.set_user_attr("margins", chk["margins"])
+                    if "failed" in chk:
+                        tr.set_user_attr("message", chk["failed"][:500])
+                        study.tell(tr, state=TrialState.FAIL)
+                        _report(progress, tr, {"failed": chk["failed"]})
+                        continue
+                    bad = any(v > 0 for v in chk["constraints"].values())
+                    unstable = chk["constraints"]["stable"] > 0
+                    if bad and (unstable or not tr.user_attrs.get("start")):
+                        tr.set_user_attr("pruned", "unstable" if unstable else "margins")
+                        constrain(tr, chk["constraints"])
+                        study.tell(tr, state=TrialState.PRUNED)
+                        _report(progress, tr, {"pruned": tr.user_attrs["pruned"], "margins": chk["margins"]})
+                        continue
+                ts = problem.tasks(vals)
                 spans.append((len(tasks), len(tasks) + len(ts)))
                 tasks += ts
+                run.append((tr, chk))
             rows = ev.map(tasks)
-            for tr, (a, b) in zip(batch, spans):
+            for (tr, chk), (a, b) in zip(run, spans):
                 j = problem.judge(rows[a:b])
                 if "failed" in j:
                     tr.set_user_attr("message", j["failed"][:500])
                     study.tell(tr, state=TrialState.FAIL)
                 else:
-                    tr.set_user_attr("constraints", j["constraints"])
-                    if native:
-                        for name, c in zip(("saturated", "chattering", "u_max"), j["constraints"]):
-                            tr.set_constraint(name, c)
+                    constrain(tr, {**j["constraints"], **(chk["constraints"] if chk else {})})
                     tr.set_user_attr("metrics", j["metrics"])
                     study.tell(tr, j["value"])
-                if progress is not None:
-                    progress(tr.number, j)
+                _report(progress, tr, j)
     finally:
         ev.close()
 
     done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
-    feasible = [t for t in done if all(c <= 0 for c in t.user_attrs.get("constraints", [1.0]))]
+    pruned = study.get_trials(deepcopy=False, states=(TrialState.PRUNED,))
+    feasible = [t for t in done if _feasible(t)]
     start = next((t for t in study.get_trials(deepcopy=False) if t.user_attrs.get("start")), None)
     if not feasible:
-        raise NoFeasibleTrial(f"tune: none of the {len(done)} finished trials met the constraints "
-                         f"(saturated fraction <= {problem.max_saturated:g}"
-                         + (f", chattering <= {problem.max_chattering:g}" if problem.max_chattering is not None else "")
-                         + (f", u_max <= {problem.max_u:g}" if problem.max_u is not None else "")
-                         + "): accepted are looser constraints or other ranges")
+        raise NoFeasibleTrial(f"tune: none of the {len(done) + len(pruned)} finished trials ({len(done)} simulated, "
+                              f"{len(pruned)} pruned by the margins) met the constraints "
+                              f"(saturated fraction <= {problem.max_saturated:g}"
+                              + (f", chattering <= {problem.max_chattering:g}" if problem.max_chattering is not None
+                                 else "")
+                              + (f", u_max <= {problem.max_u:g}" if problem.max_u is not None else "")
+                              + (f"; {problem.limits.describe()} on every case" if problem.limits is not None else "")
+                              + "): accepted are looser constraints or other ranges")
     best = min(feasible, key=lambda t: t.value)
     return Outcome(best_params={p: best.params[p] for p in problem.params}, best_value=float(best.value),
                    start_value=None if start is None or start.state != TrialState.COMPLETE else float(start.value),
                    trials=len(finished()), feasible=len(feasible), best_metrics=best.user_attrs.get("metrics", {}),
                    start_metrics=None if start is None else start.user_attrs.get("metrics"),
-                   study_name=problem.key())
+                   study_name=problem.key(), pruned=len(pruned), best_margins=best.user_attrs.get("margins"),
+                   start_margins=None if start is None else start.user_attrs.get("margins"),
+                   margin_notes=tuple(sorted(notes)))
+
+
+def _report(progress, tr, j):
+    if progress is not None:
+        progress(tr.number, j)
+
+
+def _check_margins(problem: Problem, values: list, ev: Evaluator) -> list:
+    """Per trial: None (no margin constraints), or ``margins`` (the worst case over the cases,
+    :func:`linmotor.sweeps.margins.summary`), ``constraints`` and ``notes``, or ``failed``."""
+    from . import margins as M
+
+    if problem.limits is None:
+        return [None] * len(values)
+    tasks, spans = [], []
+    for vals in values:
+        ts = problem.tasks(vals)
+        spans.append((len(tasks), len(tasks) + len(ts)))
+        tasks += ts
+    rows = ev.map(tasks, M.case_margins)
+    out = []
+    for a, b in spans:
+        rs = rows[a:b]
+        failed = [r for r in rs if r["status"] == "failed"]
+        if any(r["status"] == "no_linear_part" for r in rs):
+            out.append(None)   # the caller checked this before: tuned without margin constraints
+            continue
+        if failed:
+            out.append({"failed": f"loop analysis: {failed[0]['message']}", "margins": None})
+            continue
+        w = M.worst(rs)
+        out.append({"margins": M.summary(w), "constraints": M.constraints(w, problem.limits),
+                    "notes": tuple(r["note"] for r in rs if r.get("note"))})
+    return out
 
 
 def snippet(controller: str, preset: str, params: dict, name: str | None = None) -> str:
