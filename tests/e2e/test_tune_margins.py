@@ -193,3 +193,87 @@ def test_a_plugin_without_a_linear_model_is_tuned_without_margins_and_says_so(tm
     assert res["margins_constrained"] is False and res["pruned_trials"] == 0
     assert res["best_margins"] is None and res["start_margins"] is None
     assert "tuned without margin constraints" in cap.err and "tuned without margin constraints" in cap.out
+
+
+# ---- robust over a mode and a current loop, p90, Pareto front -------------------------------------
+
+ROBUST = """
+base = "dcarc-case1-set2"
+controllers = ["PID"]
+[set]
+duration = 0.15
+[[vary]]
+path = "plant.flexible.frequency"
+values = [400.0, 800.0]
+[[vary]]
+path = "plant.amplifier.bandwidth"
+values = [1000.0, 3000.0]
+"""
+ROBUST_CASES = [{"plant.flexible.frequency": f, "plant.amplifier.bandwidth": b}
+                for f in (400.0, 800.0) for b in (1000.0, 3000.0)]
+
+
+@pytest.mark.slow
+def test_robust_tuning_over_a_mode_and_a_current_loop_keeps_the_margins_on_every_case(tmp_path, capsys):
+    import numpy as np
+
+    sw = tmp_path / "rob.toml"
+    sw.write_text(ROBUST)
+    code, out, _ = _tune(capsys, "dcarc-case1-set2", "-c", "PID", "--params", "kp,kd", "--trials", "6",
+                         "--robust", str(sw), "--aggregate", "p90", "--json", "-")
+    assert code == 0
+    res = json.loads(out)
+    assert res["aggregate"] == "p90"
+    over = {f"controllers[PID].params.{k}": v for k, v in res["best_params"].items()}
+    ms = [_analysis("dcarc-case1-set2", "PID", res["best_params"], **c) for c in ROBUST_CASES]
+    for m in ms:   # the margins hold on every case of the sweep
+        assert m["closed_loop_stable"] and m["phase_margin_deg"] >= 30 and m["sensitivity_peak_db"] <= 6
+    b = res["best_margins"]   # and the reported ones are the worst case
+    assert b["phase_margin_deg"] == pytest.approx(min(m["phase_margin_deg"] for m in ms), rel=1e-9)
+    assert b["sensitivity_peak_db"] == pytest.approx(max(m["sensitivity_peak_db"] for m in ms), rel=1e-9)
+    assert b["modulus_margin"] == pytest.approx(min(m["modulus_margin"] for m in ms), rel=1e-9)
+    runs = [record(scenarios.load("dcarc-case1-set2", {"duration": 0.15, **c, **over}).run("PID"))
+            for c in ROBUST_CASES]
+    assert res["best_value"] == pytest.approx(float(np.percentile([r["e_meas_rms_um"] for r in runs], 90)),
+                                              rel=1e-12)
+
+
+@pytest.mark.slow
+def test_two_objectives_give_a_pareto_front_as_table_figure_and_json(tmp_path, capsys):
+    out_dir = tmp_path / "par"
+    code, out, _ = _tune(capsys, "demo", "-c", "PID", "--params", "kp,kd", "--trials", "8", "--duration", "0.2",
+                         "--objectives", "e_meas_rms_um,chattering", "--out", str(out_dir), "--json", "-")
+    assert code == 0
+    res = json.loads(out)
+    front = res["pareto"]
+    assert res["objectives"] == ["e_meas_rms_um", "chattering"] and front
+    vals = [(p["objectives"]["e_meas_rms_um"], p["objectives"]["chattering"]) for p in front]
+    for a in vals:   # no point of the front dominates another
+        assert not any(b != a and b[0] <= a[0] and b[1] <= a[1] for b in vals)
+    for p in front:  # each within the margins, its objectives those of a rerun
+        m = p["margins"]
+        assert m["closed_loop_stable"] and m["phase_margin_deg"] >= 30 and m["sensitivity_peak_db"] <= 6
+    p = front[0]
+    r = record(scenarios.load("demo", {"duration": 0.2, **{f"controllers[PID].params.{k}": v
+                                                           for k, v in p["params"].items()}}).run("PID"))
+    assert (r["e_meas_rms_um"], r["chattering"]) == (p["objectives"]["e_meas_rms_um"], p["objectives"]["chattering"])
+    assert res["best_value"] == min(v[0] for v in vals)
+    assert (out_dir / "tune_pareto.png").stat().st_size > 0 and (out_dir / "tune_pareto.svg").exists()
+    import pandas as pd
+
+    table = pd.read_csv(out_dir / "pareto.csv")
+    assert len(table) == len(front) and {"kp", "kd", "e_meas_rms_um", "chattering", "phase_margin_deg"} <= set(table)
+
+
+@pytest.mark.parametrize("extra, expect", [
+    (["--objectives", "e_meas_rms_um"], "--objectives 'e_meas_rms_um' is invalid"),
+    (["--objectives", "e_meas_rms_um,speed"], "--objectives 'e_meas_rms_um,speed' is invalid"),
+    (["--objectives", "e_meas_rms_um,chattering", "--objective", "e_rms_um"], "--objective 'e_rms_um' is invalid "
+                                                                               "with --objectives"),
+    (["--out", "x"], "--out x: accepted only with --objectives"),
+    (["--aggregate", "p50"], "--aggregate"),
+])
+def test_bad_objectives_and_out(capsys, extra, expect):
+    code = cli.main(["tune", "demo", "-c", "PID", "--params", "kp", *extra])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and expect in err, err

@@ -111,6 +111,20 @@ def test_set_an_unknown_controller_parameter():
     assert "kpp" in msg and "controllers[0]" in msg
 
 
+def test_set_a_key_of_an_optional_table_the_scenario_leaves_out():
+    """plant.flexible and plant.amplifier are made by their keys (the others at their defaults), in any
+    order, so that a sweep may vary them on a scenario without them."""
+    s = load("demo", {"plant.flexible.damping": 0.03, "plant.flexible.frequency": 500.0,
+                      "plant.amplifier.bandwidth": 2000.0})
+    f = s.config.plant.flexible
+    assert (f.frequency, f.damping) == (500.0, 0.03) and s.config.plant.amplifier.bandwidth == 2000.0
+    assert load("demo").config.plant.flexible is None
+    msg = error_of("demo", {"plant.flexible.damping": "0.03"})
+    assert "plant.flexible.frequency" in msg and "missing" in msg
+    msg = error_of("demo", {"plant.flexible.frequency": "500", "plant.flexible.freq": "1"})
+    assert "plant.flexible.freq" in msg
+
+
 # ---- bad files --------------------------------------------------------------------------------
 
 def test_missing_file(tmp_path):

@@ -58,11 +58,17 @@ def register(sub) -> None:
                     help="finished trials of the study (a rerun with the same storage continues up to N)")
     sp.add_argument("--storage", metavar="FILE.sqlite", help="Optuna storage (SQLite): resumable study")
     sp.add_argument("--robust", metavar="SWEEPFILE", help="judge each trial over the cases of this sweep")
-    sp.add_argument("--aggregate", choices=("mean", "worst"), default="mean",
-                    help="with --robust: the mean or the worst case of the objective (default mean)")
-    sp.add_argument("--objective", default="e_meas_rms_um", metavar="METRIC",
+    sp.add_argument("--aggregate", choices=("mean", "worst", "p90"), default="mean",
+                    help="with --robust: the mean, the worst case or the 90th percentile of the objective over "
+                         "the cases (default mean)")
+    sp.add_argument("--objective", default=None, metavar="METRIC",
                     help="metric to minimize (default e_meas_rms_um = L2[e] of the measured error; e_rms_um: "
                          "of the true error; e_meas_max_um = e_M)")
+    sp.add_argument("--objectives", metavar="M1,M2,...",
+                    help="minimize several metrics at once (e.g. e_meas_rms_um,chattering): Optuna's "
+                         "multi-objective TPE; prints the Pareto front of the feasible trials")
+    sp.add_argument("--out", metavar="DIR", help="with --objectives: write the Pareto front's figure "
+                    "(tune_pareto.png/.svg) and table (pareto.csv)")
     sp.add_argument("--max-saturated", type=_limit, default=0.0, metavar="F",
                     help="constraint: saturated fraction of the samples (default 0: never saturate)")
     sp.add_argument("--max-chattering", type=_limit, metavar="X", help="constraint: chattering index")
@@ -136,8 +142,18 @@ def cmd_tune(args) -> int:
             sweeps.load(args.evaluate)
         except sweeps.SweepError as exc:
             raise UsageError(f"--evaluate {args.evaluate}: {exc}") from None
+    objectives = _objectives(args, METRICS)
+    if args.objective is None:
+        args.objective = objectives[0] if objectives else "e_meas_rms_um"
     if args.objective not in METRICS:
         raise UsageError(f"--objective {args.objective!r} is invalid: accepted is one of {', '.join(METRICS)}")
+    out_dir = None
+    if args.out is not None:
+        if not objectives:
+            raise UsageError(f"--out {args.out}: accepted only with --objectives (it writes the Pareto front)")
+        from .common import check_out_dir
+
+        out_dir = check_out_dir(args.out)
     if args.storage is not None:
         _check_storage(args.storage)
     over = overrides(args.set)
@@ -173,7 +189,7 @@ def cmd_tune(args) -> int:
                            ranges=ranges, cases=cases, start=start, objective=args.objective,
                            aggregate=args.aggregate if args.robust else "mean",
                            max_saturated=args.max_saturated, max_chattering=args.max_chattering, max_u=args.max_u,
-                           plugin_dir=plugins_at, limits=limits)
+                           plugin_dir=plugins_at, limits=limits, objectives=objectives)
     # every parameter at both ends of its range must give a valid scenario (e.g. kd >= 0)
     for p, (lo, hi) in ranges.items():
         for v in (lo, hi):
@@ -184,7 +200,8 @@ def cmd_tune(args) -> int:
                 raise UsageError(f"--range {p}: {v!r}: {exc}") from None
 
     info(f"tune {args.controller} on {label}: {', '.join(f'{p} in [{lo:g}, {hi:g}]' for p, (lo, hi) in ranges.items())}; "
-         f"minimize {(problem.aggregate + ' ') if args.robust else ''}{args.objective} with saturated fraction <= "
+         f"minimize {(problem.aggregate + ' ') if args.robust else ''}{' and '.join(problem.names)} "
+         f"with saturated fraction <= "
          f"{args.max_saturated:g}" + (f", chattering <= {args.max_chattering:g}" if args.max_chattering is not None else "")
          + (f", |u| <= {args.max_u:g} V" if args.max_u is not None else "")
          + (f", {limits.describe()} on {'every case' if args.robust else 'the loop model'}" if limits else "")
@@ -217,8 +234,10 @@ def cmd_tune(args) -> int:
     print(tune.snippet(args.controller, preset, out.best_params), file=dest, end="")
     print("# best parameters: " + ", ".join(f"{k} = {float(v)!r}" for k, v in out.best_params.items()), file=dest)
     ratio = out.start_value / out.best_value if out.start_value and out.best_value > 0 else math.nan
-    print(f"# {args.objective}: start {out.start_value:.4g} -> best {out.best_value:.4g} ({ratio:.2f}x better)"
-          if out.start_value is not None else f"# {args.objective}: best {out.best_value:.4g}", file=dest)
+    if objectives:
+        print(f"# the Pareto front's point of least {objectives[0]} (the whole front below)", file=dest)
+    print(f"# {problem.names[0]}: start {out.start_value:.4g} -> best {out.best_value:.4g} ({ratio:.2f}x better)"
+          if out.start_value is not None else f"# {problem.names[0]}: best {out.best_value:.4g}", file=dest)
     for name, m in (("start", out.start_metrics), ("best", out.best_metrics)):
         if m:
             print(f"#   {name}: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items()), file=dest)
@@ -227,6 +246,15 @@ def cmd_tune(args) -> int:
             print(f"#   {name} margins{' (worst case)' if args.robust else ''}: " + _margin_text(m), file=dest)
     if not limits:
         print("# margins: not constrained" + (f" ({margin_notes[0]})" if margin_notes else ""), file=dest)
+    if objectives:
+        table = _pareto_table(out.pareto, problem)
+        print(f"# Pareto front: {len(out.pareto)} of the {out.feasible} feasible trials"
+              + (" (margins: the worst case over the cases)" if args.robust else ""), file=dest)
+        print(table.to_string(index=False, float_format=lambda x: f"{x:.4g}") if len(table) else "(empty)",
+              file=dest)
+        if out_dir is not None:
+            _write_pareto(out_dir, out, problem, table, label)
+            info(f"wrote {out_dir}/: tune_pareto.png/.svg, pareto.csv", args.quiet)
     result = {"scenario": label, "controller": args.controller, "objective": args.objective,
               "aggregate": problem.aggregate, "best_params": out.best_params, "best_value": out.best_value,
               "start_params": start, "start_value": out.start_value, "improvement": ratio, "trials": out.trials,
@@ -238,6 +266,8 @@ def cmd_tune(args) -> int:
               "margins_constrained": limits is not None, "margin_notes": list(margin_notes) + list(out.margin_notes),
               "pruned_trials": out.pruned, "best_margins": out.best_margins, "start_margins": out.start_margins,
               "study": out.study_name, "evaluation": None}
+    if objectives:
+        result.update(objectives=list(objectives), start_values=out.start_values, pareto=out.pareto)
     if args.evaluate:
         ev = sweeps.load(args.evaluate)
         ev_cases = [{**c.overrides, **({"duration": args.duration} if args.duration else {})} for c in ev.cases]
@@ -258,6 +288,45 @@ def cmd_tune(args) -> int:
 
         write_json(result, args.json)
     return 0
+
+
+def _objectives(args, metrics) -> tuple:
+    """The metrics of ``--objectives`` (empty without it), checked."""
+    if args.objectives is None:
+        return ()
+    names = tuple(x.strip() for x in args.objectives.split(",") if x.strip())
+    bad = [x for x in names if x not in metrics]
+    if len(names) < 2 or len(set(names)) != len(names) or bad:
+        raise UsageError(f"--objectives {args.objectives!r} is invalid: accepted is two or more distinct metrics "
+                         f"separated by commas, each one of {', '.join(metrics)}")
+    if args.objective is not None:
+        raise UsageError(f"--objective {args.objective!r} is invalid with --objectives: accepted is one of the two")
+    return names
+
+
+def _pareto_table(front: list, problem):
+    import pandas as pd
+
+    rows = []
+    for p in front:
+        m = p.get("margins") or {}
+        rows.append({"trial": p["trial"], **p["objectives"], **p["params"],
+                     **{k: m.get(k) for k in ("crossover_hz", "phase_margin_deg", "gain_margin_db",
+                                              "sensitivity_peak_db", "modulus_margin")}})
+    return pd.DataFrame(rows)
+
+
+def _write_pareto(out_dir, out, problem, table, label: str) -> None:
+    from ..files import OutputSet
+    from ..report.figures import save
+    from ..sweeps.report import pareto_figure
+
+    with OutputSet(out_dir) as staged:
+        fig = pareto_figure(problem.names, out.pareto, out.feasible_values, out.start_values,
+                            f"tune {problem.controller} on {label}: Pareto front of the feasible trials")
+        save(fig, staged.path, "tune_pareto")
+        table.to_csv(staged.path / "pareto.csv", index=False, float_format="%.17g")
+        staged.publish()
 
 
 def _margin_text(m: dict) -> str:

@@ -45,8 +45,15 @@ def load_config(spec: str, overrides: dict | None = None,
     file = source
     import_plugins(entries, source, plugin_dir)
     if overrides:
+        resolved = None
         for path, value in overrides.items():  # each override sees the ones before it
-            resolved = validate(data, source, origin, file).model_dump(mode="python")
+            try:
+                resolved = validate(data, source, origin, file).model_dump(mode="python")
+            except ScenarioError:
+                if resolved is None:
+                    raise
+                # incomplete until a later override (plant.flexible.damping before .frequency): the last
+                # valid state says which key paths exist, and the end result is validated below
             set_key(data, resolved, path, parse_value(value) if isinstance(value, str) else value, source)
             if tuple(path.split(".")) in FILE_KEYS:  # a file named on the command line: from the working directory
                 data = anchor_files(data, os.getcwd())

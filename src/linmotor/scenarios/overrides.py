@@ -38,6 +38,17 @@ def set_key(data: dict, resolved: dict, path: str, value, source: str) -> None:
         if idx is None and i == len(keys) - 1 and i > 0 and keys[i - 1] == "params" and isinstance(node, dict):
             node[k] = value  # a controller parameter: any name (the controller checks it)
             return
+        if (idx is None and i < len(keys) - 1 and isinstance(rnode, dict) and k in rnode and rnode[k] is None
+                and all("[" not in x for x in keys[i + 1:])):
+            # an optional table the scenario leaves out (plant.flexible, plant.amplifier): made here with this
+            # key, the others at their defaults; the schema checks the keys and values
+            if not isinstance(node.get(k), dict):
+                node[k] = {}
+            node = node[k]
+            for x in keys[i + 1:-1]:
+                node = node.setdefault(x, {})
+            node[keys[-1]] = value
+            return
         if not isinstance(rnode, dict) or k not in rnode:
             known = ", ".join(sorted(rnode)) if isinstance(rnode, dict) else "none"
             raise ScenarioError(f"--set {path}: {where} does not exist in {source} (keys there: {known})")

@@ -19,7 +19,8 @@ BAND = (10, 90)
 #: 90th percentile of fewer are a few extreme runs)
 BAND_RUNS = 20
 
-_LABELS = {"e_max_um": "e_M [µm]", "e_rms_um": "L2[e] [µm]", "e_final_um": "e_F [µm]",
+_LABELS = {"e_max_um": "e_M [µm]", "e_rms_um": "L2[e] [µm]", "e_meas_rms_um": "L2[e] of the measured error [µm]",
+           "e_meas_max_um": "e_M of the measured error [µm]", "e_final_um": "e_F [µm]",
            "e_rms_final_um": "L2[e] last period [µm]", "u_rms": "u rms [V]", "u_peak": "u peak [V]",
            "saturated_fraction": "saturated fraction", "chattering": "chattering index"}
 
@@ -252,3 +253,27 @@ def _parquet(records: list, path: Path) -> None:
     df = pd.DataFrame([json_safe(r) for r in records])
     with atomic_write(path, "wb") as f:
         df.to_parquet(f, index=False)
+
+
+def pareto_figure(names: tuple, front: list, feasible_values: list, start_values: list | None, title: str):
+    """The first two objectives of a multi-objective tuning: every feasible trial a grey dot, the
+    Pareto front (``front``: the entries of ``Outcome.pareto``) red and joined, the start a square."""
+    from ..report.figures import plt
+
+    fig, ax = plt.subplots(figsize=(6.0, 4.4))
+    fv = np.array(feasible_values, float).reshape(-1, len(names))
+    if fv.size:
+        ax.plot(fv[:, 0], fv[:, 1], ".", color="0.6", ms=5, label=f"feasible trials ({len(fv)})")
+    pts = np.array([[p["objectives"][names[0]], p["objectives"][names[1]]] for p in front], float).reshape(-1, 2)
+    if pts.size:
+        order = np.argsort(pts[:, 0])
+        ax.plot(pts[order, 0], pts[order, 1], "o-", color="C3", ms=5, lw=1.2, label=f"Pareto front ({len(pts)})")
+    if start_values is not None:
+        ax.plot([start_values[0]], [start_values[1]], "s", color="C0", ms=7, label="start")
+    ax.set_xlabel(label(names[0]))
+    ax.set_ylabel(label(names[1]))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -49,13 +49,19 @@ class Problem:
     cases: list                    # list of override dicts (one per case)
     start: dict                    # param -> starting value
     objective: str = "e_meas_rms_um"
-    aggregate: str = "mean"        # mean | worst over the cases
+    aggregate: str = "mean"        # mean | worst | p90 over the cases
     max_saturated: float = 0.0
     max_chattering: float | None = None
     max_u: float | None = None
     log: dict = field(default_factory=dict)
     plugin_dir: str | None = None  # where the base's ``plugins`` are found first
     limits: object = None          # margins.Limits: margin constraints on every case (None: no analysis)
+    objectives: tuple = ()         # two or more metrics: a multi-objective study (Pareto front)
+
+    @property
+    def names(self) -> tuple:
+        """The metrics minimized: ``objectives``, or ``(objective,)``."""
+        return tuple(self.objectives) or (self.objective,)
 
     def key(self) -> str:
         """A study name that changes whenever the problem does."""
@@ -63,6 +69,8 @@ class Problem:
              "ranges": {k: list(v) for k, v in self.ranges.items()}, "cases": self.cases,
              "objective": self.objective, "aggregate": self.aggregate, "sat": self.max_saturated,
              "chat": self.max_chattering, "u": self.max_u}
+        if self.objectives:
+            d["objectives"] = list(self.objectives)
         if self.limits is not None:
             d["limits"] = [self.limits.min_phase_margin, self.limits.min_gain_margin, self.limits.max_sensitivity_db]
         h = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
@@ -84,18 +92,24 @@ class Problem:
 
         def agg(m, how):
             xs = [float(r[m]) for r in recs]
+            if how == "p90":
+                import numpy as np
+
+                return float(np.percentile(xs, 90))
             return max(xs) if how == "worst" else sum(xs) / len(xs)
 
         metrics = {m: agg(m, self.aggregate) for m in ("e_rms_um", "e_max_um", "e_meas_rms_um", "e_meas_max_um",
                                                       "u_peak", "saturated_fraction", "chattering")}
-        metrics[self.objective] = agg(self.objective, self.aggregate)
+        for m in self.names:
+            metrics[m] = agg(m, self.aggregate)
         worst = {m: agg(m, "worst") for m in ("saturated_fraction", "chattering", "u_peak")}
         cons = {"saturated": worst["saturated_fraction"] - self.max_saturated}
         if self.max_chattering is not None:
             cons["chattering"] = worst["chattering"] - self.max_chattering
         if self.max_u is not None:
             cons["u_max"] = worst["u_peak"] - self.max_u
-        return {"value": metrics[self.objective], "constraints": cons, "metrics": metrics,
+        return {"value": metrics[self.names[0]], "values": [metrics[m] for m in self.names],
+                "constraints": cons, "metrics": metrics,
                 "worst": worst}
 
 
@@ -167,6 +181,9 @@ class Outcome:
     best_margins: dict | None = None    # worst-case margins over the cases (margins.summary)
     start_margins: dict | None = None
     margin_notes: tuple = ()            # e.g. the linear part a PADOB is constrained on
+    pareto: list = field(default_factory=list)   # multi-objective: the feasible non-dominated trials
+    start_values: list | None = None    # multi-objective: every objective at the start
+    feasible_values: list = field(default_factory=list)   # the objectives of every feasible trial
 
 
 def tune(problem: Problem, trials: int, storage: str | None = None, workers: int = 1, seed: int = 0,
@@ -185,8 +202,8 @@ def tune(problem: Problem, trials: int, storage: str | None = None, workers: int
     sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=max(4, min(10, trials // 4)),
                                          multivariate=True, **({} if native else {"constraints_func": _constraints}))
     try:
-        study = optuna.create_study(direction="minimize", storage=url, study_name=problem.key(),
-                                    load_if_exists=True, sampler=sampler)
+        study = optuna.create_study(directions=["minimize"] * len(problem.names), storage=url,
+                                    study_name=problem.key(), load_if_exists=True, sampler=sampler)
     except Exception as exc:  # noqa: BLE001 - e.g. not an SQLite file, read-only
         raise SweepError(f"--storage {storage}: cannot be used as an Optuna study storage: "
                          f"{' '.join(str(exc).split())[:200]}") from None
@@ -247,7 +264,7 @@ def tune(problem: Problem, trials: int, storage: str | None = None, workers: int
                 else:
                     constrain(tr, {**j["constraints"], **(chk["constraints"] if chk else {})})
                     tr.set_user_attr("metrics", j["metrics"])
-                    study.tell(tr, j["value"])
+                    study.tell(tr, j["values"] if problem.objectives else j["value"])
                 _report(progress, tr, j)
     finally:
         ev.close()
@@ -265,14 +282,30 @@ def tune(problem: Problem, trials: int, storage: str | None = None, workers: int
                               + (f", u_max <= {problem.max_u:g}" if problem.max_u is not None else "")
                               + (f"; {problem.limits.describe()} on every case" if problem.limits is not None else "")
                               + "): accepted are looser constraints or other ranges")
-    best = min(feasible, key=lambda t: t.value)
-    return Outcome(best_params={p: best.params[p] for p in problem.params}, best_value=float(best.value),
-                   start_value=None if start is None or start.state != TrialState.COMPLETE else float(start.value),
+    front = _pareto(feasible) if problem.objectives else []
+    best = min(front or feasible, key=lambda t: (t.values[0], t.number))
+    started = start is not None and start.state == TrialState.COMPLETE
+    return Outcome(best_params={p: best.params[p] for p in problem.params}, best_value=float(best.values[0]),
+                   start_value=float(start.values[0]) if started else None,
+                   start_values=[float(v) for v in start.values] if started else None,
+                   feasible_values=[[float(v) for v in t.values] for t in feasible],
+                   pareto=[{"trial": t.number, "params": {p: t.params[p] for p in problem.params},
+                            "objectives": dict(zip(problem.names, (float(v) for v in t.values))),
+                            "margins": t.user_attrs.get("margins")}
+                           for t in sorted(front, key=lambda t: tuple(t.values))],
                    trials=len(finished()), feasible=len(feasible), best_metrics=best.user_attrs.get("metrics", {}),
                    start_metrics=None if start is None else start.user_attrs.get("metrics"),
                    study_name=problem.key(), pruned=len(pruned), best_margins=best.user_attrs.get("margins"),
                    start_margins=None if start is None else start.user_attrs.get("margins"),
                    margin_notes=tuple(sorted(notes)))
+
+
+def _pareto(trials: list) -> list:
+    """The trials no other one dominates (<= in every objective, < in one)."""
+    def dominates(a, b):
+        return all(x <= y for x, y in zip(a.values, b.values)) and any(x < y for x, y in zip(a.values, b.values))
+
+    return [t for t in trials if not any(dominates(o, t) for o in trials if o is not t)]
 
 
 def _report(progress, tr, j):
