@@ -19,7 +19,7 @@ def register(sub) -> None:
                         description="Run every (case, controller) of a sweep file on N local processes or a "
                         "Dask cluster; each finished run is committed to an SQLite store, so rerunning the "
                         "same command resumes. See docs/sweeps.md.")
-    sp.add_argument("file", metavar="FILE", help="the sweep file (TOML)")
+    sp.add_argument("file", metavar="FILE|NAME", help="the sweep file (TOML), or a built-in sweep (dcarc-case1-robust)")
     sp.add_argument("--workers", "-j", type=_workers, metavar="N",
                     help="local worker processes (default: all cores); with --dask local, its workers")
     sp.add_argument("--dask", metavar="ADDRESS", help="run on a dask.distributed scheduler at ADDRESS "

@@ -370,11 +370,28 @@ def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None,
     return Sweep(**data, source=source, sweep_dir=sweep_dir, max_cases=max_cases)
 
 
+def builtin_sweep_names() -> list[str]:
+    """Names of the sweeps shipped with the package (``linmotor sweep NAME``)."""
+    from importlib import resources
+
+    d = resources.files("linmotor.sweeps").joinpath("builtin")
+    return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml")) if d.is_dir() else []
+
+
 def load(path: str | Path, max_cases: int = 1_000_000) -> Sweep:
-    """Read and validate a sweep file and every case it expands to."""
+    """Read and validate a sweep file (or a built-in sweep by name) and every case it expands to."""
     from ..files import read_text
 
     p = Path(path)
+    if not p.exists() and str(path) in builtin_sweep_names():
+        from importlib import resources
+
+        text = resources.files("linmotor.sweeps").joinpath("builtin", f"{path}.toml").read_text(encoding="utf-8")
+        return load_text(text, f"{path} (built-in)", None, max_cases)
+    if not p.exists():
+        names = builtin_sweep_names()
+        raise SweepError(f"{path}: no such file: accepted is a sweep file"
+                         + (f" or a built-in sweep ({', '.join(names)})" if names else ""))
     try:
         text = read_text(path, "a TOML sweep file", 64 * 1024**2)
     except ValueError as exc:
