@@ -1,4 +1,4 @@
-"""``linmotor list``: the built-in scenarios and the controller presets, one line each."""
+"""``linmotor list``: the built-in scenarios, the controller presets and the built-in sweeps, one line each."""
 
 from __future__ import annotations
 
@@ -27,4 +27,11 @@ def cmd_list(args) -> int:
     print("Controllers (preset = NAME in a scenario's [[controllers]]; --controller picks among a scenario's):")
     for n, p in sorted(registry.presets().items()):
         print(f"  {n:<{w}}  {' '.join(p.description.split())}")
+    from ..sweeps import builtin_sweep_names, sweep_description
+
+    sweeps = builtin_sweep_names()
+    if sweeps:
+        print("Sweeps (linmotor sweep NAME / linmotor tune ... --robust NAME):")
+        for n in sweeps:
+            print(f"  {n:<{w}}  {' '.join(sweep_description(n).split())}")
     return 0

@@ -378,6 +378,15 @@ def builtin_sweep_names() -> list[str]:
     return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml")) if d.is_dir() else []
 
 
+def sweep_description(name: str) -> str:
+    """The ``description`` of a built-in sweep, read without expanding it (``linmotor list``)."""
+    from importlib import resources
+
+    text = resources.files("linmotor.sweeps").joinpath("builtin", f"{name}.toml").read_text(encoding="utf-8")
+    desc = tomllib.loads(text).get("description", "")
+    return desc if isinstance(desc, str) else ""
+
+
 def load(path: str | Path, max_cases: int = 1_000_000) -> Sweep:
     """Read and validate a sweep file (or a built-in sweep by name) and every case it expands to."""
     from ..files import read_text
