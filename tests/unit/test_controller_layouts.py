@@ -80,7 +80,8 @@ def test_padob_holds_the_dob_filters_as_a_block():
     dob = FILTER.unpack(got["dob"])
     for k in ("bu", "au", "bx", "ax"):
         np.testing.assert_array_equal(dob[k], f[k])
-    assert got["N"] == 10000 and got["q"].size == 2 * got["m"] + 1 and got["L"] == got["N"] + got["m"] + 1
+    assert got["N"] == 10000 and got["q"].size == 2 * got["m"] + 1 and got["L"] == got["N"] + got["m"] + got["lead"] + 1
+    assert got["lead"] == c.lead > 0
     st = cc.state_layout.unpack(cc.state)
     assert st["tau"].size == 10000 and st["a_M"].size == st["b_B"].size == got["L"]
     assert st["y_prev"] == 0.01 and st["k_switch"] == -1.0

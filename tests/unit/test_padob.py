@@ -8,7 +8,7 @@ import pytest
 from linmotor import scenarios
 from linmotor.control import registry
 from linmotor.control.base import ControlContext
-from linmotor.control.padob import PADOB, learning_filter
+from linmotor.control.padob import DEFAULT_LEAD, PADOB, learning_filter
 from linmotor.metrics import per_period_max
 from linmotor.reference import InitializationFilter, PointToPoint, Reference, Sinusoid
 
@@ -41,6 +41,19 @@ def test_padob_per_period_error_falls_and_beats_pi_dob(runs):
         assert pa[-1] < 0.25 * pa[1]
         # ends at least 3 times below PI-DOB
         assert pa[-1] * 3.0 <= pi[-1], (case, pa[-1], pi[-1])
+
+
+def test_default_lead_meets_the_measured_bounds(runs):
+    """The PADOB preset's phase lead (docs/padob.md, lead table: 1.61 / 0.206 µm in Case 1, 1.49 /
+    0.201 µm in Case 2): period 10 ends below 2.5 µm with a last-period RMS below 0.3 µm, where
+    the same law without a lead ends at 4.57 / 0.318 µm."""
+    from linmotor.metrics import per_period_rms
+
+    assert registry.make("PADOB").lead == DEFAULT_LEAD > 0
+    for case in (1, 2):
+        r, pm = runs[case, "PADOB"]
+        rms = np.array(per_period_rms(r.t, r.e, 2.0, r.duration)) * 1e6
+        assert pm[9] <= 2.5 and rms[-1] <= 0.3, (case, pm[9], rms[-1])
 
 
 def test_case2_within_30_percent_of_case1(runs):
@@ -156,6 +169,8 @@ def test_a_period_other_than_the_references_is_a_warning():
     (dict(learning_taps=80), ["learning_taps", "80", "odd"]),
     (dict(forgetting=0.0), ["forgetting", "0.0"]),
     (dict(forgetting=1.5), ["forgetting", "1.5"]),
+    (dict(lead=-1), ["lead", "-1", ">= 0"]),
+    (dict(lead=2.5), ["lead", "2.5", "integer"]),
 ])
 def test_bad_parameters_raise(kw, words):
     with pytest.raises(ValueError) as exc:
@@ -171,13 +186,16 @@ def test_compile_time_checks():
         PADOB(period=2.00003).compile(_ctx())
     with pytest.raises(ValueError, match=r"learning_cutoff = 2600.0 Hz is invalid"):
         PADOB(learning_cutoff=2600.0).compile(_ctx())
+    with pytest.raises(ValueError, match=r"lead = 9960 is invalid: accepted is an integer from 0 to 9959 samples"):
+        PADOB(lead=9960).compile(_ctx())
+    assert PADOB(lead=9959).compile(_ctx()).parameters()["L"] == 10000 + 40 + 9959 + 1
     cc = PADOB().compile(_ctx())
     assert cc.signal_names == ("tau_hat", "a_M", "b_B", "S", "phase", "x_s")
 
 
 def test_presets():
     p = registry.make("PADOB-paper", Mn=10.0, Bn=60.0)
-    assert p.learning_cutoff is None and p.forgetting == 1.0 and p.name == "PADOB-paper"
+    assert p.learning_cutoff is None and p.forgetting == 1.0 and p.name == "PADOB-paper" and p.lead == 0
     d = registry.make("PADOB")
     assert d.learning_cutoff == 150.0 and d.name == "PADOB"
 
@@ -254,3 +272,59 @@ def test_padob_learns_over_the_cycles_of_point_to_point_moves(tmp_path):
     assert padob.info.warnings == ()
     e_last = [r.metrics()["e_final_um"] for r in (dob, padob)]  # the last complete cycle
     assert e_last[1] < 0.7 * e_last[0], e_last
+
+
+SHORT = {"reference.omega": 10.0 * math.pi, "duration": 1.0}  # period 0.2 s = 1000 samples, 5 periods
+
+
+def _replay(r, c, Ts, lead):
+    """(17)-(18) of PADOB replayed from a run's own S and tau_hat, in the kernel's order of operations:
+    the applied a_M(k) = f sum_i q_i w(k - N + i) - K1 S(k) and the memory w(k - lead) =
+    f sum_i q_i w(k - lead - N + i) - K1 S(k); for lead = 0 the stored value is the applied one."""
+    N = int(round(0.2 / Ts))
+    q = learning_filter(c.learning_cutoff, c.learning_taps, Ts).tolist()
+    m = (len(q) - 1) // 2
+    L = N + m + lead + 1
+    fg = c.forgetting
+    S, tau = r.signals["S"], r.signals["tau_hat"]
+    k0 = int(np.argmax(r.signals["phase"] > 0.5))
+    taup = [0.0] * N
+    for i in range(k0 - N, k0):
+        taup[i % N] = float(tau[i])
+    out = []
+    for K, sign in ((c.K1, 1.0), (c.K2, -1.0)):
+        w = [0.0] * L
+        for i in range(k0 - N - m - lead, k0):      # eqs (12)-(13) on the last DOB period
+            ta, tm = taup[i % N], taup[(N - i % N) % N]
+            w[i % L] = 0.5 * (ta + tm) if sign > 0 else 0.5 * (ta - tm)
+        got = np.empty(r.t.size - k0)
+
+        def mem(kk):
+            acc = 0.0
+            for i in range(-m, m + 1):
+                acc += q[i + m] * w[(kk - N + i) % L]
+            return fg * acc
+
+        for k in range(k0, r.t.size):
+            Sk = float(S[k])
+            a = mem(k) - K * Sk
+            if lead == 0:
+                w[k % L] = a
+            else:
+                w[(k - lead) % L] = mem(k - lead) - K * Sk
+            got[k - k0] = a
+        out.append(got)
+    return k0, out
+
+
+@pytest.mark.parametrize("lead", [0, 7])
+def test_memory_update_is_the_law_bit_for_bit(lead):
+    """lead = 0 is the law without a lead (the stored estimate is the applied one), bit for bit;
+    lead = m updates the slot m samples back. Replayed in Python from the run's own S."""
+    sc = scenarios.load("padob-case1", {**SHORT, "controllers[PADOB].params.lead": lead})
+    c = sc.controller("PADOB")
+    r = sc.run("PADOB")
+    k0, (a, b) = _replay(r, c, sc.options.Ts, lead)
+    assert k0 == 2000 and c.lead == lead
+    assert np.array_equal(r.signals["a_M"][k0:], a)
+    assert np.array_equal(r.signals["b_B"][k0:], b)

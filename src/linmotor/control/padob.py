@@ -27,6 +27,18 @@ learning cut-off (quantization noise, sampling-delay effects), which the pure pe
 integrator of (17)-(18) can. The filter is causal because ``m < N``: every sample it needs
 is at least one sample old.
 
+``PADOB`` also updates the memory with a phase lead of ``d = lead`` samples, the phase lead of
+repetitive control: the applied estimate stays ``a_M(t) = f Q[w](t - P_t) - K1 S(t)``, while
+the stored one, ``w``, takes ``S(t)`` at the slot ``d`` samples back::
+
+      w(t - d Ts) = f Q[w](t - d Ts - P_t) - K1 S(t)        (b_B likewise with K2)
+
+so that a correction learned from S reaches S again in time next period: a memory input
+reaches S only through the closed loop of (16) (ZOH, backward-difference velocity and the lag
+``Mn/(K0 + K1 + K2)``, 12.5 samples in the paper's cases). ``lead = 0`` stores the applied value
+itself, (17)-(18). The slot ``t - d Ts - P_t + m Ts`` must be written before it is read:
+``d + m < N``.
+
 Memory: ``P_t`` = the reference's repeat period (``Reference.repeat_period``: a sinusoid's
 period, the cycle time of back-and-forth moves, a periodic table's span; rounded to the nearest
 sample) or the ``period`` parameter (an integer number of samples to within 1e-6 sample: no
@@ -55,10 +67,10 @@ from .registry import preset
 
 __all__ = ["PADOB", "learning_filter"]
 
-#: N: samples per period; L = N + m + 1: length of the a_M, b_B ring buffers; m: half-width of
-#: the learning filter q (2 m + 1 taps); x_sp: travel per period; switch_samples: 1.0 for
+#: N: samples per period; L = N + m + lead + 1: length of the a_M, b_B ring buffers; m: half-width
+#: of the learning filter q (2 m + 1 taps); lead: the phase lead of the memory update [samples]; x_sp: travel per period; switch_samples: 1.0 for
 #: ``switch = 'samples'``; dob: the DOB's filters (:data:`linmotor.control.dob.FILTER`)
-PARAMS = Layout("PADOBParams", "Ts", "Mn", "Bn", "K0", "lam", "K1", "K2", "N", "L", "m", "x_sp", "forgetting",
+PARAMS = Layout("PADOBParams", "Ts", "Mn", "Bn", "K0", "lam", "K1", "K2", "N", "L", "m", "lead", "x_sp", "forgetting",
                 "switch_periods", "half_sample", "switch_samples", Block("q"), Block("dob"))
 #: x_s: passed trajectory; y_prev: the last position; phase: 0 (DOB), 1 (PADOB); k_switch: the
 #: sample of the switch (-1 before); dob: the DOB's filter states; tau: the DOB output of the
@@ -73,6 +85,8 @@ P, S, G = PARAMS.at, STATE.at, SIGNALS.at
 MAX_PERIOD_SAMPLES = 100_000_000
 #: the accepted values of ``switch``
 SWITCH_MODES = ("travel", "samples")
+#: the PADOB preset's phase lead of the memory update [samples] (docs/padob.md, lead table)
+DEFAULT_LEAD = 18
 
 
 @njit(cache=True)
@@ -95,6 +109,7 @@ def padob_step(k, t, y, v, ref, u_prev, p, s, sig):
     N = int(p[P.N])
     L = int(p[P.L])
     m = int(p[P.m])
+    lead = int(p[P.lead])
     q = block(p, P.q)
     tau = block(s, S.tau)   # the DOB output of the last period (N)
     aM = block(s, S.a_M)    # a_M ring buffer (L)
@@ -113,11 +128,11 @@ def padob_step(k, t, y, v, ref, u_prev, p, s, sig):
         due = k >= p[P.switch_periods] * N                   # switch = 'samples': after switch_periods periods
     else:
         due = s[S.x_s] >= p[P.switch_periods] * p[P.x_sp]    # switch = 'travel': x_s >= switch_periods x_sp
-    if s[S.phase] < 0.5 and due and k >= N + m:
+    if s[S.phase] < 0.5 and due and k >= N + m + lead:
         # switch: eqs (12)-(13) on the DOB output of the last period -> a_M0, b_B0
         s[S.phase] = 1.0
         s[S.k_switch] = k
-        for i in range(k - N - m, k):
+        for i in range(k - N - m - lead, k):
             j = i % N
             jm = (N - j) % N
             ta = tau[j]
@@ -132,8 +147,10 @@ def padob_step(k, t, y, v, ref, u_prev, p, s, sig):
         fg = p[P.forgetting]
         a_m = _mem(aM, k, N, L, m, q, fg) - p[P.K1] * Sk      # eq (17)
         b_b = _mem(bB, k, N, L, m, q, fg) - p[P.K2] * Sk      # eq (18)
-        aM[k % L] = a_m
-        bB[k % L] = b_b
+        # the memory: S(k) updates the slot `lead` samples back (lead = 0: a_M(k), b_B(k) themselves)
+        j = k - lead
+        aM[j % L] = _mem(aM, j, N, L, m, q, fg) - p[P.K1] * Sk
+        bB[j % L] = _mem(bB, j, N, L, m, q, fg) - p[P.K2] * Sk
         u = -K0 * Sk - Mn * lam * de + Bn * v + Mn * ref[RF.acc] + a_m + b_b   # eq (16)
     sig[G.tau_hat] = tau_hat
     sig[G.a_M] = a_m
@@ -191,6 +208,9 @@ class PADOB(DOBLaw):
         Odd number of FIR taps (>= 1) of that low-pass.
     forgetting : float
         Factor in (0, 1] on the stored estimates (1 = none).
+    lead : int
+        Phase lead d >= 0 of the memory update [samples]: S(t) updates the stored estimate at
+        ``t - d Ts``; 0: (17)-(18) as published. ``d + (learning_taps - 1)/2 < N``.
     switch : {'travel', 'samples'}
         When the learning law takes over: ``'travel'`` at the first sample with
         ``x_s >= switch_periods x_sp`` (the paper's ``x_s >= 2 x_sp`` with the default 2,
@@ -215,6 +235,8 @@ class PADOB(DOBLaw):
     learning_taps: int = field(default=81, metadata=spec(integer=True, ge=1, doc="FIR taps of that low-pass, odd"))
     forgetting: float = field(default=1.0, metadata=spec(gt=0.0, le=1.0, doc="factor on the stored estimates "
                                                                             "(1: none)"))
+    lead: int = field(default=0, metadata=spec("samples", integer=True, ge=0, doc="phase lead of the memory "
+                                               "update: S(t) updates the stored estimate at t - lead Ts"))
     switch: str = field(default="travel", metadata=spec(
         choices=SWITCH_MODES, doc="the learning law takes over after switch_periods periods of travel x_s "
                                   "(Property 1) or of samples"))
@@ -261,6 +283,10 @@ class PADOB(DOBLaw):
                 "taps (one period of samples)")
         q = learning_filter(self.learning_cutoff, self.learning_taps, Ts)
         m = (q.size - 1) // 2
+        if m + self.lead >= N:
+            raise ValueError(
+                f"lead = {self.lead!r} is invalid: accepted is an integer from 0 to {N - 1 - m} samples (the "
+                f"lead plus the learning filter's half-width {m} must be shorter than the period, N = {N})")
         xsp = ctx.reference.repeat_travel()
         if xsp is None:  # the travel of the first period, on the sample grid
             tt = np.arange(N + 1) * Ts
@@ -268,9 +294,9 @@ class PADOB(DOBLaw):
         if not xsp > 0.0:
             raise ValueError(f"x_sp = {xsp!r} m is invalid: accepted is a reference that moves (travel per period > 0)")
         pb, sb = self.dob_arrays(ctx)
-        L = N + m + 1
+        L = N + m + self.lead + 1
         p = PARAMS.pack(Ts=Ts, Mn=self.Mn, Bn=self.Bn, K0=self.K0, lam=self.lam, K1=self.K1, K2=self.K2, N=N, L=L,
-                        m=m, x_sp=xsp, forgetting=self.forgetting, switch_periods=self.switch_periods,
+                        m=m, lead=self.lead, x_sp=xsp, forgetting=self.forgetting, switch_periods=self.switch_periods,
                         half_sample=self.half_sample, switch_samples=1.0 if self.switch == "samples" else 0.0,
                         q=q, dob=pb)
         s = STATE.pack(x_s=0.0, y_prev=ctx.y0, phase=0.0, k_switch=-1.0, dob=sb, tau=np.zeros(N), a_M=np.zeros(L),
@@ -285,8 +311,9 @@ class PADOB(DOBLaw):
             "DCARC (analyze DOB for PADOB's first phase)")
 
 
-# the switch after two periods of time rather than of measured travel: docs/padob.md measures both
-preset("PADOB", PADOB, "PADOB paper (12)-(18) with a zero-phase low-pass on the memory (robust, default)",
-       switch="samples")
+# the switch after two periods of time rather than of measured travel, and the memory's phase lead:
+# docs/padob.md measures both (benchmarks/padob_conventions.py, benchmarks/padob_lead.py)
+preset("PADOB", PADOB, "PADOB paper (12)-(18) with a zero-phase low-pass and a phase lead on the memory (robust, "
+       "default)", switch="samples", lead=DEFAULT_LEAD)
 preset("PADOB-paper", PADOB, "PADOB paper (12)-(18) exactly as published (pure periodic update)",
-       learning_cutoff=None, learning_taps=1, forgetting=1.0, switch="travel")
+       learning_cutoff=None, learning_taps=1, forgetting=1.0, switch="travel", lead=0)
