@@ -19,6 +19,9 @@ from stages import README_STAGE
     ("padob-case1", ["sim.Ts=3e-4", "controllers[PADOB].params.period=2.0"], "period = 2.0 s is invalid at Ts"),
     ("padob-case1", ["controllers[DOB].params.q_bandwidth=3000.0"], "q_bandwidth = 3000.0 Hz is invalid"),
     ("padob-case1", ["controllers[PADOB].params.learning_cutoff=2600.0"], "learning_cutoff = 2600.0 Hz is invalid"),
+    # the phase lead plus the learning filter's half-width (40) must be shorter than the period (10000)
+    ("padob-case1", ["controllers[PADOB].params.lead=9960"], "lead = 9960 is invalid: accepted is an integer from 0"),
+    ("padob-case1", ["controllers[PADOB].params.lead=-3"], "lead = -3 is invalid"),
     ("demo", ["sim.Ts=10.0"], "Ts = 10.0 s is invalid for duration = 2.0 s"),
 ])
 def test_validate_rejects_what_run_rejects_before_running(tmp_path, spec, sets, needle):

@@ -68,10 +68,11 @@ from .registry import preset
 __all__ = ["PADOB", "learning_filter"]
 
 #: N: samples per period; L = N + m + lead + 1: length of the a_M, b_B ring buffers; m: half-width
-#: of the learning filter q (2 m + 1 taps); lead: the phase lead of the memory update [samples]; x_sp: travel per period; switch_samples: 1.0 for
-#: ``switch = 'samples'``; dob: the DOB's filters (:data:`linmotor.control.dob.FILTER`)
-PARAMS = Layout("PADOBParams", "Ts", "Mn", "Bn", "K0", "lam", "K1", "K2", "N", "L", "m", "lead", "x_sp", "forgetting",
-                "switch_periods", "half_sample", "switch_samples", Block("q"), Block("dob"))
+#: of the learning filter q (2 m + 1 taps); lead: the phase lead of the memory update [samples];
+#: x_sp: travel per period; switch_samples: 1.0 for ``switch = 'samples'``; dob: the DOB's filters
+#: (:data:`linmotor.control.dob.FILTER`)
+PARAMS = Layout("PADOBParams", "Ts", "Mn", "Bn", "K0", "lam", "K1", "K2", "N", "L", "m", "lead", "x_sp",
+                "forgetting", "switch_periods", "half_sample", "switch_samples", Block("q"), Block("dob"))
 #: x_s: passed trajectory; y_prev: the last position; phase: 0 (DOB), 1 (PADOB); k_switch: the
 #: sample of the switch (-1 before); dob: the DOB's filter states; tau: the DOB output of the
 #: last period (N, indexed k mod N); a_M, b_B: the estimates (L, indexed k mod L)
@@ -296,7 +297,8 @@ class PADOB(DOBLaw):
         pb, sb = self.dob_arrays(ctx)
         L = N + m + self.lead + 1
         p = PARAMS.pack(Ts=Ts, Mn=self.Mn, Bn=self.Bn, K0=self.K0, lam=self.lam, K1=self.K1, K2=self.K2, N=N, L=L,
-                        m=m, lead=self.lead, x_sp=xsp, forgetting=self.forgetting, switch_periods=self.switch_periods,
+                        m=m, lead=self.lead, x_sp=xsp, forgetting=self.forgetting,
+                        switch_periods=self.switch_periods,
                         half_sample=self.half_sample, switch_samples=1.0 if self.switch == "samples" else 0.0,
                         q=q, dob=pb)
         s = STATE.pack(x_s=0.0, y_prev=ctx.y0, phase=0.0, k_switch=-1.0, dob=sb, tau=np.zeros(N), a_M=np.zeros(L),
