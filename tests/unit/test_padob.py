@@ -54,6 +54,7 @@ def test_default_lead_meets_the_measured_bounds(runs):
         r, pm = runs[case, "PADOB"]
         rms = np.array(per_period_rms(r.t, r.e, 2.0, r.duration)) * 1e6
         assert pm[9] <= 2.5 and rms[-1] <= 0.3, (case, pm[9], rms[-1])
+        assert pm[9] <= 1.7 and rms[-1] <= 0.22, (case, pm[9], rms[-1])  # the table's figures, 6 % margin
 
 
 def test_case2_within_30_percent_of_case1(runs):
