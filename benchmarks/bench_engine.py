@@ -17,8 +17,15 @@ Steps:
   4. the peer: the same closed loop with the 'solve_ivp' backend (DOP853, restarted at every
      sample) over 0.2 s, scaled to 10 s, and the ratio peer / warm.
 
+  5. the C peer (benchmarks/c_peer.py, benchmarks/c_peer/loop.c, compiled with gcc here):
+     dcarc-case1-set1 with DCARC1 in linmotor's loop and in C, at 2 and 10 substeps; the ratio
+     of linmotor's loop time to the C loop's (median of 5 each), and, where valgrind is
+     installed, the ratio of their callgrind instruction counts (``--no-callgrind`` skips it).
+
 The last line is machine-readable:
-``bench: warm_s=... cold_s=... steps_per_s=... peer=... peer_s=... ratio=...``.
+``bench: warm_s=... cold_s=... steps_per_s=... peer=... peer_s=... ratio=... c_ratio=...
+c_ratio_10=... c_ir_ratio=... c_ir_ratio_10=...``: ``c_ratio`` at 2 substeps, ``c_ratio_10`` at 10
+(wall time), ``c_ir_ratio*`` the same by instruction count (``na`` without valgrind).
 """
 
 from __future__ import annotations
@@ -98,6 +105,7 @@ def cache_state() -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scan", action="store_true", help="print the RMS error for 1..10 substeps")
+    ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts of the C peer")
     args = ap.parse_args(argv)
 
     stage, ctrl, ref = build()
@@ -164,9 +172,21 @@ def main(argv=None) -> int:
           f"so the scaling is an estimate); max |x_ivp - x_rk4({REF_SUBSTEPS})| over it = {dx * 1e6:.2e} um")
     ratio = peer_s / warm_s
     print(f"ratio peer / warm = {ratio:.0f}")
+
+    # 5. the C peer at equal substeps
+    import c_peer
+
+    peers = {r.substeps: r for r in c_peer.measure((2, 10), repeats=N_WARM, callgrind=not args.no_callgrind)}
+    for r in peers.values():
+        print(c_peer.line(r))
+
+    def ir(r):
+        return "na" if r.ir_ratio is None else f"{r.ir_ratio:.3f}"
+
     print(f"bench: warm_s={warm_s:.6f} cold_s={cold_s:.4f} steps_per_s={steps_per_s:.0f} "
           f"peer=solve_ivp_DOP853_restarted_per_sample_{PEER_DURATION:g}s_scaled_to_{DURATION:g}s "
-          f"peer_s={peer_s:.3f} ratio={ratio:.1f}")
+          f"peer_s={peer_s:.3f} ratio={ratio:.1f} c_ratio={peers[2].ratio:.3f} c_ratio_10={peers[10].ratio:.3f} "
+          f"c_ir_ratio={ir(peers[2])} c_ir_ratio_10={ir(peers[10])}")
     return 0
 
 
