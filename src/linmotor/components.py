@@ -113,7 +113,7 @@ def _accepted(s: Spec) -> str:
 
 def check_value(name: str, value, s: Spec):
     """``value`` of field ``name`` checked against its spec: the checked value, or ValueError."""
-    if s.choices is not None:
+    if s.choices is not None and not (s.integer and not isinstance(value, str)):
         return V.choice(name, value, s.choices)
     if s.integer:
         lo = int(s.ge) if s.ge is not None else 0

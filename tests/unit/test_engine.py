@@ -256,7 +256,9 @@ def test_plot_draws_the_error_figure_and_returns_it(lugre_result):
 
 def test_meta(lugre_result):
     m = lugre_result.info
-    assert m.Ts == 2e-4 and m.substeps == 10 and m.delay == 0 and m.u_max == 10.0
+    # substeps = 'auto' (the default) records the count it chose and its estimate
+    assert m.Ts == 2e-4 and m.substeps == m.substeps_auto["substeps"] and m.delay == 0 and m.u_max == 10.0
+    assert m.substeps_auto["met"] and m.substeps_auto["estimate_m"] <= m.substeps_auto["tolerance_m"] == 1e-9
     assert m.resolution == 0.5e-6 and m.backend == "compiled" and m.controller == "PID"
     assert m.duration == pytest.approx(0.05)
 
@@ -271,6 +273,8 @@ def test_meta(lugre_result):
         (dict(Ts=math.inf), "Ts"),
         (dict(substeps=0), "substeps"),
         (dict(substeps=1.5), "substeps"),
+        (dict(substeps="fast"), "substeps"),
+        (dict(tolerance=0.0), "tolerance"),
         (dict(delay=2), "delay"),
         (dict(travel=0.0), "travel"),
         (dict(backend="rk45"), "backend"),

@@ -124,7 +124,7 @@ def test_every_registered_field_is_a_scenario_key_with_the_class_default():
             if f.default is not dataclasses.MISSING:
                 d = model.model_fields[f.name].default
                 assert (list(f.default) if isinstance(f.default, tuple) else f.default) == d
-    assert set(S.SimCfg.model_fields) == {"Ts", "substeps", "delay", "travel"}  # not the backend's options
+    assert set(S.SimCfg.model_fields) == {"Ts", "substeps", "tolerance", "delay", "travel"}  # not the backend's options
 
 
 def test_registration_errors():

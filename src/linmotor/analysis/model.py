@@ -204,7 +204,7 @@ def loop_model(stage: Stage, controller: Controller, options=None, velocity: flo
         raise ValueError(f"stage = {stage!r} is invalid: accepted is a linmotor.Stage")
     V.finite("velocity", velocity)
     Ts = opt.Ts
-    stage.plant.check_sampling(Ts, Ts / opt.substeps)
+    stage.plant.check_sampling(Ts, Ts / opt.finest_substeps)
     cblocks, info = controller_blocks(controller, Ts, velocity)
     used = {name for b in cblocks for name in b.input_labels}
     unread = [r for r in REF if r not in used]   # the loop's inputs must exist: a law may not read them all

@@ -19,5 +19,6 @@ def cmd_validate(args) -> int:
     label = "<stdin>" if args.file == "-" else args.file
     print(f"{label}: OK: scenario {s.name!r}, {len(s.controllers)} controller(s) "
           f"({', '.join(c.name for c in s.controllers)}), duration {s.duration:g} s, "
-          f"Ts {s.options.Ts:g} s, {s.options.substeps} substeps")
+          f"Ts {s.options.Ts:g} s, " + (f"substeps auto (tolerance {s.options.tolerance:g} m)" if s.options.auto
+                                         else f"{s.options.substeps} substeps"))
     return 0

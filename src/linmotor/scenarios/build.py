@@ -118,7 +118,7 @@ def build_options(cfg, source: str) -> SimOptions:
         if d is not None:
             obj = build_component(C.entry(key), d)
             with at(source, f"plant.{key}"):
-                obj.check_sampling(opt.Ts, opt.Ts / opt.substeps)
+                obj.check_sampling(opt.Ts, opt.Ts / opt.finest_substeps)
     return opt
 
 

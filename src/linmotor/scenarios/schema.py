@@ -58,6 +58,10 @@ def _annotation(cls, f: dataclasses.Field, s: C.Spec):
     parts = [p.strip() for p in ann.split("|")]
     optional = "None" in parts
     base = [p for p in parts if p != "None"]
+    if base == ["int", "str"] and s.integer and s.choices is not None:  # a count or a named choice
+        lo = {k: v for k, v in (("ge", s.ge), ("le", s.le)) if v is not None}
+        t = Union[Literal[tuple(s.choices)], Annotated[int, Field(**lo)]]
+        return Optional[t] if optional else t
     if len(base) != 1 or base[0] not in _BASE:
         raise ValueError(f"{cls.__qualname__}.{f.name}: annotation {ann!r} is not a scenario type; accepted are "
                          "float, int, str, bool, tuple (with spec(item=...)) and X | None")

@@ -56,8 +56,9 @@ def estimate(stage: Stage, n: int, opt: SimOptions, n_signals: int = 8) -> tuple
     """(bytes, seconds) a run of ``n`` samples needs: recorded arrays, external-force grid, RK4 work."""
     ns = stage.plant.n_states
     per_sample = 8.0 * (ns + 4 + 5 + n_signals + 2)
-    ext = 8.0 * 2 * opt.substeps if stage.plant.external.time_varying else 0.0
-    return n * (per_sample + ext), n * opt.substeps * STEP_COST
+    sub = 1 if opt.auto else opt.substeps  # 'auto': at least one (checked again once chosen)
+    ext = 8.0 * 2 * sub if stage.plant.external.time_varying else 0.0
+    return n * (per_sample + ext), n * sub * STEP_COST
 
 
 def _check_size(stage: Stage, n: int, opt: SimOptions, duration: float) -> None:

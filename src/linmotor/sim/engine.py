@@ -20,6 +20,7 @@ What the steps hand each other is in :mod:`linmotor.sim.prepared`.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -29,7 +30,7 @@ from ..control.base import ControlContext, Controller
 from ..plant.kernel import X
 from ..plant.stage import Stage
 from ..reference.base import Reference
-from . import run_warnings
+from . import accuracy, run_warnings
 from .checks import check_compiled, check_labels, check_parts, check_timing, check_trajectory, reference_grid
 from .diagnosis import SimulationDiverged, StepFailed, diagnose, diverged, step_failed
 from .options import SimOptions
@@ -68,7 +69,12 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
     check_parts(stage, controller, reference)
     n = check_timing(stage, duration, opt)
     plant = stage.plant
-    plant.check_sampling(opt.Ts, opt.Ts / opt.substeps)
+    plant.check_sampling(opt.Ts, opt.Ts / opt.finest_substeps)
+    choice = None
+    if opt.auto and sample:
+        choice = _choose_substeps(stage, controller, reference, n, opt)
+        opt = dataclasses.replace(opt, substeps=choice.substeps)
+        check_timing(stage, duration, opt)
     cp = plant.compile()
     stage.encoder.check(opt.Ts)
     ref_obj = reference.start_from(plant.x0, plant.v0, 0.0)
@@ -78,7 +84,7 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
         check_trajectory(ref_obj, n, opt.Ts)
     cc = controller.compile(ControlContext(Ts=opt.Ts, n_samples=n, reference=ref_obj, y0=y0))
     check_compiled(controller, cc)
-    prep = Prepared(stage, controller, ref_obj, opt, float(duration), n, cc, cp)
+    prep = Prepared(stage, controller, ref_obj, opt, float(duration), n, cc, cp, substeps_auto=choice)
     if sample:
         prep.t = np.arange(n) * opt.Ts
         prep.ref = reference_grid(ref_obj, prep.t)
@@ -86,6 +92,29 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
         prep.vb, prep.va = stage.encoder.velocity_filter(opt.Ts)
         prep.fext = _ext_grid(stage, n, opt)
     return prep
+
+
+def _choose_substeps(stage: Stage, controller: Controller, reference: Reference, n: int,
+                     opt: SimOptions) -> accuracy.SubstepChoice:
+    """``substeps = 'auto'``: a pilot run over the reference's first period or segment, then the
+    step-doubling estimate of :mod:`linmotor.sim.accuracy` on its recorded intervals."""
+    plant = stage.plant
+    t_w = accuracy.window(reference.start_from(plant.x0, plant.v0, 0.0), n * opt.Ts)
+    n_w = max(1, min(n, int(round(t_w / opt.Ts))))
+    pilot = dataclasses.replace(opt, substeps=accuracy.PILOT_SUBSTEPS, backend="compiled")
+    try:
+        res = run(prepare(stage, controller, reference, n_w * opt.Ts, pilot))
+    except SimulationDiverged as exc:  # the intervals before the failure still tell the error
+        res = exc.result
+    m = int(np.sum(np.isfinite(res.u)))
+    ext = {}
+
+    def grid(nsub):
+        if nsub not in ext:
+            ext[nsub] = _ext_grid(stage, max(m, 1), dataclasses.replace(opt, substeps=nsub))
+        return ext[nsub]
+
+    return accuracy.choose(res.state[:m], res.u[:m], plant, plant.compile(), opt, grid, n_w * opt.Ts)
 
 
 def check(stage: Stage, controller: Controller, reference: Reference, duration: float,
@@ -249,8 +278,10 @@ def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str 
     for name, t0, t1 in windows:
         wins.setdefault(name, []).append((t0, t1))
     failure = None if status == OK else diagnose(prep, li, status, k)
+    auto = prep.substeps_auto
     info = RunInfo(
         controller=controller.name, Ts=opt.Ts, substeps=opt.substeps, delay=opt.delay, u_max=li.limits.u_max,
+        substeps_auto=None if auto is None else auto.to_dict(),
         resolution=li.sensor.q, kf=float(stage.plant.motor.kf),
         duration=n * opt.Ts if failure is None else (k + 2) * opt.Ts - opt.Ts,
         backend=outcome.backend, sim_wall_s=outcome.wall_s, scenario=scenario,
@@ -259,7 +290,7 @@ def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str 
         status="ok" if failure is None else f"diverged at t = {failure.time:.6g} s (sample {k}): {failure.reason}",
         failure=failure, signal_units=_signal_units(prep.cc, float(stage.plant.motor.kf)),
         warnings=_warnings(prep.cc, out.u[:n if failure is None else k + 1], li.limits.u_max,
-                           input_unit(float(stage.plant.motor.kf))),
+                           input_unit(float(stage.plant.motor.kf))) + run_warnings.accuracy(auto),
     )
     names = prep.cc.signal_names
     if failure is None:

@@ -36,6 +36,7 @@ class Prepared:
     fext: np.ndarray | None = None
     vb: np.ndarray | None = None
     va: np.ndarray | None = None
+    substeps_auto: object = None  # accuracy.SubstepChoice when options.substeps was 'auto'
 
 
 @dataclass(frozen=True)

@@ -50,6 +50,8 @@ class RunInfo:
     failure : where a diverged run stopped, else None
     signal_units : the unit of each controller signal by name, as its controller declares it
         (None for a signal without a declared unit, or for a result saved without them)
+    substeps_auto : with ``substeps = 'auto'``, how the substeps were chosen (a dict: substeps,
+        tolerance_m, estimate_m, window_s, estimates {N: estimated error [m]}, met), else None
     warnings : where the result may mislead although the run finished (saturation, a
         controller's own, :mod:`linmotor.sim.run_warnings`): sentences, each starting with a
         one-word topic and a colon
@@ -73,6 +75,7 @@ class RunInfo:
     failure: Failure | None = None
     signal_units: dict | None = None
     warnings: tuple = ()
+    substeps_auto: dict | None = None
 
     @property
     def u_unit(self) -> str:

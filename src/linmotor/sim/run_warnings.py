@@ -30,6 +30,16 @@ def saturation(u_cmd, u_max: float, unit: str) -> str | None:
             "controller's tracking (a slower reference or a larger u_max)")
 
 
+def accuracy(choice) -> tuple:
+    """The warning of a run whose ``substeps = 'auto'`` found no candidate within tolerance (as a
+    0- or 1-tuple; ``choice``: a :class:`linmotor.sim.accuracy.SubstepChoice` or None)."""
+    if choice is None or choice.met:
+        return ()
+    return (f"accuracy: no substep count up to {choice.substeps} keeps the estimated position error per sample "
+            f"interval within tolerance = {choice.tolerance_m:g} m (estimate {choice.estimate_m:.3g} m at "
+            f"{choice.substeps} substeps): the run used {choice.substeps} (a larger tolerance, or a shorter Ts)",)
+
+
 def topics(warnings) -> str:
     """The topics of warnings, for a table cell: ``saturation, period`` ('' for none)."""
     return ", ".join(dict.fromkeys(str(w).split(":", 1)[0] for w in warnings or ()))
