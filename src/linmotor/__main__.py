@@ -1,14 +1,22 @@
 """``python -m linmotor``: the ``linmotor`` command."""
 
+import os
 import signal
 import sys
 
 
 def _early(signum, frame):  # noqa: ARG001 - a signal before the command has set its own handlers
-    sys.exit(128 + signum)
+    """Ctrl-C or SIGTERM while the command is still importing: nothing has been written yet; the
+    same one line and exit code as later (the interpreter is left at once)."""
+    what = "interrupted" if signum == signal.SIGINT else f"terminated by signal {signum}"
+    try:
+        os.write(2, f"linmotor: error: {what}; nothing half-written was left\n".encode())
+    except OSError:
+        pass
+    os._exit(128 + signum)
 
 
-for _sig in (signal.SIGINT, signal.SIGTERM):
+for _sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
     signal.signal(_sig, _early)
 
 from .cli import main  # noqa: E402

@@ -86,19 +86,21 @@ def main(argv: list | None = None) -> int:
     """
     import signal
 
-    for name in ("stdout", "stderr"):  # a closed stream (>&-) becomes /dev/null rather than None
-        if getattr(sys, name) is None:
-            setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 - lives as long as the process
-    _streams()
     for sig, handler in ((signal.SIGTERM, _on_signal), (signal.SIGHUP, _on_signal),
                          (signal.SIGINT, signal.default_int_handler)):
         try:
             signal.signal(sig, handler)
         except (ValueError, OSError):  # not the main thread
             pass
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(argv)
     try:
+        for name in ("stdout", "stderr"):  # a closed stream (>&-) becomes /dev/null rather than None
+            if getattr(sys, name) is None:
+                stream = open(os.devnull, "w")  # noqa: SIM115 - lives as long as the process
+                stream.linmotor_closed = True  # an output asked of it is refused (linmotor.files.stdout_closed)
+                setattr(sys, name, stream)
+        _streams()
+        argv = sys.argv[1:] if argv is None else list(argv)
+        parser = build_parser(argv)
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
             raise UsageError("a command is missing: accepted are " + ", ".join(parser.commands)

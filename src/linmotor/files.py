@@ -34,8 +34,8 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["OutputSet", "atomic_write", "check_input_file", "check_writable_dir", "check_writable_file", "file_stem",
-           "json_safe", "print_text", "read_text", "write_csv", "write_json"]
+__all__ = ["OutputSet", "atomic_write", "check_apart", "check_input_file", "check_writable_dir", "check_writable_file", "file_stem",
+           "json_safe", "print_text", "read_text", "stdout_closed", "write_csv", "write_json"]
 
 #: the largest input file read: scenario and sweep files are kilobytes, logs and maps megabytes
 MAX_INPUT_BYTES = 2 * 1024**3
@@ -83,8 +83,13 @@ def atomic_write(path, mode: str = "w"):
     """Write ``path`` completely or not at all (see the module doc); yields a file object."""
     path = _target(Path(path))
     if path.exists() and not path.is_file() and not path.is_dir():
-        with _write_through(path, mode) as f:  # /dev/null, a FIFO, a terminal: never replaced
-            yield f
+        try:
+            with _write_through(path, mode) as f:  # /dev/null, a FIFO, a terminal: never replaced
+                yield f
+        except OSError as exc:
+            if exc.filename is None:
+                exc.filename = str(path)
+            raise
         return
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
@@ -125,6 +130,13 @@ def json_safe(v):
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
+
+
+def stdout_closed() -> bool:
+    """Whether standard output was closed when the command started (``>&-``): the command line
+    then puts /dev/null in its place, marked ``linmotor_closed``, so that stray prints cannot fail,
+    but an output asked of standard output would be lost."""
+    return sys.stdout is None or bool(getattr(sys.stdout, "linmotor_closed", False))
 
 
 def print_text(text: str, stream) -> None:
@@ -316,6 +328,45 @@ def check_writable_file(p: Path, what: str = "--json") -> None:
         raise ValueError(f"{what} {p}: {exc.strerror or exc}") from None
 
 
+def _identity(path) -> tuple | None:
+    """What a path names, after symbolic links: an existing regular file by its inode (a hard
+    link is the same file), a path to be created by its resolved path; None for what is written
+    through and never replaced (standard output ``-``, a device, a FIFO)."""
+    if str(path) == "-":
+        return None
+    try:
+        st = os.stat(path)
+    except OSError:
+        return ("path", os.path.realpath(path))
+    if not stat.S_ISREG(st.st_mode):
+        return None
+    return ("file", st.st_dev, st.st_ino)
+
+
+def check_apart(outputs, inputs=()) -> None:
+    """ValueError unless each output (``(option, path)`` pairs; None paths are skipped) is a file of
+    its own: not an input of the command (``(what, path)`` pairs: the scenario, a log, a store it
+    reads) and not another output, after symbolic and hard links. Standard output and devices
+    are written through and may be shared."""
+    seen = []
+    for what, path in inputs:
+        if path is not None:
+            ident = _identity(path)
+            if ident is not None:
+                seen.append((ident, f"the {what} {path}, an input of the command"))
+    for opt, path in outputs:
+        if path is None:
+            continue
+        ident = _identity(path)
+        if ident is None:
+            continue
+        for other, label in seen:
+            if other == ident:
+                raise ValueError(f"{opt} {path}: is the same file as {label}; accepted is an output file that "
+                                 "is neither an input nor another output of the command")
+        seen.append((ident, f"{opt} {path}, another output of the command"))
+
+
 # ---- a whole output directory ----------------------------------------------------------------
 
 _libc = None
@@ -369,23 +420,62 @@ def _write_manifest(d: Path) -> None:
 
 
 def _carry_over(old: Path, new: Path) -> None:
-    """Hard-link (or copy) into ``new`` every file of ``old`` that ``new`` does not have and that
-    was not written by an earlier set (the manifest lists those): your own files stay, outputs of
-    an earlier run that the new set does not repeat do not."""
+    """Carry into ``new`` everything of ``old`` that ``new`` does not have and that no earlier set
+    wrote (the manifest lists those): the user's own files, hidden ones included, as hard links
+    (the same inode: mode, owner and times unchanged; copied with them where a link cannot be
+    made), symbolic links as links, and the user's directories, empty ones too, with their mode,
+    owner and times. Outputs of an earlier set that the new set does not repeat are not carried,
+    nor directories that held only those. Anything that cannot be carried (an unreadable
+    directory) is an OSError: the publication stops and the old directory stays as it is."""
     earlier = _manifest(old)
-    for root, dirs, files in os.walk(old):
+    ours = {str(p) for e in earlier for p in Path(e).parents}  # directories an earlier set wrote into
+    user_dirs = []
+
+    def fail(exc):
+        raise OSError(exc.errno, f"cannot carry over what linmotor did not write ({exc.strerror})",
+                      exc.filename)
+
+    for root, dirs, files in os.walk(old, onerror=fail):
         rel = Path(root).relative_to(old)
-        dirs[:] = [d for d in dirs if not d.startswith(_STAGE)]
+        keep = []
         for d in dirs:
-            (new / rel / d).mkdir(exist_ok=True)
-        for f in files:
-            src, dst = Path(root) / f, new / rel / f
-            if dst.exists() or dst.is_symlink() or f.startswith(".") or str(rel / f) in earlier:
+            if rel == Path(".") and d.startswith(_STAGE):
                 continue
+            if (Path(root) / d).is_symlink():
+                files.append(d)  # a link to a directory is carried as the link
+                continue
+            keep.append(d)
+            if str(rel / d) not in ours:
+                user_dirs.append(rel / d)
+        dirs[:] = keep
+        for f in files:
+            if (rel == Path(".") and f == MANIFEST) or str(rel / f) in earlier:
+                continue
+            src, dst = Path(root) / f, new / rel / f
+            if dst.exists() or dst.is_symlink():
+                continue
+            dst.parent.mkdir(parents=True, exist_ok=True)
             try:
                 os.link(src, dst, follow_symlinks=False)
             except OSError:
                 shutil.copy2(src, dst, follow_symlinks=False)
+                _chown_like(src, dst)
+    for rel in user_dirs:
+        (new / rel).mkdir(parents=True, exist_ok=True)
+    for rel in sorted(user_dirs, key=lambda r: len(r.parts), reverse=True):  # the deepest first
+        if (new / rel).is_dir() and not (new / rel).is_symlink():
+            st = os.stat(old / rel, follow_symlinks=False)
+            os.chmod(new / rel, stat.S_IMODE(st.st_mode))
+            _chown_like(old / rel, new / rel)
+            os.utime(new / rel, ns=(st.st_atime_ns, st.st_mtime_ns))
+
+
+def _chown_like(src: Path, dst: Path) -> None:
+    st = os.stat(src, follow_symlinks=False)
+    try:
+        os.chown(dst, st.st_uid, st.st_gid, follow_symlinks=False)
+    except OSError:  # not permitted for an ordinary user: the owner stays the writer
+        pass
 
 
 class OutputSet:
@@ -432,6 +522,7 @@ class OutputSet:
                 real = Path(os.path.realpath(t))
                 _carry_over(real, self.path)
                 os.chmod(self.path, stat.S_IMODE(real.stat().st_mode))
+                _chown_like(real, self.path)
                 if not _exchange(self.path, real):  # pragma: no cover - non-Linux
                     old = real.with_name(real.name + f".{os.getpid()}.old")
                     os.rename(real, old)

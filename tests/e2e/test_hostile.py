@@ -284,8 +284,9 @@ def test_an_interrupted_run_leaves_the_old_set_or_the_new_one(previous_set, sig)
         time.sleep(rng.uniform(0.3, 2.5))
         p.send_signal(sig)
         _, err = p.communicate(timeout=300)
-        if sig != signal.SIGKILL and p.returncode > 0:  # < 0: the signal came before the handlers were set
-            assert err.count("\n") == 1 and "Traceback" not in err, err
+        if sig != signal.SIGKILL and p.returncode >= 0:  # < 0: it came before Python ran linmotor at all
+            assert p.returncode == 128 + sig or p.returncode == 0, (p.returncode, err)
+            assert p.returncode == 0 or (err.count("\n") == 1 and "Traceback" not in err), err
         metrics, names = complete_set(d)
         assert metrics == old_metrics or json.loads(metrics)[0]["duration_s"] == pytest.approx(0.6)
         if metrics != old_metrics:
@@ -298,6 +299,30 @@ def test_an_interrupted_run_leaves_the_old_set_or_the_new_one(previous_set, sig)
     assert p.wait(timeout=300) == 0
     assert not [p.name for p in d.parent.iterdir() if p.name.startswith(".linmotor-staging")]
     complete_set(d)
+
+
+#: the command as ``python -m linmotor`` runs it, with a signal sent while it imports its command line
+_SIGNAL_DURING_IMPORT = """
+import os, signal, sys, time, runpy
+class Stall:
+    def find_spec(self, name, path=None, target=None):
+        if name == "linmotor.cli":
+            os.kill(os.getpid(), signal.SIG{sig})
+            time.sleep(30)
+        return None
+sys.meta_path.insert(0, Stall())
+sys.argv = ["linmotor", "list"]
+runpy.run_module("linmotor", run_name="__main__")
+"""
+
+
+@pytest.mark.parametrize("sig", ["INT", "TERM"])
+def test_a_signal_while_the_command_imports_is_its_one_line(sig):
+    p = subprocess.run([sys.executable, "-c", _SIGNAL_DURING_IMPORT.format(sig=sig)], capture_output=True,
+                       text=True, cwd=ROOT, timeout=60)
+    assert p.returncode == 128 + getattr(signal, f"SIG{sig}"), (p.returncode, p.stderr)
+    assert p.stderr.count("\n") == 1 and p.stderr.startswith("linmotor: error: ") and "Traceback" not in p.stderr
+    assert ("interrupted" if sig == "INT" else "terminated by signal 15") in p.stderr
 
 
 @pytest.mark.slow

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import UsageError, check_json_dest, check_out_dir, info, number, overrides
+from .common import UsageError, check_json_dest, check_out_dir, check_outputs_apart, info, number, overrides, scenario_inputs
 
 #: the table's columns (every field is in the JSON records)
 COLUMNS = ("controller", "closed_loop_stable", "crossover_hz", "phase_margin_deg", "gain_margin_db",
@@ -91,6 +91,7 @@ def cmd_analyze(args) -> int:
         raise UsageError("--controller: a controller is named twice")
     out = check_out_dir(args.out)
     check_json_dest(args.json)
+    check_outputs_apart([("--json", args.json)], scenario_inputs(args.scenario, s))
     records, items, notes = [], [], []
     for c in ([s.controller(n) for n in named] or list(s.controllers)):
         try:

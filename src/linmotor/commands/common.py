@@ -13,11 +13,16 @@ import math
 import sys
 from pathlib import Path
 
-from ..files import check_writable_dir, check_writable_file, file_stem
+from ..errors import RunFailed
+from ..files import check_apart, check_writable_dir, check_writable_file, file_stem, stdout_closed
 
 
 class UsageError(ValueError):
     """Bad input on the command line (exit code 2)."""
+
+
+class StdoutClosed(RunFailed):
+    """An output asked of a standard output that is closed: the environment failed (exit code 1)."""
 
 
 # ---- argument types ----------------------------------------------------------------------
@@ -92,18 +97,44 @@ def check_out_dir(out: str | None) -> Path | None:
     return p
 
 
-def check_json_dest(dest: str | None) -> None:
-    """``--json FILE|-``: a writable file, or standard output when it is open."""
+def check_json_dest(dest: str | None, opt: str = "--json") -> None:
+    """``--json FILE|-`` (or another output option ``opt``): a writable file, or standard output
+    when it is open."""
     if dest is None or dest == "-":
-        if dest == "-" and sys.stdout is None:
-            raise UsageError("--json -: standard output is closed; accepted is a file path")
+        if dest == "-" and stdout_closed():
+            raise StdoutClosed(f"{opt} -: standard output is closed, so the output would be lost; accepted is "
+                               "a file path, or an open standard output")
         return
     if dest == "":
-        raise UsageError("--json '': is an empty path; accepted is a file path or - (standard output)")
+        raise UsageError(f"{opt} '': is an empty path; accepted is a file path or - (standard output)")
     try:
-        check_writable_file(Path(dest), "--json")
+        check_writable_file(Path(dest), opt)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+
+
+def check_outputs_apart(outputs, inputs=()) -> None:
+    """Refuse an output that is an input of the command or another of its outputs
+    (:func:`linmotor.files.check_apart`); ``outputs`` and ``inputs`` are (option or what, path) pairs."""
+    try:
+        check_apart(outputs, inputs)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def scenario_inputs(spec: str, scenario=None) -> list:
+    """The files a scenario named ``spec`` was read from, as (what, path) pairs for
+    :func:`check_outputs_apart`: the file itself (not a built-in name or standard input) and the
+    table of a table reference."""
+    from pathlib import Path as _P
+
+    out = []
+    if spec != "-" and _P(spec).is_file():
+        out.append(("scenario file", spec))
+    ref = getattr(getattr(getattr(scenario, "config", None), "reference", None), "file", None)
+    if isinstance(ref, str) and ref:
+        out.append(("reference table", ref))
+    return out
 
 
 def check_stems(names: list, scenario: str) -> None:

@@ -11,7 +11,7 @@ import math
 import sys
 from pathlib import Path
 
-from .common import UsageError, overrides
+from .common import UsageError, check_json_dest, check_outputs_apart, overrides, scenario_inputs
 from .common import finite as _number
 from .common import nonnegative as _nonneg
 from .common import positive as _positive
@@ -140,16 +140,20 @@ def _read_log(args):
 
 
 def _check_dest(opt: str, dest: str | None, allow_stdout: bool = True):
-    if dest is None or (allow_stdout and dest == "-"):
-        return
-    from ..files import check_writable_file
-
-    if dest == "-":
+    if dest == "-" and not allow_stdout:
         raise UsageError(f"{opt} -: is invalid here: accepted is a file path")
+    check_json_dest(dest, opt)  # the same checks as every output of the command
+
+
+def _written_through(dest: str) -> bool:
+    """Whether ``dest`` is a device or FIFO (written through, never replaced)."""
+    import os
+    import stat
+
     try:
-        check_writable_file(Path(dest), opt)  # the same checks as every output of the command
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
+        return not stat.S_ISREG(os.stat(dest).st_mode) and not stat.S_ISDIR(os.stat(dest).st_mode)
+    except OSError:
+        return False
 
 
 def _write_text(dest: str, text: str):
@@ -215,6 +219,7 @@ def cmd_identify_motion(args) -> int:
         raise UsageError(f"--controller {args.controller!r} is invalid: accepted is one of {', '.join(DCARC_PRESETS)}")
     if args.harmonics is not None and args.pitch is None:
         raise UsageError("--harmonics needs --pitch P (the cogging basis is harmonics of the magnet pitch)")
+    check_outputs_apart([("--json", args.json), ("--scenario-out", args.scenario_out)], [("log", args.data)])
     t, x, u, meta = _read_log(args)
     kf = 1.0 if args.kf is None else args.kf
     try:
@@ -292,6 +297,8 @@ def cmd_identify_cogging(args) -> int:
 
     _check_dest("--json", args.json)
     _check_dest("--scenario-out", args.scenario_out, allow_stdout=False)
+    check_outputs_apart([("--json", args.json), ("--scenario-out", args.scenario_out)],
+                        [("map", args.map), *(scenario_inputs(args.base) if args.scenario_out else [])])
     base = None
     if args.scenario_out:
         base, _ = scenarios.load_config(args.base)  # ScenarioError names the file and key
@@ -353,6 +360,7 @@ def cmd_blocked_force(args) -> int:
 
     _check_dest("--out", args.out)
     s = _load_scenario(args)
+    check_outputs_apart([("--out", args.out)], scenario_inputs(args.scenario, s))
     if abs(args.stop - args.start) / args.step > 10_000_000:
         raise UsageError(f"--step {args.step:g} is invalid for --start {args.start:g} --stop {args.stop:g}: accepted is "
                           "at most 1e7 map points (a force sensor reads at most a few thousand)")
@@ -380,7 +388,11 @@ def cmd_excitation(args) -> int:
 
     _check_dest("--out", args.out)
     _check_dest("--npz", args.npz, allow_stdout=False)
+    if args.npz is not None and not args.npz.endswith(".npz") and not _written_through(args.npz):
+        raise UsageError(f"--npz {args.npz}: is invalid: accepted is a file name ending in .npz (a result "
+                         "archive; another name would be changed to end in .npz) or a device such as /dev/null")
     s = _load_scenario(args)
+    check_outputs_apart([("--out", args.out), ("--npz", args.npz)], scenario_inputs(args.scenario, s))
     stage = s.stage
     if args.seed is not None:
         stage = dataclasses.replace(stage, encoder=dataclasses.replace(stage.encoder, seed=args.seed))

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import sys
 
-from .common import (UsageError, check_json_dest, check_out_dir, check_stems, duration, error, info, load_scenario,
-                     quiet_option, show_progress)
+from .common import (UsageError, check_json_dest, check_out_dir, check_outputs_apart, check_stems, duration, error, info,
+                     load_scenario, quiet_option, scenario_inputs, show_progress)
 
 
 def register(sub) -> None:
@@ -66,6 +66,7 @@ def cmd_run(args) -> int:
     check_stems(names, s.name)
     out = check_out_dir(args.out)
     check_json_dest(args.json)
+    check_outputs_apart([("--json", args.json)], scenario_inputs(args.scenario, s))
     duration = args.duration or s.duration
     if args.duration is not None:
         try:

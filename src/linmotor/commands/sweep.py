@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import check_json_dest, check_out_dir, info, integer, show_progress
+from .common import check_json_dest, check_out_dir, check_outputs_apart, info, integer, scenario_inputs, show_progress
 
 
 _workers = integer(1)
@@ -50,6 +50,9 @@ def cmd_sweep(args) -> int:
         runner.check_dask_address(args.dask)
     sweep = sweeps.load(args.file)
     store_path = args.store or (str(out / "store.sqlite") if out is not None else ":memory:")
+    check_outputs_apart([("--json", args.json)],
+                        [("sweep file", args.file), *scenario_inputs(sweep.base),
+                         *([("store", store_path)] if store_path != ":memory:" else [])])
     if out is not None and args.store is None:
         out.mkdir(parents=True, exist_ok=True)
     store = Store(store_path)

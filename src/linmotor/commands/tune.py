@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import sys
 
-from .common import UsageError, check_json_dest, info, integer, nonnegative, overrides
+from .common import UsageError, check_json_dest, check_outputs_apart, info, integer, nonnegative, overrides, scenario_inputs
 
 
 _positive_int = integer(1)
@@ -111,6 +111,9 @@ def cmd_tune(args) -> int:
         raise UsageError(f"--objective {args.objective!r} is invalid: accepted is one of {', '.join(METRICS)}")
     if args.storage is not None:
         _check_storage(args.storage)
+    check_outputs_apart([("--json", args.json)],
+                        [*scenario_inputs(args.scenario), ("--robust sweep file", args.robust),
+                         ("--evaluate sweep file", args.evaluate), ("storage", args.storage)])
     over = overrides(args.set)
     if args.duration is not None:
         if args.duration <= 0:

@@ -85,15 +85,71 @@ def basis(x, pitch: float, harmonics) -> np.ndarray:
     return np.column_stack(cols) if cols else np.zeros((x.size, 0))
 
 
+#: rows from which the residual of a trial pitch is solved by the normal equations (a few times
+#: faster than the SVD of lstsq on a long map, whose sin/cos columns over many pitches are
+#: close to orthogonal, so nothing is lost); shorter maps keep lstsq
+NORMAL_EQUATIONS_ROWS = 20_000
+
+
 def _design(x, pitch, n):
-    return np.column_stack((basis(x, pitch, range(1, n + 1)), np.ones(x.size)))
+    if x.size < NORMAL_EQUATIONS_ROWS:
+        return np.column_stack((basis(x, pitch, range(1, n + 1)), np.ones(x.size)))
+    return _design_rows(x, pitch, n)
+
+
+def _design_rows(x, pitch, n):
+    """The design of a long map: one sin and cos, the higher harmonics by the angle-addition
+    recurrence, in place."""
+    X = np.empty((x.size, 2 * n + 1), order="F")  # contiguous columns
+    th = (2 * np.pi / pitch) * x
+    s1, c1 = np.sin(th), np.cos(th)
+    X[:, 0], X[:, 1] = s1, c1
+    for h in range(1, n):
+        s, c = X[:, 2 * h - 2], X[:, 2 * h - 1]
+        np.multiply(s, c1, out=X[:, 2 * h])
+        X[:, 2 * h] += c * s1
+        np.multiply(c, c1, out=X[:, 2 * h + 1])
+        X[:, 2 * h + 1] -= s * s1
+    X[:, -1] = 1.0
+    return X
+
+
+#: rows of the design matrix built at a time for the normal equations of a long map
+_BLOCK = 65_536
+
+
+def _gram(x, f, pitch, n):
+    """(X^T X, X^T f, f.f) of the design of ``n`` harmonics, built a block of rows at a time."""
+    G, b = np.zeros((2 * n + 1, 2 * n + 1)), np.zeros(2 * n + 1)
+    for i in range(0, x.size, _BLOCK):
+        X = _design_rows(x[i:i + _BLOCK], pitch, n)
+        G += X.T @ X
+        b += X.T @ f[i:i + _BLOCK]
+    return G, b, float(f @ f)
 
 
 def _rss(x, f, pitch, n):
+    if x.size >= NORMAL_EQUATIONS_ROWS:
+        G, b, ff = _gram(x, f, pitch, n)
+        rss = _gram_rss(G, b, ff)
+        if rss >= 1e-6 * ff:
+            return rss
     X = _design(x, pitch, n)
     th, *_ = np.linalg.lstsq(X, f, rcond=None)
     r = f - X @ th
     return float(r @ r)
+
+
+def _gram_rss(G, b, ff) -> float:
+    """RSS = f.f - b.theta of the normal equations G theta = b (G = X^T X, b = X^T f); the
+    caller computes it from the residual itself when it is below 1e-6 f.f (digits lost)."""
+    from scipy.linalg import LinAlgError, solve
+
+    try:
+        th = solve(G, b, assume_a="pos")
+    except LinAlgError:
+        th = np.linalg.lstsq(G, b, rcond=None)[0]
+    return max(ff - float(b @ th), 0.0)
 
 
 def check_map(x, f) -> tuple[np.ndarray, np.ndarray]:
@@ -114,41 +170,107 @@ def check_map(x, f) -> tuple[np.ndarray, np.ndarray]:
     return x, f
 
 
+#: the most (rows x frequencies) evaluated by the exact Lomb-Scargle periodogram; a larger map's
+#: spectrum is the FFT of its bin-averaged grid (work and memory linear in the rows, N log N time)
+EXACT_WORK = 2e6
+#: rows x frequencies of one call of scipy's lombscargle (it holds a few such arrays at once)
+_CHUNK = 2e6
+#: the most cells of the grid of a large map
+MAX_GRID = 2**22
+
+
+class Periodogram:
+    """Amplitude spectrum [N] of a map's values at a fixed grid of spatial frequencies [1/m]
+    (:attr:`freqs`, from 1/span to the Nyquist limit of the median spacing, ``oversample``
+    points per Rayleigh resolution 1/span).
+
+    Up to :data:`EXACT_WORK` rows x frequencies: the Lomb-Scargle periodogram (irregular spacing
+    and gaps taken as they are; 2 sqrt(P/n) is the amplitude of the sinusoid fitted at each
+    frequency), evaluated a block of frequencies at a time so that its memory stays bounded.
+    Beyond: the values are averaged into cells of four median spacings (empty cells are zero,
+    the classical gapped periodogram), zero-padded to ``oversample`` times the span and
+    transformed by an FFT; the amplitude is 2 |F| / (filled cells), and :meth:`peak` places a
+    maximum between the bins (a parabola through the three largest). Its peaks are only the
+    start of the pitch's least-squares refinement, which uses every row.
+    """
+
+    def __init__(self, x, oversample: int = 10):
+        self.x = x
+        span = float(x[-1] - x[0])
+        dx = float(np.median(np.diff(x)))
+        fmax = 0.5 / dx
+        n_freq = (fmax - 1.0 / span) * oversample * span
+        self.exact = x.size * n_freq <= EXACT_WORK
+        if self.exact:
+            self.freqs = np.arange(1.0 / span, fmax, 1.0 / (oversample * span))
+            return
+        from scipy.fft import next_fast_len
+
+        # cells of about four rows: a cell left empty by jitter in the positions would be a
+        # periodic gap, whose images in the spectrum could be taken for harmonics
+        cell = max(4 * dx, span / (MAX_GRID - 1))
+        self.cells = np.rint((x - x[0]) / cell).astype(np.int64)
+        n_cells = int(self.cells[-1]) + 1
+        self.counts = np.bincount(self.cells, minlength=n_cells).astype(float)
+        self.filled = int(np.count_nonzero(self.counts))
+        self.n_fft = next_fast_len(oversample * n_cells, real=True)
+        k = np.arange(self.n_fft // 2 + 1)
+        fk = k / (self.n_fft * cell)
+        self.keep = (fk >= 1.0 / span * (1 - 1e-12)) & (fk < 0.5 / cell)
+        self.freqs = fk[self.keep]
+
+    def peak(self, a) -> float:
+        """The frequency of the largest value of spectrum ``a`` (between bins for the FFT)."""
+        k = int(np.argmax(a))
+        if self.exact or not 0 < k < a.size - 1:
+            return float(self.freqs[k])
+        y0, y1, y2 = a[k - 1], a[k], a[k + 1]
+        den = y0 - 2 * y1 + y2
+        shift = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+        return float(self.freqs[k] + shift * (self.freqs[1] - self.freqs[0]))
+
+    def __call__(self, r) -> np.ndarray:
+        """The amplitude spectrum of values ``r`` at the rows' positions (mean removed)."""
+        r = np.asarray(r, float) - float(np.mean(r))
+        if self.exact:
+            from scipy.signal import lombscargle
+
+            step = max(1, int(_CHUNK // max(self.x.size, 1)))
+            w = 2 * np.pi * self.freqs
+            p = np.concatenate([lombscargle(self.x, r, w[i:i + step]) for i in range(0, w.size, step)]) \
+                if w.size else np.zeros(0)
+            return 2.0 * np.sqrt(np.clip(p, 0.0, None) / self.x.size)
+        sums = np.bincount(self.cells, weights=r, minlength=self.counts.size)
+        grid = np.divide(sums, self.counts, out=np.zeros_like(sums), where=self.counts > 0)
+        spec = np.abs(np.fft.rfft(grid, self.n_fft))[self.keep]
+        return 2.0 * spec / max(self.filled, 1)
+
+
 def spectrum(x, f, oversample: int = 10):
-    """Lomb-Scargle amplitude spectrum of a map (irregular spacing allowed).
+    """Amplitude spectrum of a map (irregular spacing allowed; see :class:`Periodogram`).
 
     Returns spatial frequencies [1/m] from 1/span to the Nyquist of the median spacing and
-    the amplitude [N] of a sinusoid fitted at each (2 sqrt(P/n) for the unnormalized periodogram).
+    the amplitude [N] of a sinusoid fitted at each.
     """
-    from scipy.signal import lombscargle
-
-    span = x[-1] - x[0]
-    dx = float(np.median(np.diff(x)))
-    fmax = 0.5 / dx
-    df = 1.0 / (oversample * span)
-    freqs = np.arange(1.0 / span, fmax, df)
-    p = lombscargle(x, f - f.mean(), 2 * np.pi * freqs)
-    return freqs, 2.0 * np.sqrt(np.clip(p, 0.0, None) / x.size)
+    pg = Periodogram(x, oversample)
+    return pg.freqs, pg(f)
 
 
-def spectral_peaks(x, f, freqs, rel_height: float = 0.1, max_peaks: int = 8):
+def spectral_peaks(x, f, periodogram: Periodogram, rel_height: float = 0.1, max_peaks: int = 8):
     """Frequencies of the significant sinusoids of a map, by prewhitening: take the largest
-    Lomb-Scargle peak, fit every peak found so far by least squares, subtract, repeat while
+    peak of the periodogram, fit every peak found so far by least squares, subtract, repeat while
     the next peak is at least ``rel_height`` of the first (so that a strong harmonic's
     side lobes are never taken for harmonics of their own)."""
-    from scipy.signal import lombscargle
-
     found, first = [], None
     r = f - f.mean()
     for _ in range(max_peaks):
-        p = lombscargle(x, r, 2 * np.pi * freqs)
-        a = 2.0 * np.sqrt(np.clip(p, 0.0, None) / x.size)
+        a = periodogram(r)
         k = int(np.argmax(a))
         if first is None:
             first = a[k]
         elif a[k] < rel_height * first:
             break
-        found.append(freqs[k])
+        found.append(periodogram.peak(a))
         X = np.column_stack([np.ones(x.size)] + [g(2 * np.pi * fk * x) for fk in found for g in (np.sin, np.cos)])
         th, *_ = np.linalg.lstsq(X, f, rcond=None)
         r = f - X @ th
@@ -199,9 +321,10 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
     if float(np.ptp(f)) <= 1e-12 * max(1.0, float(np.max(np.abs(f)))):
         raise ValueError("the force column is constant: a cogging map varies with position (accepted is a map "
                          "of the holding force at each position)")
-    freqs, amp = spectrum(x, f)
+    pg = Periodogram(x)
+    freqs, amp = pg.freqs, pg(f)
     if pitch == "auto":
-        f0, hi = fundamental(spectral_peaks(x, f, freqs), span)
+        f0, hi = fundamental(spectral_peaks(x, f, pg), span)
         p0 = 1.0 / f0
         if span < p0 * (1 - 1e-9):
             raise ValueError(f"the map spans {span:g} m, shorter than one pitch ({p0:g} m)")
@@ -244,8 +367,16 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
     bic = {}
     if harmonics == "auto":
         n = x.size
+        if n >= NORMAL_EQUATIONS_ROWS:  # one design of n_max harmonics; each k a block of its Gram matrix
+            Gb, bb, ff = _gram(x, f, p_hat, n_max)
         for k in range(1, n_max + 1):
-            rss = _rss(x, f, p_hat, k)
+            if n >= NORMAL_EQUATIONS_ROWS:
+                cols = [*range(2 * k), 2 * n_max]
+                rss = _gram_rss(Gb[np.ix_(cols, cols)], bb[cols], ff)
+                if rss < 1e-6 * ff:
+                    rss = _rss(x, f, p_hat, k)
+            else:
+                rss = _rss(x, f, p_hat, k)
             npar = 2 * k + 1 + (pitch == "auto")
             bic[k] = n * math.log(max(rss, 1e-300) / n) + npar * math.log(n)
         n_h = min(bic, key=bic.get)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -164,9 +165,10 @@ class Result:
         return df
 
     def save(self, path) -> Path:
-        """Write to ``path`` (.npz): arrays plus JSON metadata (``meta``: :meth:`RunInfo.to_dict`)."""
+        """Write to ``path`` (.npz, added to a file name without it; a device such as /dev/null is
+        written through as named): arrays plus JSON metadata (``meta``: :meth:`RunInfo.to_dict`)."""
         path = Path(path)
-        if path.suffix != ".npz":
+        if path.suffix != ".npz" and not (path.exists() and not path.is_file() and not path.is_dir()):
             path = path.with_suffix(".npz")
         meta = {
             "meta": self.info.to_dict(), "windows": self.windows, "final_window": list(self.final_window),
@@ -175,11 +177,15 @@ class Result:
         arrays = {f"sig_{i}": v for i, v in enumerate(self.signals.values())}
         from ..files import atomic_write
 
+        through = path.exists() and not path.is_file()  # a device: a zip archive needs a seekable file
         with atomic_write(path, "wb") as f:
+            dest = io.BytesIO() if through else f
             np.savez_compressed(
-                f, t=self.t, ref=self.ref, state=self.state, y=self.y, v_meas=self.v_meas,
+                dest, t=self.t, ref=self.ref, state=self.state, y=self.y, v_meas=self.v_meas,
                 u_cmd=self.u_cmd, u=self.u, meta=np.array(json.dumps(meta, default=float)), **arrays,
             )
+            if through:
+                f.write(dest.getvalue())
         return path
 
     @classmethod
