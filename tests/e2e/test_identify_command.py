@@ -22,7 +22,8 @@ def test_experiments_identify_and_the_written_scenario_runs(tmp_path):
     mj, mt = tmp_path / "mot.json", tmp_path / "mot.toml"
     for args in (("identify", "cogging", mp, "--json", cj, "--scenario-out", ct, "--base", "dcarc-case1-set1"),
                  ("identify", "motion", exc, "--pitch", "0.05", "--harmonics", "3", "--units", "V", "--kf", "69",
-                  "--controller", "DCARC1", "--u-max", "10", "--json", mj, "--scenario-out", mt),
+                  "--controller", "DCARC1", "--u-max", "10", "--json", mj, "--scenario-out", mt,
+                  "--base", "dcarc-case1-set1"),
                  ("identify", "motion", npz, "--pitch", "0.05", "--units", "N", "--kf", "69", "--json", "-")):
         rc, out, err = cli(*args)
         assert rc == 0, err
@@ -42,7 +43,7 @@ def test_experiments_identify_and_the_written_scenario_runs(tmp_path):
     rc, out, err = cli("run", mt, "--duration", "0.3", "--json", "-")
     assert rc == 0, err
     recs = json.loads(out)
-    assert [r["controller"] for r in recs] == ["PID", "DCARC1"]
+    assert [r["controller"] for r in recs] == ["PID", "DCARC1", "DCARC2", "DCARC1-fast", "ARC"]  # the base's
     assert all(r["status"] == "ok" for r in recs)
 
 
@@ -82,9 +83,9 @@ def test_bad_input_exit_2_one_line_nothing_written(tmp_path):
         "too few rows": "rows",
         "short map": "shorter than one pitch",
     }
-    cases = {k: (["identify", "motion", f, "--pitch", "0.05", "--json", js, "--scenario-out", sc]
+    cases = {k: (["identify", "motion", f, "--pitch", "0.05", "--json", js, "--scenario-out", sc, "--base", "demo"]
                  if k != "short map" else ["identify", "cogging", f, "--pitch", "0.05", "--json", js,
-                                           "--scenario-out", sc]) for k, f in files.items()}
+                                           "--scenario-out", sc, "--base", "demo"]) for k, f in files.items()}
     cases["bad pitch"] = (["identify", "cogging", files["short map"], "--pitch", "-1", "--json", js], )
     expect["bad pitch"] = "--pitch"
     cases["bad controller"] = (["identify", "motion", files["missing column"], "--controller", "LQR"], )

@@ -171,25 +171,37 @@ def _json_text(obj) -> str:
     return json.dumps(json_safe(obj), indent=2) + "\n"
 
 
-def _scenario_text(data: dict, dest: str) -> str:
-    """TOML of a scenario dict, checked by loading it exactly as `linmotor run` would."""
+def _scenario_text(text: str, dest: str) -> str:
+    """``text`` (a scenario's TOML), checked by loading it exactly as `linmotor run` would."""
     import tempfile
-
-    import tomli_w
 
     from .. import scenarios
 
-    text = ("# Written by linmotor identify; check with `linmotor validate`, run with `linmotor run`.\n"
-            + tomli_w.dumps(data))
     with tempfile.TemporaryDirectory() as d:
         f = Path(d) / "scenario.toml"
         f.write_text(text, encoding="utf-8")
         try:
             scenarios.load(str(f))
         except scenarios.ScenarioError as exc:
-            raise UsageError(f"--scenario-out {dest}: the identified plant is not a valid scenario: "
+            raise UsageError(f"--scenario-out {dest}: the updated scenario is not valid: "
                               f"{str(exc).split(': ', 1)[-1]}") from None
     return text
+
+
+def _base(args):
+    """The validated configuration of --base (a file or built-in name), or None without
+    --scenario-out; --scenario-out without --base is refused."""
+    from .. import scenarios
+
+    if args.scenario_out is None:
+        if args.base is not None:
+            raise UsageError(f"--base {args.base}: is used only with --scenario-out NEW.toml (the scenario it writes)")
+        return None
+    if args.base is None:
+        raise UsageError(f"--scenario-out {args.scenario_out}: needs --base SCENARIO (a file or built-in name), the "
+                          "scenario whose plant values the fit replaces; everything else is kept from it")
+    cfg, _ = scenarios.load_config(args.base)  # ScenarioError names the file and key
+    return cfg
 
 
 def _fmt(v, lo=None, hi=None, unit=""):
@@ -207,7 +219,8 @@ def _warn(msg: str):
 
 def cmd_identify_motion(args) -> int:
     from ..identify import identify_motion
-    from ..identify.suggest import dcarc_theta, quantum, scenario_dict
+    from ..identify.suggest import dcarc_params, dcarc_theta
+    from ..scenarios.update import render, with_motion
 
     _check_dest("--json", args.json)
     _check_dest("--scenario-out", args.scenario_out, allow_stdout=False)
@@ -215,34 +228,34 @@ def cmd_identify_motion(args) -> int:
         raise UsageError(f"--controller {args.controller!r} is invalid: accepted is one of {', '.join(DCARC_PRESETS)}")
     if args.harmonics is not None and args.pitch is None:
         raise UsageError("--harmonics needs --pitch P (the cogging basis is harmonics of the magnet pitch)")
+    base = _base(args)
     t, x, u, meta = _read_log(args)
     kf = 1.0 if args.kf is None else args.kf
     try:
         est = identify_motion(t, x, u, pitch=args.pitch, harmonics=args.harmonics or 3, units=args.units,
                               kf=kf, cutoff=args.cutoff, min_speed=args.min_speed,
-                              input_timing=args.input_timing)
+                              input_timing=args.input_timing, resolution=meta.get("resolution"))
     except ValueError as exc:
         raise UsageError(f"{args.data}: {exc}") from None
     u_max = args.u_max if args.u_max is not None else meta.get("u_max")
+    if u_max is None and base is not None:
+        u_max = base.actuator.u_max
     rec = est.to_json()
     theta = None
     if args.controller:
         theta = dcarc_theta(est, u_max, args.controller)
         rec["dcarc"] = {"controller": args.controller, **{k: theta[k] for k in
                         ("names", "theta0", "theta_min", "theta_max", "harmonics", "pitch", "gamma", "ks1", "k1")}}
-    scen_text = None
-    if args.scenario_out:
-        res = meta.get("resolution") or quantum(x)
+    scen_text, scen_notes = None, []
+    if base is not None:
+        ctrl = (args.controller, dcarc_params(est, u_max, args.controller)) if args.controller else None
         try:
-            data, warns = scenario_dict(est, Path(args.scenario_out).stem, resolution=res, u_max=u_max,
-                                        controller=args.controller)
+            data, replaced, scen_notes = with_motion(base, est, ctrl)
         except ValueError as exc:
             raise UsageError(f"--scenario-out {args.scenario_out}: {exc}") from None
-        if warns:
-            import dataclasses
-
-            est = dataclasses.replace(est, warnings=est.warnings + tuple(warns))
-        scen_text = _scenario_text(data, args.scenario_out)
+        data["name"] = _name(args.scenario_out, data["name"])
+        scen_text = _scenario_text(render(data, "identify motion", Path(args.data).name, f"Scenario {args.base}",
+                                          replaced, scen_notes), args.scenario_out)
     # everything is checked: print and write
     out = sys.stderr if args.json == "-" else sys.stdout
     uf = "N" if est.units == "N" else "V"
@@ -261,8 +274,9 @@ def cmd_identify_motion(args) -> int:
             print(f"    h={h}: A {a:.6g} [{la:.6g}, {ha:.6g}] {uf}, phi {p:+.4f} [{lp:+.4f}, {hp:+.4f}] rad", file=out)
     print(f"  residual RMS {est.residual_rms:.4g} {uf}; condition number {est.condition_number:.4g} "
           "(column-normalized regression)", file=out)
-    print(f"  position noise {est.position_noise * 1e9:.4g} nm RMS (white, from the log); the residual is "
-          f"{est.residual_ratio:.3g} x its share", file=out)
+    q = f", quantization step {est.quantum * 1e9:.4g} nm" if est.quantum else ""
+    print(f"  position noise {est.position_noise * 1e9:.4g} nm RMS (from the log){q}; the residual is "
+          f"{est.residual_ratio:.3g} x their share", file=out)
     if theta is not None:
         print(f"  {args.controller} (input units, theta = [{', '.join(theta['names'])}]):", file=out)
         for key in ("theta0", "theta_min", "theta_max"):
@@ -277,46 +291,51 @@ def cmd_identify_motion(args) -> int:
     rec["warnings"] = list(est.warnings)
     if args.json:
         _write_text(args.json, _json_text(rec))
-    if scen_text is not None:
-        _write_text(args.scenario_out, scen_text)
-        if not args.quiet:
-            print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
+    _write_scenario(args, scen_text, scen_notes)
     return 0
+
+
+def _name(dest: str, fallback: str) -> str:
+    """The written scenario's name: the file's stem when it is a valid scenario name."""
+    import re
+
+    from ..scenarios.schema import NAME
+
+    stem = Path(dest).stem
+    return stem if re.fullmatch(NAME, stem) else fallback
+
+
+def _write_scenario(args, text, notes):
+    if text is None:
+        return
+    _write_text(args.scenario_out, text)
+    if not args.quiet:
+        extra = "".join(f"; {n}" for n in notes)
+        print(f"wrote {args.scenario_out}: {args.base} with the identified values{extra} "
+              f"(run it: linmotor run {args.scenario_out})", file=sys.stderr)
 
 
 # ---- identify cogging ----------------------------------------------------------------------
 
 def cmd_identify_cogging(args) -> int:
-    from .. import scenarios
     from ..identify import identify_cogging
+    from ..scenarios.update import render, with_cogging
 
     _check_dest("--json", args.json)
     _check_dest("--scenario-out", args.scenario_out, allow_stdout=False)
-    base = None
-    if args.scenario_out:
-        base, _ = scenarios.load_config(args.base)  # ScenarioError names the file and key
+    base = _base(args)
     cols = _read_table(args.map, {"position": args.position, "force": args.force}, "positions and forces")
     try:
         est = identify_cogging(cols["position"], cols["force"], pitch=args.pitch, harmonics=args.harmonics)
     except ValueError as exc:
         raise UsageError(f"{args.map}: {exc}") from None
-    scen_text = None
+    scen_text, scen_notes = None, []
     if base is not None:
-        data = base.model_dump(mode="python", exclude_none=True)
-        scale = data["plant"]["motor"]["kf"] if data["plant"]["units"] == "V" else 1.0
-        forces = [f for f in data["plant"].get("forces", []) if not f["type"].startswith("cogging")]
-        forces.insert(0, {"type": "cogging_harmonics", "pitch": est.pitch,
-                          "amplitudes": [a / scale for a in est.amplitudes], "phases": list(est.phases),
-                          "harmonics": list(est.harmonics)})
-        data["plant"]["forces"] = forces
-        data["name"] = Path(args.scenario_out).stem
+        data, replaced, scen_notes = with_cogging(base, est)
+        data["name"] = _name(args.scenario_out, data["name"])
         data["description"] = f"{args.base} with the cogging identified from {Path(args.map).name}"
-        for c in data.get("controllers", []):
-            if not c.get("params"):
-                c.pop("params", None)
-        if not data.get("windows"):
-            data.pop("windows", None)
-        scen_text = _scenario_text(data, args.scenario_out)
+        scen_text = _scenario_text(render(data, "identify cogging", Path(args.map).name, f"Scenario {args.base}",
+                                          replaced, scen_notes), args.scenario_out)
     out = sys.stderr if args.json == "-" else sys.stdout
     print(f"{args.map}: {est.n_rows} rows over {cols['position'].min():g} .. {cols['position'].max():g} m", file=out)
     pci = est.ci95.get("pitch")
@@ -333,10 +352,7 @@ def cmd_identify_cogging(args) -> int:
         _warn(w)
     if args.json:
         _write_text(args.json, _json_text(est.to_json()))
-    if scen_text is not None:
-        _write_text(args.scenario_out, scen_text)
-        if not args.quiet:
-            print(f"wrote {args.scenario_out} (run it: linmotor run {args.scenario_out})", file=sys.stderr)
+    _write_scenario(args, scen_text, scen_notes)
     return 0
 
 
@@ -445,7 +461,9 @@ def register(sub) -> None:
                    help="input limit (input units) for the d_n bounds and the scenario (default: the result's "
                    "actuator limit, else the log's peak input)")
     m.add_argument("--json", metavar="FILE", help="write the estimates as JSON (- for stdout)")
-    m.add_argument("--scenario-out", metavar="FILE.toml", help="write a scenario whose plant is the identified one")
+    m.add_argument("--scenario-out", metavar="FILE.toml", help="write --base with its mass, viscous, Coulomb, bias "
+                   "(and cogging, with --pitch) replaced by the identified values")
+    m.add_argument("--base", metavar="FILE|NAME", help="the scenario --scenario-out updates (required with it)")
     m.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
     m.set_defaults(func=cmd_identify_motion)
 
@@ -458,7 +476,7 @@ def register(sub) -> None:
                    help="harmonics 1..N or auto (BIC; default)")
     c.add_argument("--json", metavar="FILE", help="write the estimates as JSON (- for stdout)")
     c.add_argument("--scenario-out", metavar="FILE.toml", help="write --base with its cogging replaced by the identified")
-    c.add_argument("--base", default="demo", metavar="FILE|NAME", help="scenario for --scenario-out (default demo)")
+    c.add_argument("--base", metavar="FILE|NAME", help="the scenario --scenario-out updates (required with it)")
     c.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
     c.set_defaults(func=cmd_identify_cogging)
 

@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .plausible import map_warnings
+
 from .ols import covariance, ols, t_quantile
 
 
@@ -301,6 +303,7 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
     if all(ci[f"{w}{h}"][0] <= 0.0 <= ci[f"{w}{h}"][1] for h in range(1, n_h + 1) for w in "ab"):
         warnings.append("no harmonic stands out of the map's noise (every sin/cos weight's interval holds 0): "
                         "the pitch and the series are not determined by this map")
+    warnings += map_warnings((float(x[0]), float(x[-1])), float(p_hat))
     return CoggingEstimate(
         pitch=float(p_hat), harmonics=tuple(range(1, n_h + 1)), amplitudes=tuple(amps), phases=tuple(phs),
         offset=float(th[-1]), ci95={k: (float(a), float(b)) for k, (a, b) in ci.items()},

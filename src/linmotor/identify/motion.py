@@ -31,9 +31,11 @@ Intervals: the equation error is almost entirely the encoder noise differentiate
 low-passed (M L[n'']): its power sits near the cut-off, none where the slow regressors (B, A_f,
 d) live, and the standard s^2 (X^T X)^-1 overstates their variance many times. The covariance
 is therefore that noise propagated through the (linear) estimator, with the noise level taken
-from the log (:mod:`linmotor.identify.noise`); an equation error clearly beyond what that noise
-explains (ratio > RESIDUAL_EXCESS) is model error, and its share is added with the standard
-formula, with a warning.
+from the log (:mod:`linmotor.identify.noise`). A quantized position is not white noise: its share
+of the equation error is computed by quantizing the log's smoothed motion again with the log's
+step (:func:`linmotor.identify.noise.quantization_prediction`). An equation error clearly beyond
+what noise and quantization explain (ratio > RESIDUAL_EXCESS) is model error, and its share is
+added with the standard formula, with a warning.
 """
 
 from __future__ import annotations
@@ -44,15 +46,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cogging import basis
-from .noise import propagated_covariance, sensor_noise_variance
+from .noise import propagated_covariance, quantization_prediction, quantum, sensor_noise_variance
 from .ols import ols, separability_warnings, t_quantile
+from .plausible import motion_warnings
 
 LABELS = {"mass": "the mass M", "viscous": "the viscous coefficient B", "coulomb": "the Coulomb level A_f",
           "bias": "the bias d"}
 
-# Equation-error RMS over the RMS the position noise predicts above which the rest is model error.
-# Over seeds of encoder noise the ratio spreads by about +-0.05 around 1 (334 fitted rows,
-# docs/identify.md), so 1.5 is far beyond what noise alone reaches.
+# Equation-error RMS over the RMS that the position noise and quantization predict, above which
+# the rest is model error. Over seeds of encoder noise the ratio spreads by about +-0.05 around 1
+# (334 fitted rows, docs/identify.md), so 1.5 is far beyond what noise alone reaches.
 RESIDUAL_EXCESS = 1.5
 
 
@@ -80,7 +83,9 @@ class MotionEstimate:
     position_range: tuple = (0.0, 0.0)
     speed_peak: float = 0.0
     position_noise: float = 0.0      # sigma of the white position noise found in the log [m]
-    residual_ratio: float = 0.0      # equation-error RMS / the RMS that noise predicts
+    residual_ratio: float = 0.0      # equation-error RMS / the RMS that noise and quantization predict
+    quantum: float | None = None     # the position's quantization step [m] (None: not quantized)
+    predicted_rms: float = 0.0       # the equation-error RMS that noise and quantization predict
 
     def to_json(self) -> dict:
         return {"units": self.units, "kf": self.kf, "mass": self.mass, "viscous": self.viscous,
@@ -89,6 +94,7 @@ class MotionEstimate:
                 "condition_number": self.condition_number, "n_rows": self.n_rows, "n_used": self.n_used,
                 "cutoff_hz": self.cutoff, "Ts": self.Ts, "position_noise_m": self.position_noise,
                 "residual_ratio": self.residual_ratio if math.isfinite(self.residual_ratio) else None,
+                "quantum_m": self.quantum, "predicted_residual_rms": self.predicted_rms,
                 "warnings": list(self.warnings)}
 
     def weights(self) -> list:
@@ -186,13 +192,15 @@ def regression(t, x, u, *, pitch=None, harmonics: int = 3, cutoff: float | None 
 
 def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, units: str = "N",
                     kf: float = 1.0, cutoff: float | None = None, order: int = 4, min_speed: float | None = None,
-                    input_timing: str = "hold") -> MotionEstimate:
+                    input_timing: str = "hold", resolution: float | None = None) -> MotionEstimate:
     """Least squares of the rigid-body model from a log: time t [s], measured position x [m],
     applied input u (volts, or newtons when ``kf = 1`` and ``units = 'N'``).
 
     ``units='N'`` gives SI estimates (the input times ``kf`` [N/V]); ``units='V'`` the DCARC
     paper's normalized ones (per volt of input). ``pitch`` [m] and ``harmonics`` add the
-    cogging basis 1..harmonics; without a pitch the cogging is not fitted.
+    cogging basis 1..harmonics; without a pitch the cogging is not fitted. ``resolution`` [m] is
+    the encoder's step (None: the log's smallest position step when every step is a multiple of it;
+    0: not quantized), whose share of the equation error is predicted (module text).
     """
     if units not in ("N", "V"):
         raise ValueError(f"units = {units!r}: accepted is N or V")
@@ -208,7 +216,11 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         raise ValueError(f"only {X.shape[0]} usable rows for {X.shape[1]} parameters after dropping standstill "
                          f"and filter transients (the log has {info['n_rows']} rows): accepted is a longer log "
                          "with motion")
-    fit, sigma2, ratio, excess = _noise_fit(X, y, names, info)
+    if resolution is None:
+        resolution = quantum(info["x"])
+    elif not (math.isfinite(resolution) and resolution >= 0):
+        raise ValueError(f"resolution = {resolution!r}: accepted is a number >= 0 [m] (0: not quantized)")
+    fit, sigma2, ratio, excess, predicted = _noise_fit(X, y, names, info, resolution or None)
     scale = kf if units == "N" else 1.0
     th = fit.theta * scale
     ci = {n: (float(lo * scale), float(hi * scale)) for n, (lo, hi) in zip(names, fit.ci95)}
@@ -217,8 +229,11 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         warnings.append("the log shows no position noise, so the intervals are the standard least-squares ones, "
                         "which count the equation error as uncorrelated between rows")
     elif excess:
-        warnings.append(f"the equation error is {ratio:.3g} times what the position noise "
-                        f"({math.sqrt(sigma2) * 1e9:.3g} nm RMS) explains: the model leaves something out (cogging "
+        what = (f"the position noise ({math.sqrt(sigma2) * 1e9:.3g} nm RMS) and its {resolution * 1e9:.3g} nm "
+                "quantization explain" if resolution else
+                f"the position noise ({math.sqrt(sigma2) * 1e9:.3g} nm RMS) explains")
+        warnings.append(f"the equation error is {ratio:.3g} times what {what}: "
+                        "the model leaves something out (cogging "
                         "harmonics not fitted, compliance, friction beyond Coulomb, input timing), and the intervals "
                         "count that part as uncorrelated between rows")
     est = dict(zip(names, th))
@@ -247,6 +262,8 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         if not (hi - lo < 2 * abs(est[n])):
             warnings.append(f"{LABELS[n]} is not determined by this log: its 95 % interval [{lo:.4g}, {hi:.4g}] "
                             "includes zero")
+    warnings += motion_warnings(info["Ts"], info["position_range"], info["speed_peak"], math.sqrt(sigma2),
+                                resolution or None)
     corr = fit.correlation()
     return MotionEstimate(
         units=units, kf=float(kf), mass=float(est["mass"]), viscous=float(est["viscous"]),
@@ -256,28 +273,37 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         correlation={f"{names[i]}/{names[j]}": float(corr[i, j]) for i in range(len(names))
                      for j in range(i + 1, len(names))},
         input_peak=info["input_peak"] * scale, position_range=info["position_range"], speed_peak=info["speed_peak"],
-        position_noise=math.sqrt(sigma2), residual_ratio=float(ratio))
+        position_noise=math.sqrt(sigma2), residual_ratio=float(ratio), quantum=resolution or None,
+        predicted_rms=predicted * scale)
 
 
-def _noise_fit(X, y, names, info):
+def _noise_fit(X, y, names, info, q: float | None = None):
     """The least-squares fit with the covariance of :mod:`linmotor.identify.noise`.
 
-    Returns (fit, sigma^2, ratio, excess): the fit with its covariance and intervals replaced,
-    the position-noise variance found in the log, the equation-error RMS over the RMS that noise
-    predicts, and whether the ratio exceeds RESIDUAL_EXCESS. Then the excess share
-    (1 - 1/ratio^2) of the standard covariance is added; a log without noise (ratio infinite)
-    gets the standard covariance.
+    Returns (fit, sigma^2, ratio, excess, predicted): the fit with its covariance and intervals
+    replaced, the position-noise variance found in the log, the equation-error RMS over the RMS
+    that noise and quantization predict, whether the ratio exceeds RESIDUAL_EXCESS, and that
+    predicted RMS. A quantized log (step ``q``) predicts with
+    :func:`linmotor.identify.noise.quantization_prediction`, and the white-noise covariance is
+    scaled by the predicted variance over the white prediction when that is larger (quantization
+    error passing the filter). Then the excess share (1 - 1/ratio^2) of the standard covariance is
+    added; a log without noise (ratio infinite) gets the standard covariance.
     """
     import dataclasses
 
     fit = ols(X, y, names)
     sigma2 = sensor_noise_variance(info["x"], info["moving"])
     cov, e_noise = propagated_covariance(X, fit.theta, names, info, sigma2)
-    ratio = fit.residual_rms / e_noise if e_noise > 0 else math.inf
+    predicted = e_noise
+    if q:
+        predicted, _ = quantization_prediction(fit.theta, names, info, q, sigma2)
+        if e_noise > 0 and predicted > e_noise:
+            cov = cov * (predicted / e_noise) ** 2
+    ratio = fit.residual_rms / predicted if predicted > 0 else math.inf
     excess = ratio > RESIDUAL_EXCESS
     if excess:
         cov = cov + (1.0 - 1.0 / ratio ** 2) * np.where(np.isfinite(fit.cov), fit.cov, 0.0)
     cov[~np.isfinite(fit.cov)] = np.inf  # directions the data do not see stay unbounded
     hw = t_quantile(fit.dof) * np.sqrt(np.clip(np.diag(cov), 0.0, None))
     ci = np.column_stack((fit.theta - hw, fit.theta + hw))
-    return dataclasses.replace(fit, cov=cov, ci95=ci), sigma2, ratio, excess
+    return dataclasses.replace(fit, cov=cov, ci95=ci), sigma2, ratio, excess, predicted

@@ -20,6 +20,15 @@ the standard s^2 (X^T X)^-1 (a flat spectrum) cannot know.
 
 sigma^2 comes from the log itself: the third difference of white noise has variance 20 sigma^2,
 and a stage's motion contributes Ts^3 x''' to it, negligible at a controller's sample rate.
+
+Quantization is not white noise. At a nearly constant speed v the quantization error of an
+encoder of step q is a sawtooth whose sampled (aliased) frequency is frac(v Ts / q) / Ts: near
+a whole number of counts per sample it falls inside the filter's pass band, where D^2 L
+amplifies it far beyond what q^2/12 spread evenly up to Nyquist predicts. Its share of the
+equation error is therefore computed rather than assumed (:func:`quantization_prediction`):
+the log's smoothed motion L[x] is quantized again with the log's step q (at random sub-step
+offsets, with the white noise the log shows beyond q^2/12 added before the quantizer, as a
+sensor does), and the resulting measurement error is passed through G on the fitted rows.
 """
 
 from __future__ import annotations
@@ -38,6 +47,19 @@ def sensor_noise_variance(x, rows) -> float:
     if not m.any():
         return 0.0
     return float(np.mean(d3[m] ** 2) / 20.0)
+
+
+def quantum(x) -> float | None:
+    """The position quantum of a log: the smallest nonzero step, if the steps are its multiples."""
+    d = np.abs(np.diff(np.asarray(x, float)))
+    d = d[d > 0]
+    if d.size == 0:
+        return None
+    q = float(d.min())
+    ratio = d / q
+    if np.all(np.abs(ratio - np.round(ratio)) < 1e-3):
+        return float(f"{q:.3g}")
+    return None
 
 
 def _slope(x, theta, names, pitch, harmonics) -> np.ndarray:
@@ -88,3 +110,59 @@ def propagated_covariance(X, theta, names, info, sigma2: float):
     lti = M * np.gradient(dh, Ts) - B * dh
     e2 = sigma2 * (float(lti @ lti) + float(np.mean(c[idx] ** 2)) * float(h @ h))
     return cov, float(np.sqrt(e2))
+
+
+def forward_error(n, theta, names, info) -> np.ndarray:
+    """G n: the equation error (every sample) that a measurement error ``n`` [m] of the position
+    causes in the regression of :func:`linmotor.identify.motion.regression` with parameters ``theta``."""
+    L, Ts = info["filter"], info["Ts"]
+    names = list(names)
+    M, B = theta[names.index("mass")], theta[names.index("viscous")]
+    c = _slope(info["x"], theta, names, info["pitch"], info["harmonics"])
+    Ln = L(n)
+    dLn = np.gradient(Ln, Ts)
+    return M * np.gradient(dLn, Ts) + B * dLn + L(c * n)
+
+
+#: re-quantizations of the smoothed motion averaged by :func:`quantization_prediction`
+DRAWS = 8
+
+
+def quantization_prediction(theta, names, info, q: float, sigma2: float, draws: int = DRAWS,
+                            seed: int = 0) -> tuple[float, float]:
+    """(predicted RMS of the equation error on the fitted rows, white-noise variance [m^2]) for a
+    position quantized with step ``q`` [m] whose third difference shows the variance ``sigma2``.
+
+    The measurement error ``Q(x + c + n_w) - (x + c)`` is formed on the log's smoothed motion
+    x = L[x_log] at ``draws`` random offsets c in [0, q) (numpy.random.default_rng(seed)) and mapped
+    through :func:`forward_error`. The white noise n_w (variance sigma_w^2) is the part of
+    ``sigma2`` that quantization does not explain: sigma_w^2 starts at sigma2 minus the third-
+    difference variance of the quantized motion alone and is corrected twice by the difference
+    between ``sigma2`` and the third-difference variance of the synthetic measurement (0 for a
+    noise-free encoder; sigma2 - q^2/12 once the noise dithers the quantizer).
+    """
+    L, x, idx, moving = info["filter"], info["x"], info["rows"], info["moving"]
+    xs = L(x)
+    offsets = np.random.default_rng(seed).uniform(0.0, q, int(draws))
+
+    def errors(sw2):
+        sw = float(np.sqrt(max(sw2, 0.0)))
+        for i, c in enumerate(offsets):
+            z = xs + c
+            if sw > 0.0:   # the same noise sequence for a draw at every sw (the correction converges)
+                z = z + sw * np.random.default_rng([seed, i]).standard_normal(x.size)
+            yield q * np.round(z / q) - (xs + c)
+
+    def third(sw2):  # the estimator of sensor_noise_variance on the synthetic measurements
+        return float(np.mean([sensor_noise_variance(n, moving) for n in errors(sw2)]))
+
+    sw2 = max(sigma2 - third(0.0), 0.0)
+    for _ in range(2):
+        if sw2 == 0.0:
+            break
+        sw2 = max(sw2 + sigma2 - third(sw2), 0.0)
+    acc = 0.0
+    for n in errors(sw2):
+        e = forward_error(n, theta, names, info)[idx]
+        acc += float(np.mean(e * e))
+    return float(np.sqrt(acc / draws)), sw2

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
+from .noise import quantum  # noqa: F401 - the quantum of a log, for the scenario's encoder
 
 #: the paper's proportions theta_min/theta_hat(0) and theta_max/theta_hat(0) for M, B, A_f
 RATIOS = {"mass": (0.8, 2.0), "viscous": (0.75, 1.75), "coulomb": (0.8, 1.5)}
@@ -155,16 +155,3 @@ def scenario_dict(est, name: str, *, resolution: float | None = None, u_max: flo
         "controllers": ctrls,
     }
     return data, warns
-
-
-def quantum(x) -> float | None:
-    """The position quantum of a log: the smallest nonzero step, if the steps are its multiples."""
-    d = np.abs(np.diff(np.asarray(x, float)))
-    d = d[d > 0]
-    if d.size == 0:
-        return None
-    q = float(d.min())
-    ratio = d / q
-    if np.all(np.abs(ratio - np.round(ratio)) < 1e-3):
-        return float(f"{q:.3g}")
-    return None
