@@ -31,18 +31,25 @@ def test_measured_frf_with_small_friction_matches_the_model(name, motor, frictio
     assert c["f_lo_hz"] == pytest.approx(1.0) and c["f_hi_hz"] >= 0.99 * (0.5 / opt.Ts) / 3
     assert c["lines"] > 50
     assert c["L_max_abs_db"] < 1.0 and c["L_max_abs_deg"] < 5.0
-    r = m["S"] / m["S_model"]
+    import control as ct
+
+    assert isinstance(m, ct.FrequencyResponseData) and isinstance(m.plant, ct.FrequencyResponseData)
+    r = m.S.values / m.S_model
     assert np.max(np.abs(20 * np.log10(np.abs(r)))) < 1.0
-    n = m["f"].size and int(round(1 / (opt.Ts * 1.0))) * 8      # the 8 averaged periods of 1 s
-    assert np.min(m["result"].v[-n:]) > 0   # the mover never reversed: friction stayed a constant force
+    n = m.f_hz.size and int(round(1 / (opt.Ts * 1.0))) * 8      # the 8 averaged periods of 1 s
+    assert np.min(m.result.v[-n:]) > 0   # the mover never reversed: friction stayed a constant force
 
 
 def test_measurement_shows_what_the_model_leaves_out():
-    """Large Stribeck friction around a slow speed: the measurement departs from the model."""
-    st = Stage(Plant(Motor.from_normalized(0.1, 0.2, 69.0), (Friction(fc=0.02 * 69, fs=0.5 * 69, vs=0.01),)),
-               Encoder(resolution=0.5e-6))
-    c = compare(measure_frf(st, registry.make("PID"), SimOptions(), velocity=0.01, amplitude=2.0))
-    assert c["L_max_abs_db"] > 1.0
+    """Large Stribeck friction around a slow speed: the measurement departs from the model (an ideal
+    encoder, so that only the friction's nonlinearity is left out; without it the two agree)."""
+    out = {}
+    for fs in (0.5 * 69, 0.0):
+        st = Stage(Plant(Motor.from_normalized(0.1, 0.2, 69.0), (Friction(fc=0.02 * 69, fs=fs, vs=0.01),)),
+                   Encoder(resolution=0.0))
+        out[fs] = compare(measure_frf(st, registry.make("PID"), SimOptions(), velocity=0.01, amplitude=2.0))
+    assert out[0.0]["L_max_abs_deg"] < 0.2 and out[0.0]["L_max_abs_db"] < 0.05
+    assert out[0.5 * 69]["L_max_abs_deg"] > 2.0 and out[0.5 * 69]["L_max_abs_db"] > 0.2
 
 
 def test_analyze_command_json_and_figures(tmp_path):

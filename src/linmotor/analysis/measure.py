@@ -7,7 +7,12 @@ loop gain and sensitivity at the plant input follow from the cross-spectra with 
 no leakage on the excited lines)::
 
     ut = uc + w                     (the input sent to the actuator)
-    S  = P_w,ut / P_w,w             L = -P_w,uc / P_w,ut
+    S  = P_w,ut / P_w,w             L = -P_w,uc / P_w,ut          P = P_w,y / P_w,ua
+
+(``ua``: the input applied to the plant, ``ut`` after the computation delay; ``y``: the measured
+position about the constant-speed ramp; ``P``: the plant from its input to the sensed position, what a
+servo analyser measures on a machine and ``linmotor experiment frf`` writes). The result is a
+python-control ``FrequencyResponseData`` (:class:`linmotor.analysis.frf.FRF`) of L.
 
 The controller sees its own output as ``u_prev`` (``w`` removed), exactly as the model's
 loop is broken. Friction, cogging, quantization and the adaptation of ARC/DCARC all act in
@@ -29,6 +34,8 @@ from .operating import DEFAULT_VELOCITY
 from .signals import Ramp
 
 _STEPS: dict = {}
+#: the fraction of an encoder step the constant-speed mover travels per excitation period beyond whole steps
+GOLDEN_FRACTION = (math.sqrt(5.0) - 1.0) / 2.0
 #: the excited controller's parameters: the inner controller's array, the sequence w (per sample)
 EXCITED = Layout("ExcitedParams", Block("inner"), Block("w"))
 E = EXCITED.at
@@ -94,7 +101,7 @@ def multisine(period: int, Ts: float, f_lo: float, f_hi: float, lines: int, seed
 
 def measure_frf(stage, controller, options, *, velocity: float = DEFAULT_VELOCITY, amplitude: float | None = None,
                 f_lo: float = 1.0, f_hi: float | None = None, resolution: float = 1.0, periods: int = 8,
-                settle: float = 1.0, lines: int = 80, seed: int = 0) -> dict:
+                settle: float = 1.0, lines: int = 80, seed: int = 0):
     """Measure L and S at the plant input on the simulation of ``controller`` on ``stage``.
 
     The stage starts at, and the reference is, a constant speed ``velocity`` [m/s]; after
@@ -105,8 +112,11 @@ def measure_frf(stage, controller, options, *, velocity: float = DEFAULT_VELOCIT
     (at standstill: the position) equally; ``amplitude`` [V] is the peak of ``w``, by default
     chosen so that the predicted velocity perturbation peaks at 20 % of ``velocity`` (the
     mover never reverses, so Coulomb friction stays a constant force; at standstill: 200
-    encoder steps of position). Returns ``f`` [Hz], ``L``, ``S`` (measured), ``L_model``,
-    ``S_model``, ``amplitude``, ``coherence`` of w and ut.
+    encoder steps of position). Returns the measured loop gain L as an
+    :class:`linmotor.analysis.frf.FRF` (a python-control ``FrequencyResponseData``; ``f_hz``,
+    ``values``, ``coherence`` of w and ut) with the attributes ``S`` and ``plant`` (FRFs of the
+    sensitivity and of the plant, the plant's coherence that of w and y), ``L_model``, ``S_model``
+    (the model's responses at ``f_hz``), ``amplitude``, ``velocity``, ``model``, ``result``.
     """
     from scipy import signal
 
@@ -160,6 +170,13 @@ def measure_frf(stage, controller, options, *, velocity: float = DEFAULT_VELOCIT
     n_settle = int(math.ceil(settle / (N * Ts)))
     n = (n_settle + periods) * N
     w = amplitude * np.tile(one, n_settle + periods)
+    q = stage.encoder.resolution
+    if q > 0 and velocity != 0.0:
+        # the mover travels a whole number of encoder steps plus the golden fraction per period, so that
+        # the quantizer meets each period at another phase: its error then varies from period to period
+        # and lowers the coherence where it matters, instead of repeating as a distortion no average sees
+        steps = abs(velocity) * N * Ts / q
+        velocity = math.copysign((math.floor(steps) + GOLDEN_FRACTION) * q / (N * Ts), velocity)
     plant = dataclasses.replace(stage.plant, v0=float(velocity))
     st = Stage(plant, stage.encoder, stage.actuator)
     res = simulate(st, Excited(controller, w, options.delay), Ramp(velocity), n * Ts, options)
@@ -171,13 +188,21 @@ def measure_frf(stage, controller, options, *, velocity: float = DEFAULT_VELOCIT
     fr, pww = signal.welch(wk, **kw)
     _, pwt = signal.csd(wk, ut, **kw)
     _, pwc = signal.csd(wk, uc, **kw)
+    yk = res.y[sl] - res.ref[sl, 0]   # the position about the constant-speed ramp (its own spectrum is no line's)
+    _, pwy = signal.csd(wk, yk, **kw)
+    _, pwa = signal.csd(wk, res.u[sl], **kw)   # the applied input (after the computation delay), the plant's
     with np.errstate(invalid="ignore", divide="ignore"):   # the lines not excited are 0/0
         _, coh = signal.coherence(wk, ut, **kw)
+        _, coh_y = signal.coherence(wk, yk, **kw)
     L = -pwc[bins] / pwt[bins]
     S = pwt[bins] / pww[bins]
-    return {"f": f, "L": L, "S": S, "L_model": model.response(model.L, f), "S_model": model.response(model.S, f),
-            "amplitude": float(amplitude), "coherence": coh[bins], "velocity": float(velocity), "model": model,
-            "result": res}
+    P = pwy[bins] / pwa[bins]
+    from .frf import FRF
+
+    return FRF(L, f, dt=Ts, coherence=coh[bins], name="L", S=FRF(S, f, dt=Ts, coherence=coh[bins], name="S"),
+               plant=FRF(P, f, dt=Ts, coherence=coh_y[bins], name="P"), L_model=model.response(model.L, f),
+               S_model=model.response(model.S, f), amplitude=float(amplitude), velocity=float(velocity),
+               model=model, result=res)
 
 
 def cogging_lines(stage, velocity: float, f_max: float) -> list:
@@ -192,12 +217,13 @@ def cogging_lines(stage, velocity: float, f_max: float) -> list:
     return out
 
 
-def compare(meas: dict, f_max: float | None = None) -> dict:
-    """Largest magnitude [dB] and phase [deg] difference of measured and model L up to ``f_max``."""
-    f = meas["f"]
+def compare(meas, f_max: float | None = None) -> dict:
+    """Largest magnitude [dB] and phase [deg] difference of measured and model L up to ``f_max``
+    (``meas``: what :func:`measure_frf` returns)."""
+    f = meas.f_hz
     m = f <= (f_max if f_max is not None else f[-1])
-    r = meas["L"][m] / meas["L_model"][m]
+    r = meas.values[m] / meas.L_model[m]
     return {"L_max_abs_db": float(np.max(np.abs(20 * np.log10(np.abs(r))))),
             "L_max_abs_deg": float(np.max(np.abs(np.degrees(np.angle(r))))),
             "f_lo_hz": float(f[m][0]), "f_hi_hz": float(f[m][-1]), "lines": int(m.sum()),
-            "amplitude_v": meas["amplitude"], "velocity": meas["velocity"]}
+            "amplitude_v": meas.amplitude, "velocity": meas.velocity}

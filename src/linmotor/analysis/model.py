@@ -41,8 +41,8 @@ from ..control.linear import LinearPart, NoLinearPart, gain, zinv, ztf
 from ..plant.stage import Stage
 from .operating import DEFAULT_VELOCITY
 
-__all__ = ["LoopModel", "NoLinearPart", "controller_blocks", "forces_left_out", "friction_slope", "loop_model",
-           "plant_continuous", "plant_discrete"]
+__all__ = ["LoopModel", "NoLinearPart", "controller_blocks", "controller_side", "evaluate", "forces_left_out",
+           "friction_slope", "loop_model", "plant_continuous", "plant_discrete"]
 
 REF = ("r0", "r1", "r2")   # reference row y_d, y_d', y_d'' (no linear part reads the jerk)
 
@@ -205,16 +205,8 @@ def loop_model(stage: Stage, controller: Controller, options=None, velocity: flo
     V.finite("velocity", velocity)
     Ts = opt.Ts
     stage.plant.check_sampling(Ts, Ts / opt.substeps)
-    cblocks, info = controller_blocks(controller, Ts, velocity)
-    used = {name for b in cblocks for name in b.input_labels}
-    unread = [r for r in REF if r not in used]   # the loop's inputs must exist: a law may not read them all
-    if unread:
-        cblocks.append(gain(unread, [0.0] * len(unread), "reference_unread", Ts))
+    common, info = _controller_side_blocks(stage, controller, opt, velocity)
     P = plant_discrete(stage.plant, Ts, velocity)
-    delay = ztf([1.0], [1.0, 0.0], "u", "ua", Ts) if opt.delay else gain(["u"], [1.0], "ua", Ts)
-    uprev = ztf([1.0], [1.0, 0.0], "ua", "uprev", Ts)
-    common = [*cblocks, *_velocity_blocks(stage.encoder, Ts), delay, uprev,
-              gain(["x", "n"], [1.0, 1.0], "y", Ts)]
     closed = ct.interconnect(
         [P, gain(["ua", "d"], [1.0, 1.0], "up", Ts), *common],
         inplist=[*REF, "d", "n"], outlist=["y", "x", "v", "u", "ua", "up"], inputs=[*REF, "d", "n"],
@@ -230,6 +222,36 @@ def loop_model(stage: Stage, controller: Controller, options=None, velocity: flo
     info = {"operating_velocity": velocity, "delay": opt.delay, "Ts": Ts, **info,
             "plant": _plant_info(stage.plant, velocity)}
     return LoopModel(controller=controller.name, Ts=Ts, closed=closed, L=L, S=S, T=T, PS=PS, plant=P, info=info)
+
+
+def _controller_side_blocks(stage, controller, opt, velocity):
+    """The loop's blocks other than the plant (inputs x, r0..r2, n; output ua) and the controller's info."""
+    Ts = opt.Ts
+    cblocks, info = controller_blocks(controller, Ts, velocity)
+    used = {name for b in cblocks for name in b.input_labels}
+    unread = [r for r in REF if r not in used]   # the loop's inputs must exist: a law may not read them all
+    if unread:
+        cblocks.append(gain(unread, [0.0] * len(unread), "reference_unread", Ts))
+    delay = ztf([1.0], [1.0, 0.0], "u", "ua", Ts) if opt.delay else gain(["u"], [1.0], "ua", Ts)
+    uprev = ztf([1.0], [1.0, 0.0], "ua", "uprev", Ts)
+    return [*cblocks, *_velocity_blocks(stage.encoder, Ts), delay, uprev,
+            gain(["x", "n"], [1.0, 1.0], "y", Ts)], info
+
+
+def controller_side(stage: Stage, controller: Controller, options, velocity: float = DEFAULT_VELOCITY):
+    """(K, info): the discrete system from the sensed position ``x`` [m] to the applied input ``ua``
+    of everything in the loop but the plant (the controller's linear part, the encoder's velocity
+    filter, the computation delay, ``u_prev``), so that the loop gain is ``L = -K P``."""
+    ct = _ct()
+    common, info = _controller_side_blocks(stage, controller, options, velocity)
+    K = ct.interconnect(common, inplist=["x", *REF, "n"], outlist=["ua"], inputs=["x", *REF, "n"],
+                        outputs=["ua"], check_unused=False)
+    return K[0, 0], info
+
+
+def evaluate(sys, f_hz, Ts: float) -> np.ndarray:
+    """Complex frequency response of a discrete SISO state-space ``sys`` at ``f_hz`` [Hz]."""
+    return _ss_eval(sys, np.exp(2j * np.pi * np.asarray(f_hz, float) * Ts))
 
 
 def _plant_info(plant, velocity) -> dict:

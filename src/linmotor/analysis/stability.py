@@ -36,14 +36,44 @@ def margins(model, f_lo: float = 1e-2) -> dict:
     (largest |z| of the closed loop), ``nyquist_hz``. A margin with no crossover is None
     (JSON null), and so are the sensitivity peak and modulus margin of an unstable loop.
     """
-    from scipy.optimize import brentq, minimize_scalar
-
     fn = model.nyquist_hz
-    f = _grid(fn, f_lo)
 
     def L(x):
         return model.response(model.L, np.atleast_1d(x))
 
+    out = band_margins(L, f_lo, fn, nyquist=True)
+    poles = np.abs(np.asarray(model.closed.poles()))
+    pmax = float(poles.max()) if poles.size else 0.0
+    return stability_fields(out, bool(pmax < 1.0), pmax, fn)
+
+
+def stability_fields(out: dict, stable, pmax, fn) -> dict:
+    """``out`` of :func:`band_margins` in the record's order, with the stability verdict ``stable``
+    (True, False or None: unknown), the largest closed-loop pole ``pmax`` and Nyquist ``fn``; the
+    sensitivity peak and modulus margin are kept only for a loop not known to be unstable."""
+    keep = stable is not False   # |S| is a steady-state gain only for a stable loop
+    rec = {"closed_loop_stable": stable}
+    rec.update({k: out[k] for k in ("crossover_hz", "phase_margin_deg", "gain_margin_db", "gain_margin_hz")})
+    rec.update({
+        "sensitivity_peak_db": float(-20 * np.log10(out["modulus_margin"])) if keep else None,
+        "sensitivity_peak_hz": out["modulus_margin_hz"] if keep else None,
+        "modulus_margin": out["modulus_margin"] if keep else None,
+        "modulus_margin_hz": out["modulus_margin_hz"] if keep else None,
+        "gain_crossovers_hz": out["gain_crossovers_hz"],
+        "phase_crossovers_hz": out["phase_crossovers_hz"],
+        "max_closed_loop_pole": pmax,
+        "nyquist_hz": fn,
+    })
+    return rec
+
+
+def band_margins(L, f_lo: float, f_hi: float, nyquist: bool) -> dict:
+    """Crossovers, margins and ``min |1 + L|`` of the loop gain ``L`` (a function of frequencies
+    [Hz] returning complex values) between ``f_lo`` and ``f_hi``; ``nyquist``: ``f_hi`` is the
+    Nyquist frequency, where a discrete L is real (a phase crossover if negative)."""
+    from scipy.optimize import brentq, minimize_scalar
+
+    f = _grid(f_hi, f_lo)
     Lf = L(f)
     mag = np.log(np.abs(Lf))
     gcs = []
@@ -56,13 +86,14 @@ def margins(model, f_lo: float = 1e-2) -> dict:
             x = brentq(lambda x: float(L(x)[0].imag), f[i], f[i + 1], xtol=1e-12 * f[i])
             if L(x)[0].real < 0:
                 pcs.append(x)
-    Lfn = L(fn)[0]   # at Nyquist L is real: a phase crossover if negative
-    if abs(Lfn.imag) < 1e-9 * abs(Lfn) and Lfn.real < 0 and (not pcs or abs(pcs[-1] / fn - 1) > 1e-6):
-        pcs.append(fn)
+    if nyquist:
+        fn = f_hi
+        Lfn = L(fn)[0]   # at Nyquist L is real: a phase crossover if negative
+        if abs(Lfn.imag) < 1e-9 * abs(Lfn) and Lfn.real < 0 and (not pcs or abs(pcs[-1] / fn - 1) > 1e-6):
+            pcs.append(fn)
     pm = [float(np.degrees(np.angle(-L(x)[0]))) for x in gcs]
     gm = [float(-20 * np.log10(np.abs(L(x)[0]))) for x in pcs]
-    out = {"closed_loop_stable": None, "crossover_hz": None, "phase_margin_deg": None,
-           "gain_margin_db": None, "gain_margin_hz": None}
+    out = {"crossover_hz": None, "phase_margin_deg": None, "gain_margin_db": None, "gain_margin_hz": None}
     if pm:  # the crossover nearest to -1 in phase, either way (a resonance peak crossing 0 dB can sit at +-150 deg)
         i = int(np.argmin(np.abs(pm)))
         out["crossover_hz"], out["phase_margin_deg"] = float(gcs[i]), pm[i]
@@ -76,18 +107,6 @@ def margins(model, f_lo: float = 1e-2) -> dict:
     r = minimize_scalar(lambda x: float(np.abs(1 + L(x)[0])), bounds=(lo, hi), method="bounded",
                         options={"xatol": 1e-10 * hi})
     fm, mm = (float(r.x), float(r.fun)) if r.fun < d[i] else (float(f[i]), float(d[i]))
-    poles = np.abs(np.asarray(model.closed.poles()))
-    pmax = float(poles.max()) if poles.size else 0.0
-    stable = bool(pmax < 1.0)
-    out.update({   # |S| is a steady-state gain only for a stable loop
-        "closed_loop_stable": stable,
-        "sensitivity_peak_db": float(-20 * np.log10(mm)) if stable else None,
-        "sensitivity_peak_hz": fm if stable else None,
-        "modulus_margin": mm if stable else None,
-        "modulus_margin_hz": fm if stable else None,
-        "gain_crossovers_hz": [float(x) for x in gcs],
-        "phase_crossovers_hz": [float(x) for x in pcs],
-        "max_closed_loop_pole": pmax,
-        "nyquist_hz": fn,
-    })
+    out.update({"modulus_margin": mm, "modulus_margin_hz": fm, "gain_crossovers_hz": [float(x) for x in gcs],
+                "phase_crossovers_hz": [float(x) for x in pcs], "phase_margins_deg": pm})
     return out

@@ -3,13 +3,14 @@
 ::
 
     linmotor analyze SCENARIO [--controller NAME ...] [--set KEY.PATH=VALUE ...] [--velocity V]
-                              [--measure] [--json FILE|-] [--out DIR] [--quiet]
+                              [--measure | --plant-frf FRF.csv] [--json FILE|-] [--out DIR] [--quiet]
 
 For each controller (all of the scenario's that have a linear part, or those named) it builds
 the discrete-time model of the loop (:func:`linmotor.analysis.loop_model`) and prints its
 margins; ``--measure`` also measures the loop gain on the nonlinear simulation
-(:func:`linmotor.analysis.measure.measure_frf`) and prints how far it lies from the model.
-See docs/analysis.md.
+(:func:`linmotor.analysis.measure.measure_frf`) and prints how far it lies from the model;
+``--plant-frf`` closes each controller around a measured plant FRF instead of the scenario's
+model plant (:mod:`linmotor.commands.frf`). See docs/analysis.md.
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ def register(sub) -> None:
                     help=f"operating speed [m/s] of the linearization and the measurement (default {DEFAULT_VELOCITY:g})")
     sp.add_argument("--measure", action="store_true",
                     help="also measure L and S on the nonlinear simulation (multisine at the plant input)")
+    sp.add_argument("--plant-frf", metavar="FRF.csv",
+                    help="a measured plant FRF (f_hz and magnitude,phase_deg or real,imag; docs/analysis.md): the "
+                    "margins of each controller around it instead of the model plant")
     sp.add_argument("--json", metavar="FILE", help="write the margin records as JSON (- for stdout)")
     sp.add_argument("--out", metavar="DIR", help="write Bode and Nyquist figures (PNG, SVG), analysis.json, FRF CSVs")
     sp.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
@@ -50,7 +54,9 @@ def register(sub) -> None:
 def _table(records: list) -> str:
     import pandas as pd
 
-    cols = list(COLUMNS) + [c for c in MEASURED_COLUMNS if any(c in r for r in records)]
+    from .frf import FRF_COLUMNS
+
+    cols = list(COLUMNS) + [c for c in MEASURED_COLUMNS + FRF_COLUMNS if any(c in r for r in records)]
     df = pd.DataFrame([{k: r.get(k) for k in cols} for r in records])
     with pd.option_context("display.width", 200, "display.max_columns", 50):
         return df.to_string(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-")
@@ -91,6 +97,11 @@ def cmd_analyze(args) -> int:
         raise UsageError("--controller: a controller is named twice")
     out = check_out_dir(args.out)
     check_json_dest(args.json)
+    if args.plant_frf is not None:
+        if args.measure:
+            raise UsageError("--measure and --plant-frf: give one of them (--measure measures L on the simulated "
+                              "stage; --plant-frf analyses the controllers around a measured plant)")
+        return _with_plant_frf(args, s, named, out)
     records, items, notes = [], [], []
     for c in ([s.controller(n) for n in named] or list(s.controllers)):
         try:
@@ -140,11 +151,54 @@ def cmd_analyze(args) -> int:
                              "L_deg": float(np.degrees(np.angle(a))), "L_model_db": float(20 * np.log10(abs(b))),
                              "L_model_deg": float(np.degrees(np.angle(b))), "S_db": float(20 * np.log10(abs(sm))),
                              "S_model_db": float(20 * np.log10(abs(smm))), "coherence": float(co)}
-                            for f, a, b, sm, smm, co in zip(meas["f"], meas["L"], meas["L_model"], meas["S"],
-                                                            meas["S_model"], meas["coherence"])]
+                            for f, a, b, sm, smm, co in zip(meas.f_hz, meas.values, meas.L_model, meas.S.values,
+                                                            meas.S_model, meas.coherence)]
                     write_csv(rows, d / f"{file_stem(s.name, c.name)}_frf.csv")
             write_json(records, d / "analysis.json")
             staged.publish()
         info(f"wrote {out}/: <scenario>_<controller>_bode.png/.svg, _nyquist.png/.svg"
              + (", _frf.csv" if args.measure else "") + ", analysis.json", args.quiet)
+    return 0
+
+
+def _with_plant_frf(args, s, named, out) -> int:
+    """``analyze --plant-frf``: each controller (with a linear part) around the measured plant."""
+    from ..analysis import NoLinearPart
+    from ..files import OutputSet, write_json
+    from .frf import analyze_plant_frf, read_plant_frf, write_plant_frf_outputs
+
+    plant = read_plant_frf(args.plant_frf, s.options.Ts)
+    records, items, notes = [], [], []
+    for c in ([s.controller(n) for n in named] or list(s.controllers)):
+        try:
+            rec, loop = analyze_plant_frf(s, c, plant, args.velocity, args.plant_frf)
+        except NoLinearPart as exc:
+            if named:
+                raise UsageError(f"--controller {c.name}: {exc}") from None
+            notes.append(f"linmotor analyze: {c.name}: skipped: {' '.join(str(exc).split())}")
+            continue
+        except ValueError as exc:
+            raise UsageError(f"{s.name}: controller {c.name}: {exc}") from None
+        records.append(rec)
+        items.append((c, loop, rec))
+    if not records:
+        raise UsageError(f"scenario {s.name!r}: none of its controllers ("
+                         + ", ".join(c.name for c in s.controllers)
+                         + ") has a linear part; accepted are PID-FF, DOB/PI-DOB, ARC and DCARC")
+    for note in notes:
+        info(note, args.quiet)
+    lo, hi = records[0]["frf_band_hz"]
+    info(f"linmotor analyze: around the measured plant {args.plant_frf} ({records[0]['frf_lines']} lines, "
+         f"{lo:g} .. {hi:g} Hz); frf_vs_model: L against the model plant's L on the lines of coherence >= 0.99",
+         args.quiet)
+    print(_table(records), file=sys.stderr if args.json == "-" else sys.stdout)
+    if args.json:
+        write_json(records, args.json)
+    if out is not None:
+        with OutputSet(out) as staged:
+            write_plant_frf_outputs(staged.path, s, items, True)
+            write_json(records, staged.path / "analysis.json")
+            staged.publish()
+        info(f"wrote {out}/: <scenario>_<controller>_frf_bode.png/.svg, _frf_nyquist.png/.svg, _plant_frf.csv, "
+             "analysis.json", args.quiet)
     return 0

@@ -508,3 +508,38 @@ def register(sub) -> None:
     e.add_argument("--npz", metavar="FILE", help="also write the full result (.npz)")
     e.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr (warnings still)")
     e.set_defaults(func=cmd_excitation)
+
+    from ..analysis.operating import DEFAULT_VELOCITY
+
+    f = esub.add_parser("frf", help="the plant's frequency response (input to position) measured in closed loop "
+                        "on the simulated stage (CSV for analyze --plant-frf)")
+    f.add_argument("scenario", metavar="FILE|NAME")
+    f.add_argument("--controller", "-c", metavar="NAME",
+                   help="the loop that holds the stage (default: the scenario's first with a linear part)")
+    f.add_argument("--velocity", type=_number, default=DEFAULT_VELOCITY, metavar="V",
+                   help=f"constant speed of the measurement [m/s] (default {DEFAULT_VELOCITY:g}: Coulomb friction stays "
+                   "one constant force)")
+    f.add_argument("--f-lo", type=_positive, default=1.0, metavar="HZ", help="lowest line [Hz] (default 1)")
+    f.add_argument("--f-hi", type=_positive, metavar="HZ", help="highest line [Hz] (default a third of Nyquist)")
+    f.add_argument("--periods", type=_periods, default=8, metavar="N", help="1 s periods averaged (default 8)")
+    f.add_argument("--seed", type=_seed, default=0, metavar="S", help="multisine phases seed (default 0)")
+    f.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scenario value")
+    f.add_argument("--out", default="-", metavar="FILE", help="CSV file (default - : stdout)")
+    f.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
+    f.set_defaults(func=_cmd_frf)
+
+
+def _cmd_frf(args) -> int:
+    from .frf import cmd_experiment_frf
+
+    return cmd_experiment_frf(args)
+
+
+def _periods(text):
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= 1000:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer from 1 to 1000")
+    return n
