@@ -229,8 +229,8 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         warnings.append("the log shows no position noise, so the intervals are the standard least-squares ones, "
                         "which count the equation error as uncorrelated between rows")
     elif excess:
-        what = (f"the position noise ({math.sqrt(sigma2) * 1e9:.3g} nm RMS) and its {resolution * 1e9:.3g} nm "
-                "quantization explain" if resolution else
+        what = (f"the position noise ({math.sqrt(sigma2) * 1e9:.3g} nm RMS) and its quantization step of "
+                f"{resolution * 1e9:.4g} nm explain" if resolution else
                 f"the position noise ({math.sqrt(sigma2) * 1e9:.3g} nm RMS) explains")
         warnings.append(f"the equation error is {ratio:.3g} times what {what}: "
                         "the model leaves something out (cogging "
