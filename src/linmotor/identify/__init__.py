@@ -8,7 +8,7 @@ Pure functions from arrays to estimates with 95 % intervals; files are the comma
 
 from .cogging import CoggingEstimate, identify_cogging
 from .motion import MotionEstimate, identify_motion
-from .suggest import dcarc_params, dcarc_theta, pid_params, scenario_dict
+from .suggest import dcarc_params, dcarc_theta, pid_params
 
 __all__ = ["CoggingEstimate", "MotionEstimate", "dcarc_params", "dcarc_theta", "identify_cogging",
-           "identify_motion", "pid_params", "scenario_dict"]
+           "identify_motion", "pid_params"]

@@ -1,5 +1,6 @@
-"""From identification to control: theta_hat(0), theta_min, theta_max for the DCARC presets,
-and a scenario file whose plant is the identified one.
+"""From identification to control: theta_hat(0), theta_min, theta_max for the DCARC presets and
+the paper's PID for an identified stage (a scenario updated with the estimates:
+:mod:`linmotor.scenarios.update`).
 
 theta = [M, B, A_f, A_r (sin/cos weights of eq (3), q harmonics), d_n] in the units of the
 input (volts: the DCARC paper's normalized units). theta_hat(0) is the estimate (the paper's
@@ -16,8 +17,6 @@ paper's +-0.5 for its 10 V input: bounds "based on the control saturation level"
 from __future__ import annotations
 
 import math
-
-from .noise import quantum  # noqa: F401 - the quantum of a log, for the scenario's encoder
 
 #: the paper's proportions theta_min/theta_hat(0) and theta_max/theta_hat(0) for M, B, A_f
 RATIOS = {"mass": (0.8, 2.0), "viscous": (0.75, 1.75), "coulomb": (0.8, 1.5)}
@@ -102,56 +101,3 @@ def pid_params(est) -> dict:
     g = pid_gains_from_dcarc(K1, KS_PER_MASS * m, PAPER_GAMMA_DN)
     return {**g, "mass_ff": max(m, 0.0), "viscous_ff": max(est.viscous * to_in, 0.0),
             "coulomb_ff": max(est.coulomb * to_in, 0.0), "disturbance_ff": est.bias * to_in}
-
-
-def scenario_dict(est, name: str, *, resolution: float | None = None, u_max: float | None = None,
-                  controller: str | None = None) -> tuple[dict, list]:
-    """A complete scenario whose plant is the identified one; (data, warnings).
-
-    Reference: a sinusoid over 90 % of the logged position range at half the logged peak speed
-    through the paper's initialization filter (23); two periods. Controllers: the paper's PID
-    with the identified feedforward and, when named, a DCARC preset from :func:`dcarc_params`.
-    """
-    warns = []
-    units = est.units
-
-    def nonneg(label, v):
-        if v < 0:
-            warns.append(f"{label} estimate {v:.4g} is negative; the scenario uses 0")
-            return 0.0
-        return float(v)
-
-    forces = []
-    if est.cogging:
-        forces.append({"type": "cogging_harmonics", "pitch": est.cogging["pitch"],
-                       "amplitudes": list(est.cogging["amplitudes"]), "phases": list(est.cogging["phases"]),
-                       "harmonics": list(est.cogging["harmonics"])})
-    forces.append({"type": "friction", "fc": nonneg("coulomb", est.coulomb)})
-    lo, hi = est.position_range
-    amp = max(0.45 * (hi - lo), 1e-4)
-    off = 0.5 * (lo + hi)
-    omega = max(0.5 * est.speed_peak / amp, 0.1)
-    period = 2 * math.pi / omega
-    ctrls = [{"name": "PID", "params": pid_params(est)}]
-    if controller:
-        ctrls.append({"name": controller, "params": dcarc_params(est, u_max, controller)})
-    mass = est.mass
-    if mass <= 0:
-        raise ValueError(f"the mass estimate {mass:.4g} is not positive: no scenario can be written")
-    data = {
-        "name": name,
-        "description": f"Identified from a logged run by linmotor identify motion ({units} units)",
-        "duration": float(round(2 * period, 6)),
-        "sim": {"Ts": float(f"{est.Ts:.12g}"), "substeps": 10},
-        "plant": {"units": units, "motor": {"mass": float(mass), "viscous": nonneg("viscous", est.viscous),
-                                            "kf": float(est.kf)},
-                  "forces": forces, "external": {"bias": float(est.bias)}, "x0": float(off - amp)},
-        "encoder": {"resolution": float(resolution) if resolution is not None else 0.5e-6},
-        "actuator": {"u_max": float(u_max) if u_max is not None else float(max(10.0, 2 * est.input_peak /
-                                                                                  (est.kf if units == "N" else 1.0)))},
-        "reference": {"type": "sinusoid", "amplitude": float(amp), "omega": float(omega),
-                      "phase": -math.pi / 2, "offset": float(off),
-                      "init_filter": {"beta": [150.0, 7500.0, 125000.0]}},
-        "controllers": ctrls,
-    }
-    return data, warns
