@@ -44,9 +44,9 @@ def test_padob_per_period_error_falls_and_beats_pi_dob(runs):
 
 
 def test_default_lead_meets_the_measured_bounds(runs):
-    """The PADOB preset's phase lead (docs/padob.md, lead table: 1.61 / 0.206 µm in Case 1, 1.49 /
-    0.201 µm in Case 2): period 10 ends below 2.5 µm with a last-period RMS below 0.3 µm, where
-    the same law without a lead ends at 4.57 / 0.318 µm."""
+    """The PADOB preset's phase lead (docs/padob.md, lead table: 1.61 / 0.207 µm in Case 1, 1.46 /
+    0.198 µm in Case 2): period 10 ends below 2.5 µm with a last-period RMS below 0.3 µm, where
+    the same law without a lead ends at 4.57 / 0.319 µm."""
     from linmotor.metrics import per_period_rms
 
     assert registry.make("PADOB").lead == DEFAULT_LEAD > 0
