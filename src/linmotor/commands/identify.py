@@ -309,8 +309,11 @@ def _write_scenario(args, text, notes):
     if text is None:
         return
     _write_text(args.scenario_out, text)
+    for n in notes:   # a value the scenario could not take as estimated: a warning, even with -q
+        if " converted from " not in n:
+            _warn(f"--scenario-out {args.scenario_out}: {n}")
     if not args.quiet:
-        extra = "".join(f"; {n}" for n in notes)
+        extra = "".join(f"; {n}" for n in notes if " converted from " in n)
         print(f"wrote {args.scenario_out}: {args.base} with the identified values{extra} "
               f"(run it: linmotor run {args.scenario_out})", file=sys.stderr)
 
