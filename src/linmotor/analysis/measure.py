@@ -171,7 +171,7 @@ def measure_frf(stage, controller, options, *, velocity: float = DEFAULT_VELOCIT
     n = (n_settle + periods) * N
     w = amplitude * np.tile(one, n_settle + periods)
     q = stage.encoder.resolution
-    if q > 0 and velocity != 0.0:
+    if q > 0 and abs(velocity) * N * Ts >= q:   # (slower: less than one step per period, left as given)
         # the mover travels a whole number of encoder steps plus the golden fraction per period, so that
         # the quantizer meets each period at another phase: its error then varies from period to period
         # and lowers the coherence where it matters, instead of repeating as a distortion no average sees
