@@ -20,7 +20,7 @@ import re
 import types as _types
 from typing import Annotated, Any, Literal, Optional, Union
 
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationInfo, create_model,
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, WrapValidator, Field, TypeAdapter, ValidationInfo, create_model,
                       field_validator)
 from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
 from typing_extensions import TypedDict
@@ -52,6 +52,22 @@ PLUGIN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$"
 _BASE = {"float": float, "int": int, "str": str, "bool": bool, "tuple": list, "list": list}
 
 
+def _count_or_choice(s: C.Spec):
+    """An integer within the spec's bounds or one of its strings (``substeps``: 1, 2, ... or 'auto'),
+    with one message for both."""
+    lo = {k: v for k, v in (("ge", s.ge), ("le", s.le)) if v is not None}
+    accepted = " or ".join(repr(c) for c in s.choices) + " or an integer" + (
+        f" >= {int(s.ge)}" if s.ge is not None else "") + (f" <= {int(s.le)}" if s.le is not None else "")
+
+    def one_message(value, handler):
+        try:
+            return handler(value)
+        except ValidationError:
+            raise PydanticCustomError("count_or_choice", "accepted is " + accepted) from None
+
+    return Annotated[Union[Literal[tuple(s.choices)], Annotated[int, Field(**lo)]], WrapValidator(one_message)]
+
+
 def _annotation(cls, f: dataclasses.Field, s: C.Spec):
     """The pydantic type of a dataclass field from its annotation (a string) and its spec."""
     ann = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
@@ -59,8 +75,7 @@ def _annotation(cls, f: dataclasses.Field, s: C.Spec):
     optional = "None" in parts
     base = [p for p in parts if p != "None"]
     if base == ["int", "str"] and s.integer and s.choices is not None:  # a count or a named choice
-        lo = {k: v for k, v in (("ge", s.ge), ("le", s.le)) if v is not None}
-        t = Union[Literal[tuple(s.choices)], Annotated[int, Field(**lo)]]
+        t = _count_or_choice(s)
         return Optional[t] if optional else t
     if len(base) != 1 or base[0] not in _BASE:
         raise ValueError(f"{cls.__qualname__}.{f.name}: annotation {ann!r} is not a scenario type; accepted are "
