@@ -1,6 +1,7 @@
 """Throughput of ``linmotor sweep`` (`make bench`): 1000 cases of dcarc-case1-set1 with DCARC1.
 
-Each case is the full 10.1 s scenario (10 RK4 substeps, as the scenario file says) with the
+Each case is the full 10.1 s scenario (RK4 substeps as the scenario file says: "auto", chosen
+per case before its run) with the
 payload drawn uniformly in [0, 10] kg and the viscous coefficient B in +-30 % of its value
 (design random, seed 1). Steps:
 
@@ -14,9 +15,11 @@ payload drawn uniformly in [0, 10] kg and the viscous coefficient B in +-30 % of
      (workers x wall / cases minus the mean loop time: also the transport and the commit).
 
 The last line is machine-readable:
-``sweep: cases=... workers=... wall_s=... runs_per_s=... loop_ms=... overhead_worker_ms=...
-overhead_total_ms=... speedup_2v1=... loop_ms_1w=... loop_ms_2w=... load1=... target_wall_s=60
-target_speedup=1.7``. ``loop_ms_1w`` and ``loop_ms_2w`` (the mean loop time in the 1- and
+``sweep: cases=... workers=... wall_s=... runs_per_s=... overhead_ms=... speedup=... loop_ms=...
+overhead_worker_ms=... overhead_total_ms=... speedup_2v1=... loop_ms_1w=... loop_ms_2w=... load1=...
+target_wall_s=30 target_speedup=1.8``: ``overhead_ms`` is the per-case time in the worker outside
+the compiled loop of the run (``overhead_worker_ms``; with ``substeps = "auto"`` it includes the
+pilot run and the estimate), ``speedup`` the 2-worker speed-up (``speedup_2v1``). ``loop_ms_1w`` and ``loop_ms_2w`` (the mean loop time in the 1- and
 2-worker runs) show whether other processes shared the cores while it ran.
 """
 
@@ -63,7 +66,7 @@ def main() -> int:
                                       metrics=())
 
     print(f"bench_sweep: {os.cpu_count()} cores; dcarc-case1-set1, DCARC1, 10.1 s per case, "
-          f"{args.substeps or 10} RK4 substeps, payload U[0, 10] kg, B x U[0.7, 1.3]; load average "
+          f"{args.substeps or 'auto'} RK4 substeps, payload U[0, 10] kg, B x U[0.7, 1.3]; load average "
           f"{os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as d:
         tmp = Path(d)
@@ -91,14 +94,14 @@ def main() -> int:
           f"(scenario build, reference, metrics), {total * 1e3:.2f} ms overall (with start-up, transport, commit)")
     print(f"  load average (1, 5, 15 min) at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
           "(other processes on the machine share the cores)")
-    ok_wall = wall <= 60.0
-    ok_speed = speedup >= 1.7
-    print(f"  targets: wall <= 60 s {'met' if ok_wall else 'NOT met'}; speed-up >= 1.7 "
+    ok_wall = wall <= 30.0
+    ok_speed = speedup >= 1.8
+    print(f"  targets: wall <= 30 s {'met' if ok_wall else 'NOT met'}; speed-up >= 1.8 "
           f"{'met' if ok_speed else 'NOT met'}")
     print(f"sweep: cases={len(rows)} workers={args.workers} wall_s={wall:.2f} runs_per_s={len(rows) / wall:.2f} "
-          f"loop_ms={loop * 1e3:.2f} overhead_worker_ms={in_worker * 1e3:.2f} overhead_total_ms={total * 1e3:.2f} "
+          f"overhead_ms={in_worker * 1e3:.2f} speedup={speedup:.2f} loop_ms={loop * 1e3:.2f} overhead_worker_ms={in_worker * 1e3:.2f} overhead_total_ms={total * 1e3:.2f} "
           f"speedup_2v1={speedup:.2f} loop_ms_1w={l1 * 1e3:.2f} loop_ms_2w={l2 * 1e3:.2f} "
-          f"load1={os.getloadavg()[0]:.2f} target_wall_s=60 target_speedup=1.7")
+          f"load1={os.getloadavg()[0]:.2f} target_wall_s=30 target_speedup=1.8")
     return 0
 
 
