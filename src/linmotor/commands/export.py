@@ -68,6 +68,11 @@ def cmd_export(args) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if out is not None:
+        from ..deploy.export import compiled_here
+
+        if not compiled_here():
+            info("linmotor: note: no C compiler (gcc) here: the modules are written unchecked (apt-get install gcc "
+                 "to check them)", args.quiet)
         for n in names:
             paths = export_c(s, n, out, args.precision)
             info(f"wrote {', '.join(str(p) for p in paths)}", args.quiet)

@@ -89,5 +89,4 @@ def run_c(scenario, controller: str, duration: float | None = None, precision: s
               windows=[(w.name, w.t0, w.t1) for w in scenario.windows])
     backend = "c" if precision == "float64" else "c-float32"
     res = dataclasses.replace(res, info=dataclasses.replace(res.info, backend=backend))
-    _keep = (crun.params, crun.state, crun.library)  # noqa: F841 - the C structs outlive the run
     return res
