@@ -45,6 +45,7 @@ def test_the_wheel_carries_the_assumptions(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert "linmotor/report/assumptions.md" in names
     assert any(n.startswith("linmotor/scenarios/") and n.endswith(".toml") for n in names)
+    assert {"linmotor/codegen/c/arc.c", "linmotor/codegen/c/harness.c"} <= set(names)  # the C export
 
 
 def test_python_dash_m_linmotor_runs_the_command():
