@@ -124,7 +124,7 @@ def test_the_runtime_names_its_state_and_signals():
 
 
 # the bounds of docs/deploy.md (the float32 table): |change of L2[e]| and |change of e_M| [um]
-FLOAT32_BOUND_UM = {"DCARC1": 0.05, "PID": 0.05, "DOB": 0.5}
+FLOAT32_BOUND_UM = {"DCARC1": 0.05, "PID": 0.05, "DOB": 0.05}
 
 
 @pytest.mark.parametrize("name", sorted(FLOAT32_BOUND_UM))
