@@ -29,15 +29,17 @@ STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-c
 def _scenario(name: str):
     if name in DCARC:
         return lm.load_scenario("dcarc-case1-set1")
-    # a period of 0.2 s: the PADOB laws switch to learning within the run (at 0.4 s)
-    return lm.load_scenario("padob-case1", {"reference.omega": 10 * math.pi})
+    if name.startswith("PADOB"):  # a period of 0.2 s: the learning laws take over within the run (at 0.4 s)
+        return lm.load_scenario("padob-case1", {"reference.omega": 10 * math.pi})
+    return lm.load_scenario("padob-case1")
 
 
 def _same(a, b) -> list:
     """The recorded arrays in which two results differ (an empty list: bit for bit the same)."""
-    diff = [f for f in ("y", "v_meas", "u_cmd", "u", "state") if not np.array_equal(getattr(a, f), getattr(b, f))]
+    diff = [f for f in ("y", "v_meas", "u_cmd", "u", "state")
+            if not np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True)]
     assert list(a.signals) == list(b.signals)
-    return diff + [k for k in a.signals if not np.array_equal(a.signals[k], b.signals[k])]
+    return diff + [k for k in a.signals if not np.array_equal(a.signals[k], b.signals[k], equal_nan=True)]
 
 
 @pytest.mark.parametrize("name", DCARC + PADOB)
@@ -237,3 +239,13 @@ def test_export_bench_prints_the_cost_per_step():
     if not shutil.which("arm-none-eabi-gcc"):
         assert rec["arm"].startswith("skipped: arm-none-eabi-gcc not found")
     assert "ns per step (median of 100000 calls)" in err
+
+
+def test_a_diverging_c_run_is_reported_as_the_numba_run_is():
+    s = lm.load_scenario("dcarc-case1-set1", {"sim.travel": "1e-6"})  # the first move leaves the travel range
+    with pytest.raises(lm.SimulationDiverged) as a:
+        s.run("PID", 0.2)
+    with pytest.raises(lm.SimulationDiverged) as b:
+        run_c(s, "PID", 0.2)
+    assert str(a.value) == str(b.value) and b.value.result.info.backend == "c"
+    assert _same(a.value.result, b.value.result) == []

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..codegen import PRECISIONS, CModule, generate
 from ..codegen.build import Library, build
-from ..sim.engine import prepare, run
+from ..sim.diagnosis import diverged
+from ..sim.engine import SimulationDiverged, prepare, run
 from ..sim.result import Result
 
 __all__ = ["CRun", "prepare_c", "run_c"]
@@ -85,8 +86,14 @@ def run_c(scenario, controller: str, duration: float | None = None, precision: s
     c_cc.step = step
     prep = dataclasses.replace(crun.prep, cc=c_cc)
     c = crun.prep.controller
-    res = run(prep, scenario=scenario.name, title=f"{scenario.name}: {c.name}",
-              windows=[(w.name, w.t0, w.t1) for w in scenario.windows])
     backend = "c" if precision == "float64" else "c-float32"
-    res = dataclasses.replace(res, info=dataclasses.replace(res.info, backend=backend))
-    return res
+    try:
+        res = run(prep, scenario=scenario.name, title=f"{scenario.name}: {c.name}",
+                  windows=[(w.name, w.t0, w.t1) for w in scenario.windows])
+    except SimulationDiverged as exc:
+        raise diverged(_labelled(exc.result, backend)) from None
+    return _labelled(res, backend)
+
+
+def _labelled(res: Result, backend: str) -> Result:
+    return dataclasses.replace(res, info=dataclasses.replace(res.info, backend=backend))
