@@ -29,15 +29,17 @@ STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-c
 def _scenario(name: str):
     if name in DCARC:
         return lm.load_scenario("dcarc-case1-set1")
-    # a period of 0.2 s: the PADOB laws switch to learning within the run (at 0.4 s)
-    return lm.load_scenario("padob-case1", {"reference.omega": 10 * math.pi})
+    if name.startswith("PADOB"):  # a period of 0.2 s: the learning laws take over within the run (at 0.4 s)
+        return lm.load_scenario("padob-case1", {"reference.omega": 10 * math.pi})
+    return lm.load_scenario("padob-case1")
 
 
 def _same(a, b) -> list:
     """The recorded arrays in which two results differ (an empty list: bit for bit the same)."""
-    diff = [f for f in ("y", "v_meas", "u_cmd", "u", "state") if not np.array_equal(getattr(a, f), getattr(b, f))]
+    diff = [f for f in ("y", "v_meas", "u_cmd", "u", "state")
+            if not np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True)]
     assert list(a.signals) == list(b.signals)
-    return diff + [k for k in a.signals if not np.array_equal(a.signals[k], b.signals[k])]
+    return diff + [k for k in a.signals if not np.array_equal(a.signals[k], b.signals[k], equal_nan=True)]
 
 
 @pytest.mark.parametrize("name", DCARC + PADOB)
@@ -83,13 +85,15 @@ def test_run_backend_c_prints_the_numba_runs_metrics():
     assert a == b
 
 
-def test_bad_backend_precision_and_a_missing_compiler_are_one_line():
+def test_bad_backend_precision_and_a_missing_compiler_are_one_line(tmp_path):
     rc, _, err = cli("run", "dcarc-case1-set1", "-c", "PID", "--backend", "fortran")
     assert rc == 2 and one_line_error(err) and "--backend 'fortran'" in err and "compiled, c" in err
     rc, _, err = cli("run", "dcarc-case1-set1", "-c", "PID", "--precision", "float32")
     assert rc == 2 and one_line_error(err) and "--backend c" in err
     r = cli_process("run", "dcarc-case1-set1", "-c", "PID", "--backend", "c", env={"CC": "/nonexistent/gcc"})
     assert r.returncode == 1 and one_line_error(r.stderr) and "install it" in r.stderr and "gcc" in r.stderr
+    r = cli_process("export", "c", "dcarc-case1-set1", "-c", "PID", "--out", tmp_path, env={"CC": "/nonexistent/gcc"})
+    assert r.returncode == 0 and "written unchecked" in r.stderr and (tmp_path / "PID.c").is_file()
 
 
 @pytest.mark.parametrize("name", ("DCARC1", "DOB", "PADOB"))
@@ -122,7 +126,7 @@ def test_the_runtime_names_its_state_and_signals():
 
 
 # the bounds of docs/deploy.md (the float32 table): |change of L2[e]| and |change of e_M| [um]
-FLOAT32_BOUND_UM = {"DCARC1": 0.05, "PID": 0.05, "DOB": 0.5}
+FLOAT32_BOUND_UM = {"DCARC1": 0.05, "PID": 0.05, "DOB": 0.05}
 
 
 @pytest.mark.parametrize("name", sorted(FLOAT32_BOUND_UM))
@@ -235,3 +239,13 @@ def test_export_bench_prints_the_cost_per_step():
     if not shutil.which("arm-none-eabi-gcc"):
         assert rec["arm"].startswith("skipped: arm-none-eabi-gcc not found")
     assert "ns per step (median of 100000 calls)" in err
+
+
+def test_a_diverging_c_run_is_reported_as_the_numba_run_is():
+    s = lm.load_scenario("dcarc-case1-set1", {"sim.travel": "1e-6"})  # the first move leaves the travel range
+    with pytest.raises(lm.SimulationDiverged) as a:
+        s.run("PID", 0.2)
+    with pytest.raises(lm.SimulationDiverged) as b:
+        run_c(s, "PID", 0.2)
+    assert str(a.value) == str(b.value) and b.value.result.info.backend == "c"
+    assert _same(a.value.result, b.value.result) == []
