@@ -40,7 +40,7 @@ COMPILED_MODULES = (
     "linmotor.control.arc", "linmotor.control.base", "linmotor.control.dob", "linmotor.control.friction_shape",
     "linmotor.control.linear", "linmotor.control.padob", "linmotor.control.pid", "linmotor.control.projection",
     "linmotor.control.registry",
-    "linmotor.gantry.contour_law", "linmotor.gantry.loop",
+    "linmotor.gantry.contour_law", "linmotor.gantry.hframe", "linmotor.gantry.loop",
     "linmotor.plant.codes", "linmotor.plant.dynamics", "linmotor.plant.forces", "linmotor.plant.kernel",
     "linmotor.plant.law_call",
     "linmotor.reference.base",

@@ -216,7 +216,7 @@ def test_builtin_gantry_scenarios_load_and_name_their_controllers():
     ({"controllers[CCC-DCARC1].axes": "LQR"}, r"controllers\[3\] \(CCC-DCARC1\)\.axes: 'LQR' is invalid: axes\[0\] "
                                               r"\(X\) has no controller of that name; accepted is one of PID, DCARC1"),
     ({"controllers[CCC-DCARC1].contour.kp": -1.0}, r"contour: kp = -1.0 is invalid: accepted is a finite number >= 0"),
-    ({"arrangement": "hanging"}, r"arrangement: Input should be 'stacked' or 'split'; got 'hanging'"),
+    ({"arrangement": "hanging"}, r"arrangement: Input should be 'stacked', 'split' or 'dual-drive'; got 'hanging'"),
 ])
 def test_a_bad_gantry_value_is_one_line_naming_its_key(sets, match):
     with pytest.raises(ScenarioError, match=match) as exc:
@@ -289,3 +289,48 @@ def test_gantry_corner_with_blended_corners_loads_from_its_keys():
     assert isinstance(g.path, Blended) and g.path.radius == 0.005
     with pytest.raises(ScenarioError, match="path \\(line\\): corners = 'blended' with radius = None"):
         GS.load("gantry-corner", {"path.corners": "blended"})
+
+
+def _hframe(tmp_path, same_drives: bool, path: str, friction: str = '{ type = "friction", fc = 0.2 }') -> str:
+    text = (GS.builtin_dir() / "gantry-hframe.toml").read_text()
+    if same_drives:
+        text = text.replace("phases = [2.0, 0.4, 1.3, 0.9, 2.6]", "phases = [1.1, 2.4, 0.5, 1.5, 0.2]")
+    text = text.replace('{ type = "friction", fc = 0.2 }', friction)
+    head, rest = text.split("[path]", 1)
+    rest = rest.split("# ---- X:", 1)[1]
+    f = tmp_path / "h.toml"
+    f.write_text(head + "[path]\n" + path + "\n\n# ---- X:" + rest)
+    return str(f)
+
+
+def test_a_symmetric_h_frame_moves_its_two_y_drives_as_one_axis_of_half_the_frame_s_mass(tmp_path):
+    """X held at the beam's middle, the same drives and controllers: y1 = y2 at every sample, no yaw, and
+    each drive is the one-axis run carrying half of the frame (the movers, the beam, the carriage)."""
+    line = 'type = "line"\npoints = [[0.15, 0.15], [0.15, 0.19]]\nspeed = 0.2\naccel = 2.0'
+    smooth = '{ type = "friction", fc = 0.2, model = "smooth" }'
+    g = GS.load(_hframe(tmp_path, True, line, smooth), {"duration": 0.3})
+    assert g.axis_names == ("X", "Y1", "Y2")
+    res = g.run("PID")
+    y1, y2 = res.axes["Y1"], res.axes["Y2"]
+    assert np.array_equal(y1.state, y2.state) and np.array_equal(y1.u, y2.u)
+    half = 0.5 * (2 * 6.9 + 6.9 + 6.9)  # the movers, the beam (6.9 kg) and the X carriage, shared by two drives
+    one = scenarios.load("dcarc-case1-set1", {"plant.motor.payload": half - 6.9, "plant.x0": 0.15,
+                                              "plant.forces[1].fc": 0.2, "plant.forces[1].model": "smooth",
+                                              "plant.forces[0].phases": [1.1, 2.4, 0.5, 1.5, 0.2]})
+    ctl = g.axis_controllers["Y1"]["PID"]
+    want = simulate(one.stage, ctl, g.references[1], 0.3, one.options)
+    np.testing.assert_allclose(y1.state, want.state, rtol=0, atol=1e-12)
+    assert np.abs(y1.x - 0.15).max() > 0.03  # it moved
+
+
+def test_the_sync_loop_holds_the_two_y_drives_together_on_the_h_frame(tmp_path):
+    g = GS.load("gantry-hframe", {"duration": 0.8})
+    free, held = record(g.run("DCARC1")), record(g.run("DCARC1-sync"))
+    assert held["sync_rms_um"] < 0.6 * free["sync_rms_um"], (free["sync_rms_um"], held["sync_rms_um"])
+    both = record(g.run("CCC-DCARC1-sync"))
+    assert both["contour_rms_um"] < held["contour_rms_um"]
+    assert {"y1_e_rms_um", "y2_e_rms_um", "sync_max_um"} <= set(both) and "y_e_rms_um" not in both
+    with pytest.raises(ScenarioError, match="arrangement = 'dual-drive': accepted is X, Y1, Y2"):
+        GS.load("gantry-hframe", {"axes[2].name": "Y"})
+    with pytest.raises(ScenarioError, match=r"controllers\[1\] \(DCARC1\)\.sync: is invalid for arrangement"):
+        GS.load("gantry-circle", {"controllers[1].sync": {"kp": 1.0}})

@@ -22,3 +22,11 @@ STATE = Layout("ContourState", "integral", "eps_prev")
 FRAME = Layout("PathFrame", "tx", "ty", "nx", "ny", "kappa", header=False)
 CP, CS, FR = PARAMS.at, STATE.at, FRAME.at
 N_FRAME = len(FRAME.scalars)
+
+#: the H-frame (linmotor.gantry.hframe): total moving mass in Y [kg], X carriage's mass [kg], the
+#: yaw inertia without the carriage's [kg m^2], rail spacing L [m], yaw stiffness [N m/rad], the X
+#: position at the beam's centre [m]
+HFRAME = Layout("HFrameParams", "mass", "carriage_mass", "inertia", "rail_spacing", "yaw_stiffness", "x_mid")
+#: the synchronization loop of the two Y drives: u_1 += m (kp d + kd d'), u_2 -= the same, d = y2 - y1
+SYNC = Layout("SyncParams", "on", "kp", "kd", "mass")
+HF, SY = HFRAME.at, SYNC.at

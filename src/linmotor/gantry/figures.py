@@ -13,7 +13,7 @@ FACTORS = (1000, 500, 200, 100)
 def magnification(results: list, share: float = 0.15) -> int:
     """The largest of :data:`FACTORS` at which the largest contour error is drawn at most ``share`` of the
     path's size (else the smallest)."""
-    size = max(max(np.ptp(r.axes["X"].ref[:, 0]), np.ptp(r.axes["Y"].ref[:, 0])) for r in results) or 1.0
+    size = max(max(np.ptp(r.desired()[0]), np.ptp(r.desired()[1])) for r in results) or 1.0
     worst = max(float(np.nanmax(np.abs(r.contour()[0]))) for r in results)
     for f in FACTORS:
         if worst * f <= share * size:
@@ -30,7 +30,7 @@ def xy_figure(results: list, title: str, factor: int | None = None):
     for ax, r in zip(axes[0], results):
         x, y = r.position()
         eps, near = r.contour()
-        ax.plot(r.axes["X"].ref[:, 0], r.axes["Y"].ref[:, 0], color="0.6", lw=0.8, label="desired")
+        ax.plot(*r.desired(), color="0.6", lw=0.8, label="desired")
         ax.plot(near[:, 0] + factor * (x - near[:, 0]), near[:, 1] + factor * (y - near[:, 1]), lw=0.7,
                 label=f"tool, error ×{factor}")
         ax.set_aspect("equal", adjustable="datalim")
@@ -48,7 +48,7 @@ def contour_figure(results: list, title: str):
     """eps_c [µm] against the distance along the desired path [m], one line per run."""
     fig, ax = plt.subplots(figsize=(8, 3.2))
     for r in results:
-        rx, ry = r.axes["X"].ref[:, 0], r.axes["Y"].ref[:, 0]
+        rx, ry = r.desired()
         s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(rx), np.diff(ry)))))
         ax.plot(s, r.contour()[0] * 1e6, lw=0.6, label=r.controller)
     ax.set_xlabel("distance along the path [m]")

@@ -11,8 +11,9 @@ sample instant. A record holds
   from the end of the start ramp;
 * ``contour_corner_max_um``: max |eps_c| where the desired point is within ``CORNER_RADIUS`` of a
   sharp corner (paths with corners);
+* ``sync_max_um``, ``sync_rms_um`` of a dual-drive gantry: max |y2 - y1| and its RMS (true positions);
 * per axis ``x_e_max_um``, ``x_e_rms_um``, ``x_u_rms``, ``x_u_peak``, ``x_saturated_fraction`` (and
-  ``y_...``): the axis's true tracking error x - y_d and its input, as a one-axis record has them;
+  ``y_...``, or ``y1_...`` and ``y2_...``): the axis's true tracking error x - y_d and its input, as a one-axis record has them;
 * ``scenario``, ``controller``, ``duration_s``, ``sim_wall_s``, ``u_unit`` and ``warnings`` (each
   axis's, prefixed with its name).
 """
@@ -30,7 +31,8 @@ CORNER_RADIUS = 2e-3
 #: the columns of the gantry's summary table
 TABLE_COLUMNS = ("scenario", "controller", "contour_max_um", "contour_rms_um", "contour_max_steady_um",
                  "contour_rms_steady_um", "contour_corner_max_um", "x_e_max_um", "x_e_rms_um", "y_e_max_um",
-                 "y_e_rms_um", "x_u_peak", "y_u_peak", "duration_s")
+                 "y_e_rms_um", "y1_e_rms_um", "y2_e_rms_um", "sync_max_um", "sync_rms_um", "x_u_peak", "y_u_peak",
+                 "y1_u_peak", "y2_u_peak", "duration_s")
 
 
 def laps(t: np.ndarray, t0: float, lap: float | None, t_end: float) -> list:
@@ -59,7 +61,7 @@ def record(res, scenario: str | None = None) -> dict:
     rec["contour_rms_per_rev_um"] = [l2(eps[(t >= a - 1e-12) & (t < b - 1e-12)]) * 1e6 for a, b in per]
     corners = path.corner_points()
     if len(corners):
-        rx, ry = res.axes["X"].ref[:, 0], res.axes["Y"].ref[:, 0]
+        rx, ry = res.desired()
         near = np.zeros(t.shape, bool)
         for cx, cy in corners:
             near |= np.hypot(rx - cx, ry - cy) <= CORNER_RADIUS
@@ -73,6 +75,10 @@ def record(res, scenario: str | None = None) -> dict:
         rec[f"{k}_u_peak"] = peak(r.u_cmd)
         rec[f"{k}_saturated_fraction"] = saturated_fraction(r.u_cmd, r.info.u_max)
         warnings += [f"{a}: {w}" for w in r.info.warnings]
+    if "Y1" in res.axes:  # a dual-drive gantry: the two Y drives' difference (the beam's yaw times L)
+        d = res.axes["Y2"].x - res.axes["Y1"].x
+        rec["sync_max_um"] = e_max(d) * 1e6
+        rec["sync_rms_um"] = l2(d) * 1e6
     rec["duration_s"] = float(res.axes["X"].duration)
     rec["sim_wall_s"] = float(res.wall_s)
     rec["u_unit"] = input_unit(float(res.axes["X"].info.kf))

@@ -9,7 +9,8 @@ from .figures import write_figures
 
 #: the table's columns
 COLUMNS = ("controller", "contour_max_um", "contour_rms_um", "contour_rms_steady_um", "contour_corner_max_um",
-           "x_e_rms_um", "y_e_rms_um", "x_u_peak", "y_u_peak")
+           "x_e_rms_um", "y_e_rms_um", "y1_e_rms_um", "y2_e_rms_um", "sync_max_um", "x_u_peak", "y_u_peak",
+           "y1_u_peak", "y2_u_peak")
 
 
 def section(label: str, text: str, results: list, records: list, out_dir, stem: str) -> Section:

@@ -33,10 +33,12 @@ from ..scenarios.validation import first_error
 from ..sim import SimOptions
 from ..sim.engine import check as check_run
 from .builtin import builtin_dir, builtin_names, description
-from .path import AXES, Blended, Circle, Ellipse, Figure8, Path as GPath, Polyline
-from .sim import ContourLoop, GantryResult, axis_references, simulate_gantry
+from .path import Blended, Circle, Ellipse, Figure8, Path as GPath, Polyline
+from .sim import ContourLoop, GantryResult, HFrame, Sync, axis_references, simulate_gantry, simulate_hframe
 
-ARRANGEMENTS = ("stacked", "split")
+ARRANGEMENTS = ("stacked", "split", "dual-drive")
+#: the axes of each arrangement, in file order
+AXIS_NAMES = {"stacked": ("X", "Y"), "split": ("X", "Y"), "dual-drive": ("X", "Y1", "Y2")}
 PATH_TYPES = ("circle", "line", "ellipse", "figure8")
 
 
@@ -89,19 +91,22 @@ def _models():
     path = Annotated[Union[circle, line, ellipse, figure8], Field(discriminator="type")]
     contour = create_model("ContourCfg", __base__=strict, kp=(float, 0.0), ki=(float, 0.0), kd=(float, 0.0),
                            mass_x=(float, 1.0), mass_y=(float, 1.0))
-    axis = create_model("AxisCfg", __base__=strict, name=(Literal["X", "Y"], ...),
+    sync = create_model("SyncCfg", __base__=strict, kp=(float, 0.0), kd=(float, 0.0), mass=(float, 1.0))
+    frame = create_model("FrameCfg", __base__=strict, beam_mass=(float, ...), yaw_inertia=(float, ...),
+                         rail_spacing=(float, ...), yaw_stiffness=(float, ...), x_mid=(float, 0.0))
+    axis = create_model("AxisCfg", __base__=strict, name=(Literal["X", "Y", "Y1", "Y2"], ...),
                         stator_mass=(Annotated[float, Field(ge=0.0)], 0.0), plant=(ns.PlantCfg, ...),
                         encoder=(ns.EncoderCfg, ns.EncoderCfg()), actuator=(ns.ActuatorCfg, ns.ActuatorCfg()),
                         controllers=(Annotated[list[ns.ControllerCfg], Field(min_length=1)], ...))
     ctl = create_model("GantryControllerCfg", __base__=strict,
                        name=(Annotated[str, Field(min_length=1, max_length=100, pattern=S.NAME)], ...),
-                       axes=(Optional[str], None), contour=(Optional[contour], None))
+                       axes=(Optional[str], None), contour=(Optional[contour], None), sync=(Optional[sync], None))
     return create_model(
         "GantryCfg", __base__=strict,
         name=(Annotated[str, Field(min_length=1, max_length=200, pattern=S.NAME)], ...), description=(str, ""),
         paper=(Optional[Literal["dcarc", "padob"]], None), duration=(float, ...),
         arrangement=(Literal[ARRANGEMENTS], "stacked"), sim=(ns.SimCfg, ns.SimCfg()), path=(path, ...),
-        axes=(Annotated[list[axis], Field(min_length=2, max_length=2)], ...),
+        axes=(Annotated[list[axis], Field(min_length=2, max_length=3)], ...), frame=(Optional[frame], None),
         controllers=(Annotated[list[ctl], Field(min_length=1)], ...))
 
 
@@ -162,6 +167,7 @@ class GantryController:
     name: str
     axes: str
     contour: ContourLoop | None
+    sync: Sync | None = None
 
 
 @dataclass(frozen=True)
@@ -171,7 +177,7 @@ class GantryScenario:
     name: str
     description: str
     arrangement: str
-    stages: dict            # "X", "Y" -> Stage
+    stages: dict            # "X", "Y" (dual-drive: "X", "Y1", "Y2") -> Stage
     axis_controllers: dict  # "X", "Y" -> {name: Controller}
     controllers: tuple      # GantryController
     path: GPath
@@ -179,6 +185,11 @@ class GantryScenario:
     duration: float
     options: SimOptions
     config: object
+    frame: HFrame | None = None   # the beam of a dual-drive gantry
+
+    @property
+    def axis_names(self) -> tuple:
+        return AXIS_NAMES[self.arrangement]
 
     def controller(self, name: str) -> GantryController:
         for c in self.controllers:
@@ -192,16 +203,20 @@ class GantryScenario:
         src = source or self.name
         d = self.duration if duration is None else duration
         for gc in self.controllers:
-            for i, a in enumerate(AXES):
+            for i, a in enumerate(self.axis_names):
                 with at(src, f"controllers[{gc.name}] on axes[{i}] ({a})"):
                     check_run(self.stages[a], self.axis_controllers[a][gc.axes], self.references[i], d, self.options)
 
     def run(self, controller: str, duration: float | None = None) -> GantryResult:
         gc = self.controller(controller)
-        ctl = tuple(self.axis_controllers[a][gc.axes] for a in AXES)
-        return simulate_gantry(tuple(self.stages[a] for a in AXES), ctl, self.path, duration or self.duration,
-                               self.options, references=self.references, contour=gc.contour, scenario=self.name,
-                               name=gc.name)
+        ctl = tuple(self.axis_controllers[a][gc.axes] for a in self.axis_names)
+        stages = tuple(self.stages[a] for a in self.axis_names)
+        if self.arrangement == "dual-drive":
+            return simulate_hframe(stages, ctl, self.path, duration or self.duration, self.options, self.frame,
+                                   references=self.references, contour=gc.contour, sync=gc.sync, scenario=self.name,
+                                   name=gc.name)
+        return simulate_gantry(stages, ctl, self.path, duration or self.duration, self.options,
+                               references=self.references, contour=gc.contour, scenario=self.name, name=gc.name)
 
 
 def load_config(spec: str, overrides: dict | None = None):
@@ -223,8 +238,20 @@ def load(spec: str, overrides: dict | None = None) -> GantryScenario:
     with at(source, "duration"):
         V.positive("duration", cfg.duration)
     names = [a.name for a in cfg.axes]
-    if names != list(AXES):
-        raise ScenarioError(f"{source}: axes: names {names!r} are invalid: accepted is X first, then Y")
+    want = AXIS_NAMES[cfg.arrangement]
+    if names != list(want):
+        raise ScenarioError(f"{source}: axes: names {names!r} are invalid for arrangement = {cfg.arrangement!r}: "
+                            f"accepted is {', '.join(want)}, in that order")
+    frame = None
+    if cfg.arrangement == "dual-drive":
+        if cfg.frame is None:
+            raise ScenarioError(f"{source}: frame: required key is missing (arrangement = 'dual-drive': beam_mass, "
+                                "yaw_inertia, rail_spacing, yaw_stiffness, x_mid)")
+        with at(source, "frame"):
+            frame = HFrame(**cfg.frame.model_dump())
+    elif cfg.frame is not None:
+        raise ScenarioError(f"{source}: frame: is invalid for arrangement = {cfg.arrangement!r}: accepted only with "
+                            "arrangement = 'dual-drive'")
     axes = list(cfg.axes)
     if cfg.arrangement == "stacked":  # Y carries the whole X axis
         axes[1] = _carrying(axes[1], carried_mass(axes[0]))
@@ -237,13 +264,15 @@ def load(spec: str, overrides: dict | None = None) -> GantryScenario:
     path, beta = build_path(cfg.path, source)
     with at(source, "path.init_filter"):
         refs = axis_references(path, beta)
+    if cfg.arrangement == "dual-drive":  # both Y drives follow the path's Y
+        refs = (refs[0], refs[1], refs[1])
     gcs, seen = [], set()
     for i, c in enumerate(cfg.controllers):
         if c.name in seen:
             raise ScenarioError(f"{source}: controllers[{i}].name: {c.name!r} appears twice")
         seen.add(c.name)
         axis_name = c.axes or c.name
-        for j, a in enumerate(AXES):
+        for j, a in enumerate(want):
             if axis_name not in actl[a]:
                 raise ScenarioError(f"{source}: controllers[{i}] ({c.name}).axes: {axis_name!r} is invalid: axes[{j}] "
                                     f"({a}) has no controller of that name; accepted is one of "
@@ -252,10 +281,17 @@ def load(spec: str, overrides: dict | None = None) -> GantryScenario:
         if c.contour is not None:
             with at(source, f"controllers[{i}] ({c.name}).contour"):
                 contour = ContourLoop(**c.contour.model_dump())
-        gcs.append(GantryController(c.name, axis_name, contour))
+        sync = None
+        if c.sync is not None:
+            if cfg.arrangement != "dual-drive":
+                raise ScenarioError(f"{source}: controllers[{i}] ({c.name}).sync: is invalid for arrangement = "
+                                    f"{cfg.arrangement!r}: accepted only with arrangement = 'dual-drive'")
+            with at(source, f"controllers[{i}] ({c.name}).sync"):
+                sync = Sync(**c.sync.model_dump())
+        gcs.append(GantryController(c.name, axis_name, contour, sync))
     sc = GantryScenario(name=cfg.name, description=cfg.description, arrangement=cfg.arrangement, stages=stages,
                         axis_controllers=actl, controllers=tuple(gcs), path=path, references=refs,
-                        duration=cfg.duration, options=options, config=cfg)
+                        duration=cfg.duration, options=options, config=cfg, frame=frame)
     sc.check(source=source)
     return sc
 

@@ -54,20 +54,30 @@ class GantryResult:
     """The run of both axes: each axis's one-axis :class:`~linmotor.sim.result.Result`, the path, and the
     contour loop's record (``eps_hat`` [m], its corrections ``u_c`` per axis) when it ran."""
 
-    axes: dict            # "X", "Y" -> Result
+    axes: dict            # "X", "Y" (or "X", "Y1", "Y2" of a dual-drive gantry) -> Result
     path: Path
     controller: str
     scenario: str = ""
     contour_record: dict = field(default_factory=dict)
     wall_s: float = 0.0
+    frame: dict = field(default_factory=dict)   # a dual-drive gantry's rail_spacing and x_mid [m]
 
     @property
     def t(self) -> np.ndarray:
         return self.axes["X"].t
 
     def position(self) -> tuple[np.ndarray, np.ndarray]:
-        """The true tool position (x, y) [m] at the sample instants."""
-        return self.axes["X"].x, self.axes["Y"].x
+        """The true tool position (x, y) [m] at the sample instants (a dual-drive gantry's tool at
+        y = (y1 + y2)/2 + x_c phi on the beam, phi = (y2 - y1)/L, x_c = x - x_mid)."""
+        x = self.axes["X"].x
+        if "Y" in self.axes:
+            return x, self.axes["Y"].x
+        y1, y2 = self.axes["Y1"].x, self.axes["Y2"].x
+        return x, 0.5 * (y1 + y2) + (x - self.frame["x_mid"]) * (y2 - y1) / self.frame["rail_spacing"]
+
+    def desired(self) -> tuple[np.ndarray, np.ndarray]:
+        """The desired point (x, y) [m] at the sample instants."""
+        return self.axes["X"].ref[:, 0], self.axes["Y" if "Y" in self.axes else "Y1"].ref[:, 0]
 
     def contour(self) -> tuple[np.ndarray, np.ndarray]:
         """Signed contour error [m] and nearest path point of the true position at each sample."""
@@ -168,3 +178,105 @@ def simulate_gantry(stages: tuple, controllers: tuple, path: Path, duration: flo
                                        "u_c_y": rec[:, 2].copy()}
     return GantryResult(axes=results, path=path, controller=label, scenario=scenario, contour_record=crec,
                         wall_s=wall)
+
+
+@dataclass(frozen=True)
+class Sync:
+    """The synchronization loop of a dual-drive gantry's Y drives: ``u_1 += mass (kp d + kd d')`` and
+    ``u_2 -= mass (kp d + kd d')`` with the measured d = y2 - y1 (the beam's yaw times L)."""
+
+    kp: float = field(default=0.0, metadata=spec("1/s^2", ge=0.0, doc="proportional gain per unit mass"))
+    kd: float = field(default=0.0, metadata=spec("1/s", ge=0.0, doc="derivative gain per unit mass"))
+    mass: float = field(default=1.0, metadata=spec("{u}/(m/s^2)", gt=0.0, doc="nominal mass of one Y drive"))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class HFrame:
+    """The beam of a dual-drive gantry (linmotor.gantry.hframe): its mass with X's stator [kg], its yaw
+    inertia about its centre [kg m^2], the spacing of the Y rails [m], the guides' yaw stiffness
+    [N m/rad] and the X position at the beam's centre [m]."""
+
+    beam_mass: float = field(metadata=spec("kg", ge=0.0))
+    yaw_inertia: float = field(metadata=spec("kg m^2", gt=0.0))
+    rail_spacing: float = field(metadata=spec("m", gt=0.0))
+    yaw_stiffness: float = field(metadata=spec("N m/rad", ge=0.0))
+    x_mid: float = field(default=0.0, metadata=spec("m"))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+def simulate_hframe(stages: tuple, controllers: tuple, path: Path, duration: float, options: SimOptions,
+                    frame: HFrame, *, references: tuple | None = None, contour: ContourLoop | None = None,
+                    sync: Sync | None = None, scenario: str = "", name: str | None = None) -> GantryResult:
+    """Run a dual-drive gantry: X, Y1, Y2 (``stages``, ``controllers``: one each, in that order) along
+    ``path``, the Y drives on the beam of ``frame`` (each Y stage's motor: its mover alone)."""
+    if len(stages) != 3 or len(controllers) != 3:
+        raise ValueError(f"stages, controllers = {len(stages)}, {len(controllers)} entries are invalid: accepted "
+                         "is one of each per axis (X, Y1, Y2)")
+    if options.backend != "compiled":
+        raise ValueError(f"sim.backend = {options.backend!r} is invalid for a gantry: accepted is 'compiled'")
+    V.positive("duration", duration)
+    names = ("X", "Y1", "Y2")
+    for a, st in zip(names[1:], stages[1:]):
+        pl = st.plant
+        if pl.flexible is not None or pl.amplifier is not None or any(t.n_states for t in pl.forces):
+            raise ValueError(f"axis {a}: a Y drive of a dual-drive gantry is invalid with a flexible mode, a current "
+                             "loop or a force term with states (LuGre): accepted are its rigid mover and stateless "
+                             "force terms")
+        if pl.external.time_varying:
+            raise ValueError(f"axis {a}: plant.external is invalid for a Y drive of a dual-drive gantry when it "
+                             "varies in time: accepted is a constant bias")
+    if references is None:
+        rx, ry = axis_references(path)
+        references = (rx, ry, ry)
+    preps = [prepare(stages[i], controllers[i], references[i], duration, options) for i in range(3)]
+    lis = [loop_inputs(p) for p in preps]
+    from numba.core.registry import CPUDispatcher
+
+    for i, li in enumerate(lis):
+        if not isinstance(li.step, CPUDispatcher):
+            raise ValueError(f"controller {controllers[i].name!r} of axis {names[i]}: its step is a Python function; "
+                             "accepted for a gantry is a compiled (numba) step")
+    n, t, Ts = preps[0].n, preps[0].t, options.Ts
+    if contour is None:
+        cp = CL.PARAMS.pack(on=0.0, Ts=Ts, kp=0.0, ki=0.0, kd=0.0, mass_x=1.0, mass_y=1.0)
+        fr, rec = np.zeros((1, CL.N_FRAME)), np.zeros((1, 3))
+    else:
+        cp, fr, rec = contour.params(Ts), _frame(path, t), np.zeros((n, 3))
+    m1, m2 = (stages[i].plant.motor.total_mass for i in (1, 2))
+    mc = stages[0].plant.motor.total_mass
+    L = frame.rail_spacing
+    hf = CL.HFRAME.pack(mass=m1 + m2 + frame.beam_mass + mc, carriage_mass=mc,
+                        inertia=frame.yaw_inertia + (m1 + m2) * (L / 2) ** 2, rail_spacing=L,
+                        yaw_stiffness=frame.yaw_stiffness, x_mid=frame.x_mid)
+    sy = CL.SYNC.pack(on=0.0 if sync is None else 1.0, kp=0.0 if sync is None else sync.kp,
+                      kd=0.0 if sync is None else sync.kd, mass=1.0 if sync is None else sync.mass)
+    from .hframe import Frame, run_hframe
+    from .loop import Coupling
+
+    cpl = Coupling(p=cp, s=CL.STATE.pack(integral=0.0, eps_prev=0.0), frame=fr, rec=rec)
+    label = name or "/".join(c.name for c in controllers)
+    wall = time.perf_counter()
+    try:
+        status, k, bad = run_hframe(*(li.step for li in lis), *(li.control for li in lis), *(li.plant for li in lis),
+                                    *(li.sensor for li in lis), *(li.limits for li in lis), *(li.out for li in lis),
+                                    cpl, Frame(p=hf, sync=sy))
+    except MemoryError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - the compiled kernels do not raise: a step did
+        raise step_failed(label, exc) from None
+    wall = time.perf_counter() - wall
+    if status != OK:
+        res = assemble(preps[bad], lis[bad], Outcome(int(status), int(k), "compiled", wall), scenario=scenario,
+                       title=f"{scenario}: {label} ({names[bad]})")
+        raise GantryDiverged(f"axis {names[bad]}: {diverged(res)}", names[bad], res)
+    results = {names[i]: assemble(preps[i], lis[i], Outcome(OK, n, "compiled", wall), scenario=scenario,
+                                  title=f"{scenario}: {label} ({names[i]})") for i in range(3)}
+    crec = {} if contour is None else {"eps_hat": rec[:, 0].copy(), "u_c_x": rec[:, 1].copy(),
+                                       "u_c_y": rec[:, 2].copy()}
+    return GantryResult(axes=results, path=path, controller=label, scenario=scenario, contour_record=crec,
+                        wall_s=wall, frame={"rail_spacing": L, "x_mid": frame.x_mid})
