@@ -54,11 +54,12 @@ def test_reproduce_gantry_writes_the_three_cases(tmp_path):
                           tmp_path / "g.json", "-q")
     assert rc == 0, err
     recs = json.loads((tmp_path / "g.json").read_text())
-    assert {r["paper"] for r in recs} == {"gantry"} and len(recs) == 16
+    assert {r["paper"] for r in recs} == {"gantry"} and len(recs) == 20
     assert {r["scenario"] for r in recs} == {"gantry-circle", "gantry-circle (path.speed = 0.5)", "gantry-corner",
-                                           "gantry-corner (corners blended, radius 5 mm)"}
+                                           "gantry-corner (corners blended, radius 5 mm)", "gantry-hframe"}
     assert "contour_rms_um" in stdout.splitlines()[0]
-    for stem in ("gantry_circle_1mps_xy", "gantry_circle_0p5mps_contour", "gantry_corner_xy", "gantry_corner_blended_xy"):
+    for stem in ("gantry_circle_1mps_xy", "gantry_circle_0p5mps_contour", "gantry_corner_xy", "gantry_corner_blended_xy",
+                 "gantry_hframe_xy"):
         assert (tmp_path / "g" / "gantry" / f"{stem}.png").is_file(), stem
 
 

@@ -1,6 +1,7 @@
 """The gantry of the DCARC paper's testbed (two axes, X on top of Y) in simulation: per-axis PID,
 per-axis DCARC1 and DCARC1 inside a cross-coupled contour loop on a circle at 0.5 and 1 m/s and on a
-square with sharp corners and with blended ones.
+square with sharp corners and with blended ones, and the dual-drive (H-frame) variant with its Y drives
+synchronized.
 
 ``reproduce(out_dir)`` runs the built-in ``gantry-circle`` (at its 1 m/s and, with ``path.speed =
 0.5``, at 0.5 m/s) and ``gantry-corner``, writes the XY and contour-error figures of each into
@@ -24,7 +25,8 @@ CASES = (("gantry-circle at 1 m/s", "gantry-circle", {}, ""),
          ("gantry-corner blended", "gantry-corner",
           {"path.corners": "blended", "path.radius": 0.005, "duration": 2.1,
            "path.points": [[0.15, 0.15], [0.25, 0.15], [0.25, 0.25], [0.15, 0.25], [0.15, 0.16]]},
-          "corners blended, radius 5 mm"))
+          "corners blended, radius 5 mm"),
+         ("gantry-hframe", "gantry-hframe", {}, ""))
 
 
 def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
