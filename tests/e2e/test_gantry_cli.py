@@ -44,8 +44,13 @@ def test_on_gantry_circle_at_1_m_s_the_contour_loop_beats_per_axis_dcarc1_which_
     rc, _, err = cli("run", "gantry-circle", "-c", "PID", "-c", "DCARC1", "-c", "CCC-DCARC1", "--json",
                      tmp_path / "r.json", "-q")
     assert rc == 0, err
-    rms = {r["controller"]: r["contour_rms_um"] for r in json.loads((tmp_path / "r.json").read_text())}
+    recs = json.loads((tmp_path / "r.json").read_text())
+    rms = {r["controller"]: r["contour_rms_um"] for r in recs}
     assert rms["CCC-DCARC1"] < rms["DCARC1"] < rms["PID"], rms
+    for r in recs:  # 0.2 s ramp, then three laps of 2 pi 0.05 / 1 s
+        assert len(r["contour_max_per_rev_um"]) == 3 == len(r["contour_rms_per_rev_um"])
+        assert max(r["contour_max_per_rev_um"]) <= r["contour_max_steady_um"] <= r["contour_max_um"]
+        assert "contour_corner_max_um" not in r
 
 
 @pytest.mark.slow
