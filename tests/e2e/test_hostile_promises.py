@@ -158,3 +158,66 @@ def test_identify_cogging_of_a_long_map_fits_in_bounded_memory(tmp_path, n):
     est = json.loads((tmp_path / "c.json").read_text())
     assert est["cogging"]["pitch"] == pytest.approx(0.05, rel=1e-5)
     assert est["cogging"]["amplitudes"][:3] == pytest.approx([1.4, 2.8, 2.1], abs=0.01)
+
+
+# ---- 6 and 9. identify motion: logs it cannot fit are refused, never hang, never print nonsense ----
+
+@pytest.fixture(scope="module")
+def motion_logs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("logs")
+    rc, out, err = cli("experiment", "excitation", "demo", "--speeds", "0.1,0.2", "--out", d / "log.csv", "-q")
+    assert rc == 0, err
+    t, x, u = np.loadtxt(d / "log.csv", delimiter=",", comments="#", skiprows=2).T
+
+    def save(name, t, x, u):
+        np.savetxt(d / name, np.column_stack((t, x, u)), delimiter=",", header="t,x,u", comments="", fmt="%.12g")
+
+    save("constant_position.csv", t, np.full_like(x, 0.1), u)
+    save("constant_speed.csv", t, 0.1 * t, u)
+    save("huge_positions.csv", t, x * 1e300, u)
+    save("tiny_positions.csv", t, x * 1e-300, u)
+    save("huge_times.csv", t * 1e290, x, u)
+    save("huge_inputs.csv", t, x, u * 1e307)
+    return d
+
+
+@pytest.mark.parametrize("log, extra, needle", [
+    ("constant_position.csv", [], "moves over 0 m"),
+    ("constant_position.csv", ["--pitch", "0.05"], "moves over 0 m"),
+    ("constant_speed.csv", [], "does not determine"),
+    ("huge_positions.csv", [], "positions within"),
+    ("tiny_positions.csv", [], "moves over"),
+    ("huge_times.csv", [], "sample period"),
+    ("huge_inputs.csv", [], "inputs within"),
+    ("log.csv", ["--pitch", "1e-300"], "pitch = 1e-300"),
+    ("log.csv", ["--pitch", "1e300"], "the log's travel"),
+    ("log.csv", ["--pitch", "1e-9"], "two samples' travel"),
+    ("log.csv", ["--cutoff", "2500"], "half the Nyquist"),
+    ("log.csv", ["--pitch", "0.05", "--harmonics", "auto"], "auto is for identify cogging"),
+])
+def test_identify_motion_refuses_a_log_that_does_not_determine_the_fit(motion_logs, log, extra, needle):
+    rc, out, err = cli("identify", "motion", motion_logs / log, *extra, "--json", motion_logs / "est.json")
+    assert rc == 2 and one_line_error(err) and needle in err, err
+    assert out == "" and not (motion_logs / "est.json").exists()
+
+
+def test_identify_motion_refuses_a_regression_too_large_for_memory(monkeypatch):
+    from linmotor.identify import motion
+
+    monkeypatch.setattr(motion, "MAX_REGRESSION_FLOATS", 1000.0)  # the bound of a 1e7-row log, scaled down
+    t = np.arange(400) * 1e-3
+    with pytest.raises(ValueError, match="decimate the log or fit fewer harmonics"):
+        motion.identify_motion(t, 0.01 * np.sin(20 * t), np.cos(20 * t), pitch=0.005, harmonics=100)
+
+
+# ---- 10. identify cogging: a map shorter than two periods, harmonics beyond what it resolves ----
+
+def test_identify_cogging_refuses_a_pitch_longer_than_half_the_map_and_unresolved_harmonics(tmp_path):
+    short = cogging_map(tmp_path / "short.csv", 30, span=0.029)
+    rc, out, err = cli("identify", "cogging", short)
+    assert rc == 2 and one_line_error(err) and "less than two periods" in err, err
+    full = cogging_map(tmp_path / "map.csv", 331)
+    rc, out, err = cli("identify", "cogging", full, "--harmonics", "100")
+    assert rc == 2 and one_line_error(err) and "Nyquist" in err and "at most 24 harmonics" in err, err
+    rc, out, err = cli("identify", "cogging", full, "--pitch", "0.2")
+    assert rc == 0 and "less than two pitches" in err, err

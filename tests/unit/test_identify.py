@@ -191,5 +191,9 @@ def test_dcarc_theta_from_the_estimates_builds_the_preset():
 
 def test_a_map_of_noise_only_is_reported_as_undetermined():
     x = np.arange(0.0, 0.3, 1e-3)
-    est = identify_cogging(x, np.random.default_rng(0).normal(0.0, 0.05, x.size))
+    noise = np.random.default_rng(0).normal(0.0, 0.05, x.size)
+    # the noise's largest "peak" is a period longer than half the map: refused, it is not determined
+    with pytest.raises(ValueError, match="less than two periods of the pitch found"):
+        identify_cogging(x, noise)
+    est = identify_cogging(x, noise, pitch=0.05)
     assert any("no harmonic stands out" in w for w in est.warnings)

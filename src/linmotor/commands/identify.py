@@ -35,6 +35,13 @@ def _harmonics(text):
     return n
 
 
+def _motion_harmonics(text):
+    if text == "auto":
+        raise argparse.ArgumentTypeError("'auto' is invalid: accepted is an integer from 1 to 100 (the number of "
+                                         "cogging harmonics fitted; auto is for identify cogging)")
+    return _harmonics(text)
+
+
 def _seed(text):
     try:
         n = int(text)
@@ -440,7 +447,7 @@ def register(sub) -> None:
     m.add_argument("--position", default="x", metavar="COL", help="measured position column [m] (default x)")
     m.add_argument("--input", default="u", metavar="COL", help="applied input column (default u)")
     m.add_argument("--pitch", type=_positive, metavar="P", help="magnet pitch [m]: fit the cogging harmonics too")
-    m.add_argument("--harmonics", type=_harmonics, metavar="N", help="cogging harmonics 1..N (default 3)")
+    m.add_argument("--harmonics", type=_motion_harmonics, metavar="N", help="cogging harmonics 1..N (default 3)")
     m.add_argument("--units", choices=("N", "V"), default="N",
                    help="N: SI estimates (input times --kf); V: per volt, the DCARC paper's normalized units")
     m.add_argument("--kf", type=_positive, metavar="K",

@@ -357,8 +357,9 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
             raise ValueError(f"the map has {x.size} rows for {2 * n_given + 1} parameters "
                              f"(harmonics = {n_given}): accepted is more rows than parameters")
         if n_given > n_nyq:
-            warnings.append(f"harmonic {n_given} of pitch {p0:g} m is above the map's spatial Nyquist limit "
-                            f"(spacing {dx_med:g} m): it aliases onto a lower harmonic")
+            raise ValueError(f"harmonics = {n_given} is invalid for pitch {p0:g} m and a map sampled every "
+                             f"{dx_med:g} m: harmonic {n_given} is above the map's spatial Nyquist limit (it would "
+                             f"alias onto a lower one); accepted is at most {n_nyq} harmonics")
         n_max = n_given
     if pitch == "auto":
         p_hat = _refine_pitch(x, f, p0, min(n_ref, n_max), span)
@@ -386,12 +387,23 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
     else:
         n_h = n_max
         h_rule = "given"
+    if pitch == "auto" and span < 2 * p_hat:
+        raise ValueError(f"the map spans {span:g} m, less than two periods of the pitch found ({p_hat:.4g} m): a "
+                         "period is not determined by less than two of it; accepted is a map over at least two "
+                         "pitches, or the pitch given (--pitch P)")
+    if pitch != "auto" and span < 2 * p_hat:
+        warnings.append(f"the map spans {span:g} m, less than two pitches ({p_hat:g} m): the series is fitted to "
+                        "less than two periods of it")
     if dx_max > p_hat / 2:
         warnings.append(f"the map has a gap of {dx_max:g} m, more than half a pitch: the fit relies on the "
                         "periodicity across it")
     names = [nm for h in range(1, n_h + 1) for nm in (f"a{h}", f"b{h}")] + ["offset"]
     X = _design(x, p_hat, n_h)
     fit = ols(X, f, names)
+    if fit.rank < X.shape[1] or fit.condition_number > 1e8:
+        raise ValueError(f"the map does not resolve {n_h} harmonics of pitch {p_hat:.4g} m (condition number "
+                         f"{fit.condition_number:.3g} of the regression): accepted are fewer harmonics, or a "
+                         "longer or denser map")
     th = fit.theta
     # Gauss-Newton covariance with the pitch as a parameter (when it was estimated)
     if pitch == "auto":

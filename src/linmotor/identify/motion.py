@@ -55,6 +55,15 @@ LABELS = {"mass": "the mass M", "viscous": "the viscous coefficient B", "coulomb
 # docs/identify.md), so 1.5 is far beyond what noise alone reaches.
 RESIDUAL_EXCESS = 1.5
 
+#: what a log of a linear-motor stage can hold: sample periods [s] from 10 ns (100 MHz) to 1 s, positions
+#: within 1 km, a travel of at least 1 nm (below any encoder's resolution), inputs within 1e9 (V or N)
+TS_RANGE = (1e-8, 1.0)
+MAX_POSITION = 1e3
+MIN_TRAVEL = 1e-9
+MAX_INPUT = 1e9
+#: the most floats of the regression's columns (rows x columns), about 2 GB
+MAX_REGRESSION_FLOATS = 2.5e8
+
 
 @dataclass(frozen=True)
 class MotionEstimate:
@@ -126,6 +135,20 @@ def check_log(t, x, u):
                          "accepted is a uniformly sampled log (resample it first)")
     if np.ptp(u) == 0:
         raise ValueError(f"the input is constant ({float(u[0])!r}): accepted is a log of a run that excites the stage")
+    if not TS_RANGE[0] <= Ts <= TS_RANGE[1]:
+        raise ValueError(f"the sample period is {Ts:g} s: accepted is a log sampled every {TS_RANGE[0]:g} to "
+                         f"{TS_RANGE[1]:g} s (time in seconds)")
+    big = float(np.max(np.abs(x)))
+    if big > MAX_POSITION:
+        raise ValueError(f"a position is {big:g} m: accepted are positions within {MAX_POSITION:g} m (position "
+                         "in metres)")
+    travel = float(np.ptp(x))
+    if travel < MIN_TRAVEL:
+        raise ValueError(f"the position moves over {travel:g} m: accepted is a log in which the stage moves "
+                         f"(at least {MIN_TRAVEL:g} m; position in metres)")
+    peak = float(np.max(np.abs(u)))
+    if peak > MAX_INPUT:
+        raise ValueError(f"an input is {peak:g}: accepted are inputs within {MAX_INPUT:g} (volts or newtons)")
     return t, x, u, Ts
 
 
@@ -138,8 +161,22 @@ def regression(t, x, u, *, pitch=None, harmonics: int = 3, cutoff: float | None 
     t, x, u, Ts = check_log(t, x, u)
     fs = 1.0 / Ts
     fc = float(cutoff) if cutoff is not None else min(50.0, fs / 20.0)
-    if not (0 < fc < fs / 2):
-        raise ValueError(f"cutoff = {cutoff!r} Hz: accepted is 0 < cutoff < {fs / 2:g} Hz (half the sample rate)")
+    if not (0 < fc < fs / 4):  # above half the Nyquist limit, differencing twice no longer tracks x''
+        raise ValueError(f"cutoff = {cutoff!r} Hz: accepted is 0 < cutoff < {fs / 4:g} Hz (half the Nyquist "
+                         "frequency of the log)")
+    n_cols = 4 + (2 * harmonics if pitch is not None else 0)
+    if x.size * n_cols > MAX_REGRESSION_FLOATS:
+        raise ValueError(f"the log has {x.size} rows for {n_cols} regressors ({x.size * n_cols * 8 / 1e9:.3g} GB): "
+                         f"accepted is at most {int(MAX_REGRESSION_FLOATS / n_cols)} rows with these harmonics "
+                         "(decimate the log or fit fewer harmonics)")
+    if x.size <= n_cols:
+        raise ValueError(f"the log has {x.size} rows for {n_cols} parameters: accepted is a longer log with motion")
+    if pitch is not None:
+        step = float(np.max(np.abs(np.diff(x))))
+        travel = float(np.ptp(x))
+        if not 2 * step <= float(pitch) <= travel:
+            raise ValueError(f"pitch = {pitch!r} m: accepted is a pitch from two samples' travel ({2 * step:.4g} m, "
+                             f"the largest position step of the log doubled) to the log's travel ({travel:.4g} m)")
     if input_timing not in ("hold", "sample"):
         raise ValueError(f"input_timing = {input_timing!r}: accepted is hold or sample")
     sos = butter(order, fc, fs=fs, output="sos")
@@ -209,6 +246,7 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
                          f"and filter transients (the log has {info['n_rows']} rows): accepted is a longer log "
                          "with motion")
     fit, sigma2, ratio, excess = _noise_fit(X, y, names, info)
+    _check_determined(fit, names)
     scale = kf if units == "N" else 1.0
     th = fit.theta * scale
     ci = {n: (float(lo * scale), float(hi * scale)) for n, (lo, hi) in zip(names, fit.ci95)}
@@ -257,6 +295,25 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
                      for j in range(i + 1, len(names))},
         input_peak=info["input_peak"] * scale, position_range=info["position_range"], speed_peak=info["speed_peak"],
         position_noise=math.sqrt(sigma2), residual_ratio=float(ratio))
+
+
+def _check_determined(fit, names) -> None:
+    """ValueError unless the log determines the fit: every estimate finite with a bounded
+    interval, and a mass whose interval excludes zero (every stage has a mass; a log whose
+    acceleration is noise does not say which)."""
+    bad = [n for n, th, (lo, hi) in zip(names, fit.theta, fit.ci95)
+           if not (math.isfinite(th) and math.isfinite(lo) and math.isfinite(hi))]
+    if bad:
+        raise ValueError(f"the log does not determine {', '.join(LABELS.get(n, n) for n in bad)}: "
+                         f"{'its' if len(bad) == 1 else 'their'} 95 % interval is unbounded (the regression has "
+                         f"{fit.rank} independent directions for {len(names)} parameters); accepted is a log whose "
+                         "motion excites every parameter (speeds in both directions, accelerations)")
+    i = names.index("mass")
+    lo, hi = fit.ci95[i]
+    if not lo > 0:
+        raise ValueError(f"the log does not determine the mass M: its estimate {fit.theta[i]:.4g} has the 95 % "
+                         f"interval [{lo:.4g}, {hi:.4g}], which reaches zero or below (the acceleration in the log is "
+                         "mostly noise); accepted is a log with accelerations that stand out of the position noise")
 
 
 def _noise_fit(X, y, names, info):
