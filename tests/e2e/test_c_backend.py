@@ -249,3 +249,16 @@ def test_a_diverging_c_run_is_reported_as_the_numba_run_is():
         run_c(s, "PID", 0.2)
     assert str(a.value) == str(b.value) and b.value.result.info.backend == "c"
     assert _same(a.value.result, b.value.result) == []
+
+
+def test_the_target_example_of_docs_deploy_compiles_against_the_exported_module(tmp_path):
+    from helpers import ROOT
+
+    text = (ROOT / "docs" / "deploy.md").read_text(encoding="utf-8")
+    example = next(b for b in text.split("```c\n")[1:] if "controller_isr" in b).split("```")[0]
+    write(tmp_path / "isr.c", example)
+    rc, _, err = cli("export", "c", "dcarc-case1-set1", "-c", "DCARC1", "--out", tmp_path / "m")
+    assert rc == 0, err
+    r = subprocess.run(["gcc", *STRICT, "-DU_MAX=10.0", "-I", str(tmp_path / "m"), "-c", str(tmp_path / "isr.c"),
+                        "-o", str(tmp_path / "isr.o")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr

@@ -62,11 +62,13 @@ def harness_source(module: CModule) -> str:
     return text.replace("@N@", module.name)
 
 
-def compile_check(module: CModule, directory: Path, flags=CFLAGS, cc: str | None = None) -> Path:
-    """Compile ``module``'s files (already written in ``directory``) to an object file with ``flags``;
-    RunFailed with the compiler's first error line when it does not compile cleanly."""
+def compile_check(module: CModule, directory: Path, flags=CFLAGS, cc: str | None = None,
+                  obj_dir: Path | None = None) -> Path:
+    """Compile ``module``'s files (already written in ``directory``) to an object file (in ``obj_dir``,
+    default ``directory``) with ``flags``; RunFailed with the compiler's first error line when it does
+    not compile cleanly."""
     cc = cc or compiler()
-    obj = directory / f"{module.name}.o"
+    obj = (obj_dir or directory) / f"{module.name}.o"
     r = subprocess.run([cc, *flags, "-c", str(directory / f"{module.name}.c"), "-o", str(obj)],
                        capture_output=True, text=True, check=False)
     if r.returncode != 0:

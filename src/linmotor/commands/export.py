@@ -73,9 +73,8 @@ def cmd_export(args) -> int:
         if not compiled_here():
             info("linmotor: note: no C compiler (gcc) here: the modules are written unchecked (apt-get install gcc "
                  "to check them)", args.quiet)
-        for n in names:
-            paths = export_c(s, n, out, args.precision)
-            info(f"wrote {', '.join(str(p) for p in paths)}", args.quiet)
+        paths = export_c(s, names, out, args.precision)
+        info(f"wrote {', '.join(str(p) for p in paths)}", args.quiet)
     if args.bench:
         from ..deploy.bench import bench
 

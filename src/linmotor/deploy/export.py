@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..codegen import CModule, generate
 from ..codegen.build import CFLAGS, CompilerMissing, compile_check, compiler
-from ..files import atomic_write
+from ..files import OutputSet, atomic_write, check_writable_dir
 from ..sim.engine import prepare
 
 __all__ = ["compiled_here", "export_c", "module_of"]
@@ -30,29 +30,32 @@ def module_of(scenario, controller: str, precision: str = "float64") -> CModule:
     return generate(c, prep.cc, precision=precision, origin=f" from scenario {scenario.name!r}")
 
 
-def export_c(scenario, controller: str, out, precision: str = "float64", check: bool = True) -> list[Path]:
-    """Write ``NAME.h`` and ``NAME.c`` of ``controller`` into the directory ``out``; returns their paths.
+def export_c(scenario, controller, out, precision: str = "float64", check: bool = True) -> list[Path]:
+    """Write ``NAME.h`` and ``NAME.c`` of ``controller`` (a name, or a list of names) into the
+    directory ``out`` as one output set (:class:`linmotor.files.OutputSet`: a new directory, or one
+    linmotor wrote before, whose earlier modules this set replaces); returns the paths written.
 
     ``scenario``: a :class:`linmotor.Scenario` or the name or path of one. With ``check`` and a C
-    compiler on the machine (:func:`compiled_here` says whether there is one) the module is first
-    compiled with :data:`linmotor.codegen.build.CFLAGS` (strict C99, warnings as errors); a module
-    that does not compile is not written.
+    compiler on the machine (:func:`compiled_here` says whether there is one) each module is first
+    compiled with :data:`linmotor.codegen.build.CFLAGS` (strict C99, warnings as errors); when one
+    does not compile nothing is written.
     """
     if isinstance(scenario, (str, Path)):
         from ..scenarios import load
 
         scenario = load(str(scenario))
-    m = module_of(scenario, controller, precision)
-    if check and compiled_here():
-        with tempfile.TemporaryDirectory() as tmp:
-            for name, text in m.files.items():
-                (Path(tmp) / name).write_text(text, encoding="utf-8")
-            compile_check(m, Path(tmp), CFLAGS)
+    names = [controller] if isinstance(controller, str) else list(controller)
+    modules = [module_of(scenario, n, precision) for n in names]
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, text in m.files.items():
-        with atomic_write(out / name) as f:
-            f.write(text)
-        paths.append(out / name)
-    return paths
+    check_writable_dir(out, "out")
+    with OutputSet(out) as staged:
+        for m in modules:
+            for name, text in m.files.items():
+                with atomic_write(staged.path / name) as f:
+                    f.write(text)
+        if check and compiled_here():
+            with tempfile.TemporaryDirectory() as tmp:
+                for m in modules:
+                    compile_check(m, staged.path, CFLAGS, obj_dir=Path(tmp))
+        staged.publish()
+    return [out / name for m in modules for name in m.files]
