@@ -111,7 +111,7 @@ def frf_bode_figure(loop, m: dict, title: str = ""):
     fig, (a0, a1, a2) = plt.subplots(3, 1, figsize=(8, 8.4), sharex=True)
     a0.semilogx(fine, 20 * np.log10(np.abs(Pm)), "0.5", lw=1.0, ls="--", label="P (scenario's model)")
     a0.semilogx(f, 20 * np.log10(np.abs(loop.plant.values)), "o", color="C3", ms=3, mfc="none", label="P (measured)")
-    a0.set_ylabel("|P| [dB m/input]")
+    a0.set_ylabel("|P| [dB, m per input unit]")
     a1.semilogx(fine, 20 * np.log10(np.abs(Lm)), "0.5", lw=1.0, ls="--", label="L (model plant)")
     a1.semilogx(fine, 20 * np.log10(np.abs(Sm)), "0.7", lw=1.0, ls=":", label="S (model plant)")
     a1.semilogx(fine, 20 * np.log10(np.abs(Lf)), "C0", lw=0.8)
