@@ -334,3 +334,42 @@ def test_the_sync_loop_holds_the_two_y_drives_together_on_the_h_frame(tmp_path):
         GS.load("gantry-hframe", {"axes[2].name": "Y"})
     with pytest.raises(ScenarioError, match=r"controllers\[1\] \(DCARC1\)\.sync: is invalid for arrangement"):
         GS.load("gantry-circle", {"controllers[1].sync": {"kp": 1.0}})
+
+
+def _s_curve_table(path: Path) -> Path:
+    tau = np.linspace(0.0, 1.0, 101)
+    s = 10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5  # from rest to rest
+    x, y = 0.15 + 0.04 * s, 0.15 + 0.02 * np.sin(np.pi * s)
+    path.write_text("t,x,y\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g}" for a, b, c in zip(tau, x, y)) + "\n")
+    return path
+
+
+def test_a_table_path_is_its_quintic_spline_and_its_contour_error_the_distance_to_the_sampled_curve(tmp_path):
+    from linmotor.gantry.path import TablePath
+
+    tp = TablePath(str(_s_curve_table(tmp_path / "s.csv")))
+    t = np.arange(0.0, 1.2, 1e-5)
+    rx, ry = tp.rows(t)
+    inside = t < 1.0 - 1e-3
+    for r in (rx, ry):
+        for j in range(3):
+            d = np.gradient(r[:, j], t) - r[:, j + 1]
+            assert np.abs(d[inside][2:-2]).max() < 1e-4 * max(1.0, np.abs(r[:, j + 1]).max())
+    assert rx[-1, 0] == pytest.approx(0.19) and rx[-1, 1] == 0.0 and ry[-1, 0] == pytest.approx(0.15, abs=1e-12)
+    tan, nrm, _ = tp.frame(t[::101])
+    on = np.column_stack((rx[::101, 0], ry[::101, 0]))
+    assert np.abs(tp.contour(on[:, 0], on[:, 1])[0]).max() < 1e-8
+    moving = np.hypot(rx[::101, 1], ry[::101, 1]) > 1e-3
+    off = on + 1e-4 * nrm
+    assert np.abs(tp.contour(off[:, 0], off[:, 1])[0][moving] - 1e-4).max() < 1e-8
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x\n0,1\n")
+    with pytest.raises(ValueError, match="header \\['t', 'x'\\] is invalid: accepted is t, x, y"):
+        TablePath(str(bad))
+
+
+def test_a_gantry_file_names_its_table_relative_to_itself(tmp_path):
+    _s_curve_table(tmp_path / "s.csv")
+    spec = _write(tmp_path, 'type = "table"\nfile = "s.csv"')
+    g = GS.load(spec, {"duration": 0.2})
+    assert record(g.run("PID"))["contour_max_um"] > 0.0

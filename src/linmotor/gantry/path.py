@@ -578,6 +578,118 @@ class Figure8(Parametric):
                 (self.center[1] + 0.5 * a * s2, a * c2, -2.0 * a * s2, -4.0 * a * c2))
 
 
+def nearest_on_polyline(pts: np.ndarray, p: np.ndarray, closed: bool):
+    """Signed distance (left of the direction pts run in positive) and nearest point of ``p`` on the
+    polyline through ``pts``: the chords beside the four nearest vertices (a k-d tree, scipy)."""
+    from scipy.spatial import cKDTree
+
+    n = len(pts)
+    nearest = cKDTree(pts).query(p, k=min(4, n))[1].reshape(len(p), -1)
+    best = np.full(len(p), np.inf)
+    signed = np.zeros(len(p))
+    near = np.zeros_like(p)
+    pairs = []
+    for i in nearest.T:
+        if closed:
+            pairs += [((i - 1) % n, i), (i, (i + 1) % n)]
+        else:
+            pairs += [(np.maximum(i - 1, 0), np.maximum(i, 1)), (np.minimum(i, n - 2), np.minimum(i + 1, n - 1))]
+    for j0, j1 in pairs:
+        a, b = pts[j0], pts[j1]
+        u = b - a
+        ln = np.hypot(u[:, 0], u[:, 1])
+        ok = ln > 0.0
+        u = np.where(ok[:, None], u / np.where(ok, ln, 1.0)[:, None], 0.0)
+        w = p - a
+        s = np.clip(np.sum(w * u, axis=1), 0.0, ln)
+        q = a + s[:, None] * u
+        d = np.hypot(*(p - q).T)
+        side = np.sign(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0])
+        take = d < best
+        best = np.where(take, d, best)
+        signed = np.where(take, np.where(side < 0, -d, d), signed)
+        near[take] = q[take]
+    return signed, near
+
+
+@dataclass(frozen=True)
+class TablePath(Path):
+    """A path from a CSV table with the header ``t, x, y`` [s, m, m]: each coordinate the quintic
+    interpolating spline of its column (scipy's ``make_interp_spline``, k = 5: continuous jerk), its
+    derivatives the spline's; after the last row the tool rests at the last point (the table must
+    end at rest: its speed there below 0.1 % of its peak). Its contour error is the distance to the
+    nearest point of the spline curve sampled at 32 points per row interval (at most 2^18 points),
+    refined on the chords beside the four nearest samples."""
+
+    file: str
+    _spl: tuple = field(default=(), init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        from scipy.interpolate import make_interp_spline
+
+        from ..files import read_text
+
+        text = read_text(self.file, "a CSV table of t, x, y", 256 * 1024**2)
+        lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+        head = [h.strip() for h in lines[0].split(",")] if lines else []
+        if head != ["t", "x", "y"]:
+            raise ValueError(f"file = {self.file!r}: header {head!r} is invalid: accepted is t, x, y")
+        try:
+            data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+        except ValueError as exc:
+            raise ValueError(f"file = {self.file!r}: {exc}: accepted are rows of three numbers") from None
+        if data.ndim != 2 or data.shape[0] < 6 or data.shape[1] != 3 or not np.all(np.isfinite(data)):
+            raise ValueError(f"file = {self.file!r}: {len(data)} rows are invalid: accepted are at least 6 rows of "
+                             "three finite numbers")
+        t = data[:, 0]
+        if t[0] != 0.0 or np.any(np.diff(t) <= 0.0):
+            raise ValueError(f"file = {self.file!r}: t is invalid: accepted is t starting at 0 and increasing")
+        sx, sy = make_interp_spline(t, data[:, 1], k=5), make_interp_spline(t, data[:, 2], k=5)
+        tt = np.linspace(0.0, t[-1], min(32 * (len(t) - 1) + 1, 1 << 18))
+        vx, vy = sx(tt, 1), sy(tt, 1)
+        peak = float(np.max(np.hypot(vx, vy))) or 1.0
+        if math.hypot(vx[-1], vy[-1]) > 1e-3 * peak:
+            raise ValueError(f"file = {self.file!r}: its last row is invalid: the path ends at "
+                             f"{math.hypot(vx[-1], vy[-1]):.4g} m/s; accepted is a table that ends at rest")
+        object.__setattr__(self, "_spl", (sx, sy, float(t[-1]), np.column_stack((sx(tt), sy(tt))),
+                                          np.column_stack((vx, vy))))
+
+    @property
+    def end(self) -> float:
+        return self._spl[2]
+
+    def rows(self, t):
+        sx, sy, end = self._spl[:3]
+        t = np.minimum(as_times(t), end)
+        rest = as_times(t) >= end
+        out = []
+        for s in (sx, sy):
+            r = np.column_stack([s(t, j) for j in range(4)])
+            r[rest, 1:] = 0.0
+            out.append(r)
+        return out[0], out[1]
+
+    def frame(self, t):
+        sx, sy, end, pts, vel = self._spl
+        tt = np.minimum(as_times(t), end)
+        dx, dy, ddx, ddy = sx(tt, 1), sy(tt, 1), sx(tt, 2), sy(tt, 2)
+        nv = np.hypot(dx, dy)
+        slow = nv <= 1e-9
+        # at rest: the direction the path leaves or reaches this point in
+        i = np.clip(np.searchsorted(np.linspace(0.0, end, len(pts)), tt), 1, len(pts) - 1)
+        chord = pts[i] - pts[i - 1]
+        dx, dy = np.where(slow, chord[:, 0], dx), np.where(slow, chord[:, 1], dy)
+        nv2 = np.hypot(dx, dy)
+        nv2 = np.where(nv2 > 0.0, nv2, 1.0)
+        tan = np.column_stack((dx / nv2, dy / nv2))
+        kappa = np.where(slow, 0.0, (dx * ddy - dy * ddx) / np.where(slow, 1.0, nv) ** 3)
+        return tan, np.column_stack((-tan[:, 1], tan[:, 0])), kappa
+
+    def contour(self, x, y):
+        p = np.column_stack((np.asarray(x, float), np.asarray(y, float)))
+        return nearest_on_polyline(self._spl[3], p, closed=False)
+
+
 @dataclass(frozen=True, eq=False)
 class PathAxis(Reference):
     """Coordinate ``index`` (0: X, 1: Y) of a 2-D path as a one-axis reference."""

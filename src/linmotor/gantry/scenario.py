@@ -33,13 +33,13 @@ from ..scenarios.validation import first_error
 from ..sim import SimOptions
 from ..sim.engine import check as check_run
 from .builtin import builtin_dir, builtin_names, description
-from .path import Blended, Circle, Ellipse, Figure8, Path as GPath, Polyline
+from .path import Blended, Circle, Ellipse, Figure8, Path as GPath, Polyline, TablePath
 from .sim import ContourLoop, GantryResult, HFrame, Sync, axis_references, simulate_gantry, simulate_hframe
 
 ARRANGEMENTS = ("stacked", "split", "dual-drive")
 #: the axes of each arrangement, in file order
 AXIS_NAMES = {"stacked": ("X", "Y"), "split": ("X", "Y"), "dual-drive": ("X", "Y1", "Y2")}
-PATH_TYPES = ("circle", "line", "ellipse", "figure8")
+PATH_TYPES = ("circle", "line", "ellipse", "figure8", "table")
 
 
 def _read(spec: str) -> tuple[dict, str]:
@@ -88,7 +88,9 @@ def _models():
     ellipse = create_model("EllipsePathCfg", __base__=strict, type=(Literal["ellipse"], ...), a=(Pos, ...),
                            b=(Pos, ...), **smooth)
     figure8 = create_model("Figure8PathCfg", __base__=strict, type=(Literal["figure8"], ...), a=(Pos, ...), **smooth)
-    path = Annotated[Union[circle, line, ellipse, figure8], Field(discriminator="type")]
+    table = create_model("TablePathCfg", __base__=strict, type=(Literal["table"], ...), file=(str, ...),
+                         init_filter=init)
+    path = Annotated[Union[circle, line, ellipse, figure8, table], Field(discriminator="type")]
     contour = create_model("ContourCfg", __base__=strict, kp=(float, 0.0), ki=(float, 0.0), kd=(float, 0.0),
                            mass_x=(float, 1.0), mass_y=(float, 1.0))
     sync = create_model("SyncCfg", __base__=strict, kp=(float, 0.0), kd=(float, 0.0), mass=(float, 1.0))
@@ -141,6 +143,10 @@ def build_path(cfg, source: str) -> tuple[GPath, tuple | None]:
         if cfg.type == "circle":
             p = Circle(radius=cfg.radius, speed=cfg.speed, center=tuple(cfg.center), start_angle=cfg.start_angle,
                        direction=cfg.direction, accel=cfg.accel)
+        elif cfg.type == "table":
+            here = Path(source.split(" with --set")[0]).parent if "(built-in)" not in source else Path(".")
+            f = Path(cfg.file)
+            p = TablePath(file=str(f if f.is_absolute() else here / f))
         elif cfg.type in ("ellipse", "figure8"):
             kw = dict(speed=cfg.speed, center=tuple(cfg.center), start_angle=cfg.start_angle, direction=cfg.direction,
                       accel=cfg.accel)
