@@ -89,3 +89,9 @@ def test_show_resolves_a_gantry_scenario_that_validate_reads_back(tmp_path):
     assert GS.load(str(f)).path == GS.load("gantry-corner", {"path.speed": 0.1}).path
     rc, out, _ = cli("list")
     assert "gantry-circle" in out and "gantry-corner" in out
+
+
+def test_a_one_axis_command_refuses_a_gantry_scenario_in_one_line():
+    rc, _, err = cli("analyze", "gantry-circle")
+    assert rc == 2 and one_line_error(err)
+    assert "'gantry-circle' is invalid for analyze: it is a gantry scenario" in err

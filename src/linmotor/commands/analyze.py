@@ -83,6 +83,9 @@ def cmd_analyze(args) -> int:
     from ..files import OutputSet, file_stem, write_csv, write_json
     from ..sim.engine import SimulationDiverged
 
+    from .common import refuse_gantry
+
+    refuse_gantry(args.scenario, "analyze")
     s = scenarios.load(args.scenario, overrides(args.set))
     named = args.controller or []
     for n in named:

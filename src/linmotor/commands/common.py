@@ -120,6 +120,16 @@ def check_stems(names: list, scenario: str) -> None:
 
 # ---- scenarios ---------------------------------------------------------------------------
 
+def refuse_gantry(spec: str, command: str) -> None:
+    """UsageError when ``spec`` is a gantry scenario (two or three axes), which ``command`` does not take."""
+    from ..gantry.scenario import is_gantry
+
+    if is_gantry(spec):
+        raise UsageError(f"scenario = {spec!r} is invalid for {command}: it is a gantry scenario (several axes); "
+                         f"accepted is a one-axis scenario (run, show, validate and reproduce gantry take gantry "
+                         "scenarios: docs/gantry.md)")
+
+
 def load_scenario(spec: str, sets, quiet: bool, controllers=None):
     """Load a scenario with ``--set`` overrides (``controllers``: only these of its controllers are
     built and checked); say so when a local file shadows the built-in scenario of the same name."""

@@ -116,6 +116,9 @@ def cmd_tune(args) -> int:
         if args.duration <= 0:
             raise UsageError(f"--duration {args.duration!r} is invalid: accepted is a number of seconds > 0")
         over["duration"] = args.duration
+    from .common import refuse_gantry
+
+    refuse_gantry(args.scenario, "tune")
     s = scenarios.load(args.scenario, over)
     s.controller(args.controller)
     fields = tune.controller_fields(s, args.controller)
