@@ -132,6 +132,13 @@ def main(argv: list | None = None) -> int:
         error("the input is nested too deeply (arrays or tables inside each other thousands of levels deep)")
         return 2
     except OSError as exc:  # the environment failed: a full disk, a file that cannot be written
+        import errno
+
+        if exc.errno == errno.ENAMETOOLONG:  # a path given on the command line or in a file: bad input
+            name = str(exc.filename or "")
+            error(f"{name[:60]}{'...' if len(name) > 60 else ''}: the path is too long for the file system "
+                  f"({len(os.fsencode(name))} bytes): accepted are names of at most 255 bytes")
+            return 2
         where = f" {exc.filename}" if getattr(exc, "filename", None) else " standard output"
         error(f"cannot write{where}: {exc.strerror or exc}")
         _quiet_exit()

@@ -221,3 +221,71 @@ def test_identify_cogging_refuses_a_pitch_longer_than_half_the_map_and_unresolve
     assert rc == 2 and one_line_error(err) and "Nyquist" in err and "at most 24 harmonics" in err, err
     rc, out, err = cli("identify", "cogging", full, "--pitch", "0.2")
     assert rc == 0 and "less than two pitches" in err, err
+
+
+# ---- 7. a scenario of 2e5 unknown keys: the work per file is bounded --------------------------
+
+def test_a_scenario_of_two_hundred_thousand_keys_is_refused_before_it_is_parsed(tmp_path):
+    from linmotor.scenarios import source
+
+    f = write(tmp_path / "many.toml", cli("show", "demo").stdout
+              + "".join(f"[junk{i}]\nk = 1\n" for i in range(200_000)))
+    calls = []
+    real = source.tomllib.loads
+    source.tomllib.loads = lambda text: calls.append(1) or real(text)
+    try:
+        rc, out, err = cli("validate", f)
+    finally:
+        source.tomllib.loads = real
+    assert rc == 2 and one_line_error(err) and "more than 10000 keys and tables" in err, err
+    assert calls == []  # refused from a count of its lines, not after parsing 400 000 lines of TOML
+    few = write(tmp_path / "few.toml", cli("show", "demo").stdout + "".join(f"[junk{i}]\nk = 1\n" for i in range(3000)))
+    rc, out, err = cli("validate", few)
+    assert rc == 2 and one_line_error(err) and "junk0: unknown key" in err and len(err) < 400, err
+
+
+# ---- 12. sweep and tune: unknown metrics, a sweep store as a study storage, absurd values ------
+
+def test_sweep_and_tune_refuse_what_would_be_reported_as_nonsense(tmp_path):
+    sw = write(tmp_path / "m.toml", 'base = "demo"\nmetrics = ["foo_e_max_um"]\ndesign = "grid"\n[[vary]]\n'
+                                    'path = "plant.motor.payload"\nvalues = [0.0, 1.0]\n')
+    rc, out, err = cli("sweep", sw, "-q")
+    assert rc == 2 and one_line_error(err) and "'foo' is not a window" in err, err
+    ok = write(tmp_path / "ok.toml", 'base = "demo"\ndesign = "grid"\n[set]\nduration = 0.02\n[[vary]]\n'
+                                     'path = "plant.motor.payload"\nvalues = [0.0]\n')
+    store = tmp_path / "st.sqlite"
+    assert cli("sweep", ok, "--store", store, "-q", "-j", "1").returncode == 0
+    before = store.read_bytes()
+    rc, out, err = cli("tune", "demo", "-c", "PID", "--params", "kp", "--trials", "1", "--duration", "0.02",
+                       "--storage", store, "-q")
+    assert rc == 2 and one_line_error(err) and "is a sweep store" in err, err
+    assert store.read_bytes() == before
+    for key in ("encoder.resolution", "encoder.noise_std"):
+        rc, out, err = cli("validate", "demo", "--set", f"{key}=1e308")
+        assert rc == 2 and one_line_error(err) and key in err and "1000" in err, err
+
+
+# ---- 13. bad input is exit 2 with one line, never "unexpected error" -------------------------
+
+@pytest.mark.parametrize("args, needle", [
+    (["validate", "demo", "--set", "sim.Ts=1e-308"], "samples"),
+    (["validate", "demo", "--set", "duration=1e308"], "samples"),
+    (["tune", "demo", "-c", "PID", "--params", "kp", "--trials", "1", "--duration", "1e308", "-q"], "samples"),
+    (["validate", "dcarc-case2", "--set", "reference.a_max=1e-300"], "a_max = 1e-300"),
+    (["validate", "dcarc-case2", "--set", "reference.j_max=1e-300"], "j_max = 1e-300"),
+    (["validate", "demo", "--set", "plant.external.frequency=1e308"], "plant.external.frequency"),
+    (["identify", "cogging", "{d}/huge_forces.csv"], "forces within"),
+    (["sweep", "{d}/seed.toml"], "seed"),
+    (["validate", "{d}/extends.toml"], "5000 characters"),
+    (["validate", "a" * 5000], "5000 characters"),
+    (["sweep", "a" * 5000], "too long"),
+])
+def test_bad_input_is_exit_2_in_one_line(tmp_path, args, needle):
+    x = np.linspace(0.05, 0.38, 331)
+    np.savetxt(tmp_path / "huge_forces.csv", np.column_stack((x, 1e300 * np.sin(2 * np.pi * x / 0.05))),
+               delimiter=",", header="position,force", comments="")
+    write(tmp_path / "seed.toml", 'base = "demo"\nseed = -1\ndesign = "random"\nsamples = 2\n[[vary]]\n'
+                                  'path = "plant.motor.payload"\nuniform = [0.0, 1.0]\n')
+    write(tmp_path / "extends.toml", f'extends = "{"a" * 5000}"\n')
+    rc, out, err = cli(*[a.format(d=tmp_path) for a in args])
+    assert rc == 2 and one_line_error(err) and needle in err and "please report" not in err, err

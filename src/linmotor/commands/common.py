@@ -129,7 +129,11 @@ def scenario_inputs(spec: str, scenario=None) -> list:
     from pathlib import Path as _P
 
     out = []
-    if spec != "-" and _P(spec).is_file():
+    try:
+        is_file = spec != "-" and _P(spec).is_file()
+    except OSError:  # a name too long to be a file
+        is_file = False
+    if is_file:
         out.append(("scenario file", spec))
     ref = getattr(getattr(getattr(scenario, "config", None), "reference", None), "file", None)
     if isinstance(ref, str) and ref:
@@ -156,7 +160,7 @@ def load_scenario(spec: str, sets, quiet: bool, controllers=None):
     built and checked); say so when a local file shadows the built-in scenario of the same name."""
     from .. import scenarios
 
-    if spec != "-" and Path(spec).exists() and spec in scenarios.builtin_names():
+    if spec != "-" and spec in scenarios.builtin_names() and Path(spec).exists():
         info(f"linmotor: note: {spec!r} is the file ./{spec}, not the built-in scenario {spec!r} "
              f"(name the built-in one from another directory, or the file as ./{spec})", quiet)
     return scenarios.load(spec, overrides(sets), controllers=controllers)

@@ -221,3 +221,18 @@ def _check_storage(path: str) -> None:
         check_sqlite_path(path, "--storage", "an Optuna storage written by linmotor tune")
     except SweepError as exc:
         raise UsageError(str(exc)) from None
+    import os
+    import sqlite3
+
+    if os.path.isfile(path) and os.path.getsize(path) > 0:
+        try:
+            db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+            try:
+                tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            finally:
+                db.close()
+        except sqlite3.Error as exc:
+            raise UsageError(f"--storage {path}: cannot be read as SQLite ({exc})") from None
+        if "meta" in tables and "studies" not in tables:
+            raise UsageError(f"--storage {path}: is a sweep store of linmotor sweep, not an Optuna storage: "
+                             "accepted is an Optuna storage written by linmotor tune, or a new file")

@@ -162,6 +162,11 @@ def check_map(x, f) -> tuple[np.ndarray, np.ndarray]:
     if bad.any():
         i = int(np.argmax(bad))
         raise ValueError(f"row {i + 1} is not finite (position {float(x[i])!r}, force {float(f[i])!r}): accepted are finite numbers")
+    for name, a, unit, bound in (("position", x, "m", 1e3), ("force", f, "N", 1e9)):
+        big = float(np.max(np.abs(a))) if a.size else 0.0
+        if big > bound:
+            raise ValueError(f"a {name} is {big:g} {unit}: accepted are {name}s within {bound:g} {unit} "
+                             f"({name} in {'metres' if unit == 'm' else 'newtons'})")
     order = np.argsort(x, kind="stable")
     x, f = x[order], f[order]
     if np.any(np.diff(x) == 0):

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validate as V
-from ..bounds import LENGTH, MAX_HARMONIC
+from ..bounds import FREQUENCY, LENGTH, MAX_HARMONIC
 from ..components import base_of, check_fields, register, spec
 from ..layout import Block, Layout
 from .codes import code
@@ -524,7 +524,7 @@ class ExternalTable:
 
     bias: float = field(default=0.0, metadata=spec("N", force=True))
     amplitude: float = field(default=0.0, metadata=spec("N", force=True))
-    frequency: float = field(default=0.0, metadata=spec("Hz", ge=0.0, limit=dict(ge=0.0)))
+    frequency: float = field(default=0.0, metadata=spec("Hz", ge=0.0, limit=dict(ge=0.0, le=FREQUENCY)))
     phase: float = field(default=0.0, metadata=spec("rad"))
     step: float = field(default=0.0, metadata=spec("N", force=True))
     step_time: float = field(default=0.0, metadata=spec("s", limit=dict(ge=0.0)))

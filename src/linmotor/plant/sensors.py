@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from ..bounds import LENGTH
 from ..components import check_fields, register, spec
 from ..kernels import quantize
 
@@ -40,8 +41,8 @@ class Encoder:
         Order of that low-pass, >= 1.
     """
 
-    resolution: float = field(default=0.5e-6, metadata=spec("m", ge=0.0))
-    noise_std: float = field(default=0.0, metadata=spec("m", ge=0.0))
+    resolution: float = field(default=0.5e-6, metadata=spec("m", ge=0.0, limit=dict(le=LENGTH)))
+    noise_std: float = field(default=0.0, metadata=spec("m", ge=0.0, limit=dict(le=LENGTH)))
     seed: int = field(default=0, metadata=spec(integer=True, ge=0))
     velocity_cutoff: float | None = field(default=None, metadata=spec("Hz", gt=0.0))
     # above 8 the Butterworth (b, a) coefficients lose their digits

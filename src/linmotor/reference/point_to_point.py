@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from linmotor import validate
-from linmotor.bounds import ACCEL, LENGTH_LIMIT, MAX_REPEATS, SPEED
+from linmotor.bounds import ACCEL, LENGTH_LIMIT, MAX_MOVE_TIME, MAX_REPEATS, SPEED
 from linmotor.components import register, spec
 from linmotor.reference.base import Reference, Window, as_times
 
@@ -170,11 +170,20 @@ class PointToPoint(Reference):
         put("start_delay", validate.nonnegative("start_delay", self.start_delay))
 
         d = abs(self.distance)
-        if self.j_max is None:
-            spec = _trapezoid(d, self.v_max, self.a_max)
-        else:
-            spec = _scurve(d, self.v_max, self.a_max, self.j_max)
-        move, cruise, move_time = _move_table(*spec)
+        limits = f"a_max = {self.a_max!r}" + (f", j_max = {self.j_max!r}" if self.j_max is not None else "")
+        try:
+            if self.j_max is None:
+                spec = _trapezoid(d, self.v_max, self.a_max)
+            else:
+                spec = _scurve(d, self.v_max, self.a_max, self.j_max)
+            move, cruise, move_time = _move_table(*spec) if all(math.isfinite(x) for x in spec[0]) \
+                else (None, None, math.inf)
+        except (OverflowError, ZeroDivisionError):
+            move_time = math.inf
+        if not move_time <= MAX_MOVE_TIME:
+            raise ValueError(f"{limits} is invalid for distance = {self.distance!r} m, v_max = {self.v_max!r} m/s: "
+                             f"one move would take {move_time:.3g} s; accepted are limits with which a move takes at "
+                             f"most {MAX_MOVE_TIME:g} s")
         # move start times, accumulated in order so that the segment table stays sorted
         starts, t = [], self.start_delay
         for _ in range(2 * self.repeats):

@@ -114,6 +114,9 @@ def extend(data: dict, source: str, here: str, ident: str) -> Extended:
         if not isinstance(ref, str) or not ref.strip():
             raise ScenarioError(f"{source}: extends = {ref!r} is invalid: accepted is the name of a built-in "
                                 "scenario or a TOML file path relative to this file (a string)")
+        if len(os.fsencode(ref)) > 4096 or any(len(os.fsencode(part)) > 255 for part in Path(ref).parts):
+            raise ScenarioError(f"{source}: extends = {ref[:40]!r}... ({len(ref)} characters) is invalid: accepted is "
+                                "a built-in name or a file path whose names are at most 255 bytes each")
         if len(layers) > MAX_EXTENDS:
             chain = " -> ".join(s for _, s in seen)
             raise ScenarioError(f"{source}: extends = {ref!r} is invalid: the chain {chain} -> ... is longer than "

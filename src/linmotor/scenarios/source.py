@@ -14,8 +14,31 @@ from .builtin import builtin_dir, builtin_names
 MAX_BYTES = 64 * 1024**2
 
 
+#: the most keys and tables a scenario or sweep file may have: the full example of
+#: docs/scenarios.md has about a hundred; beyond, the file is refused before it is parsed, so the
+#: work spent on a file stays bounded (the arrays of a measured table are values, not keys)
+MAX_KEYS = 10_000
+
+_KEY_LINE = None
+
+
+def check_keys(text: str, source: str, what: str = "a scenario") -> None:
+    """ScenarioError when ``text`` has more than :data:`MAX_KEYS` lines that open a table or set a key."""
+    global _KEY_LINE
+    import re
+
+    if _KEY_LINE is None:
+        _KEY_LINE = re.compile(r"^[ \t]*(?:\[|[A-Za-z0-9_\-\"'.]+[ \t]*=)", re.MULTILINE)
+    n = 0
+    for n, _ in enumerate(_KEY_LINE.finditer(text), 1):
+        if n > MAX_KEYS:
+            raise ScenarioError(f"{source}: has more than {MAX_KEYS} keys and tables: accepted is {what} of at most "
+                                f"{MAX_KEYS} (check that it is the file you meant)")
+
+
 def parse(text: str, source: str) -> dict:
     """The TOML data of a scenario's ``text`` (``source`` labels it in the message of an error)."""
+    check_keys(text, source)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -30,6 +53,9 @@ def read_spec(spec: str) -> tuple[str, str, str, str]:
     path, ``-`` (standard input) or a built-in name. The identity tells two spellings of one
     file apart from two files (a cycle of ``extends`` is found by it)."""
     p = Path(spec)
+    if len(os.fsencode(spec)) > 4096 or any(len(os.fsencode(part)) > 255 for part in p.parts):
+        raise ScenarioError(f"scenario = {spec[:40]!r}... ({len(spec)} characters) is invalid: accepted is a built-in "
+                            "name or a file path whose names are at most 255 bytes each")
     if spec == "-":
         import sys
 

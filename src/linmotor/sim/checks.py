@@ -75,10 +75,18 @@ def _check_size(stage: Stage, n: int, opt: SimOptions, duration: float) -> None:
             f"{MAX_WALL_S / 3600:g} h (fewer substeps or a shorter run)")
 
 
+#: the most samples of a run: far beyond what fits in memory, the bound at which the count is still exact
+MAX_SAMPLES = 1e15
+
+
 def check_timing(stage: Stage, duration: float, opt: SimOptions) -> int:
     """The number of samples of a run, after checking that this machine can hold and run it."""
     V.positive("duration", duration)
-    n = int(round(duration / opt.Ts))
+    ratio = duration / opt.Ts
+    if not ratio < MAX_SAMPLES:  # inf (1e308 / 1e-308) included: refused before it is made an integer
+        raise ValueError(f"duration = {duration!r} s is invalid at Ts = {opt.Ts!r} s: the run would have {ratio:.3g} "
+                         f"samples, accepted is at most {MAX_SAMPLES:.0e} (shorten the run, or raise Ts)")
+    n = int(round(ratio))
     if n < 1:
         raise ValueError(f"Ts = {opt.Ts!r} s is invalid for duration = {duration!r} s: accepted is a sample "
                          "period no longer than the run")

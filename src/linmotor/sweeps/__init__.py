@@ -336,6 +336,7 @@ def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
     if len(points) > max_cases:
         raise SweepError(f"{source}: {len(points)} cases is too many: accepted is at most {max_cases}")
     cases = []
+    window_names: set = set()
     for i, p in enumerate(points):
         params = {}
         for path, x, f in zip(paths, p, factors):
@@ -350,6 +351,14 @@ def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
             raise SweepError(f"{source}: case {i} ({what}): {exc}") from None
         digest = hashlib.sha256(scenarios.to_toml(s.config).encode()).hexdigest()[:20]
         cases.append(Case(i, params, overrides, digest, s.name))
+        if len(window_names) < 1000:
+            window_names |= {w.name for w in s.reference.windows(s.duration)} | {w.name for w in s.windows}
+    for m in cfg.metrics:
+        if m not in METRICS and m.rsplit("_e_", 1)[0] not in window_names:
+            known = ", ".join(f"{w}_e_max_um" for w in sorted(window_names)) or "none: the base has no windows"
+            raise SweepError(f"{source}: metrics: {m!r} is invalid: {m.rsplit('_e_', 1)[0]!r} is not a window of "
+                             f"the base scenario's runs; accepted are {', '.join(METRICS)} or a window's metric "
+                             f"({known})")
     name = cfg.name or (Path(source).stem if source not in ("<sweep>", "<stdin>") else base.name)
     shipped = _resolved(spec)
     return {"name": name, "source": source, "base": spec, "base_text": shipped.text,
@@ -360,6 +369,12 @@ def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
 
 def load_text(text: str, source: str = "<sweep>", sweep_dir: Path | None = None, max_cases: int = 1_000_000) -> Sweep:
     """Validate a sweep file's text and every case it expands to (see :class:`Sweep`)."""
+    from ..scenarios.source import check_keys
+
+    try:
+        check_keys(text, source, "a sweep file")
+    except ValueError as exc:
+        raise SweepError(str(exc)) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -54,7 +54,7 @@ class SweepCfg(_Strict):
     controllers: list[str] | None = None
     design: Literal["grid", "random", "lhs", "sobol"] = "grid"
     samples: int | None = None
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0, lt=2**32)] = 0
     set: dict[str, Any] = Field(default_factory=dict)
     vary: Annotated[list[VaryCfg], Field(min_length=1)]
     metrics: Annotated[list[str], Field(min_length=1)] = Field(
