@@ -102,3 +102,10 @@ class PIDFF(Controller):
 # gamma5 = 1000; feedforward with the offline estimates theta(0) = (0.1, 0.2, 0.1) in volts
 preset("PID", PIDFF, "PID with feedforward, DCARC paper eq (39), Kp=16000 Kd=50 Ki=300000",
        kp=16000.0, kd=50.0, ki=300000.0, mass_ff=0.1, viscous_ff=0.2, coulomb_ff=0.1)
+
+# eq (39) tuned with `linmotor tune --robust` on a stage known to a band (payload 0-10 kg, B x[0.7, 1.3],
+# a 400-800 Hz motor-side mode, a 1-3 kHz current loop) under phase margin >= 30 deg, gain margin >= 6 dB,
+# peak |S| <= 6 dB on every case; the mass feedforward is tuned with the gains (docs/sweeps.md)
+preset("PID-robust", PIDFF, "PID with feedforward (eq (39)) tuned robustly for a stage with a 400-800 Hz mode and "
+       "a 1-3 kHz current loop, margins kept on every case (docs/sweeps.md)",
+       kp=39108.327, kd=120.195, ki=2556254.4, mass_ff=0.182, viscous_ff=0.2, coulomb_ff=0.1)

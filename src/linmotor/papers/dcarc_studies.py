@@ -9,6 +9,10 @@
    ``linmotor tune`` (:class:`linmotor.sweeps.margins.Limits`); the tuned gains then run on the same Monte
    Carlo cases as the paper's PID and DCARC1, so they are judged on cases they were not tuned on.
 
+3. The robust sweep ``dcarc-case1-robust`` (:mod:`linmotor.papers.dcarc_robust`): the paper's
+   PID, DCARC1, DCARC1-fast and the PID-robust preset on 256 cases of a stage with a mode and a
+   current loop known only to a band; percentiles of L2[e] and the worst margins.
+
 ``duration`` (quick runs) shortens every run and uses 4 cases and 6 trials.
 """
 
@@ -66,7 +70,7 @@ def _run(sw, inline: bool):
 
 
 def sections(out_dir, duration=None, progress=None) -> list:
-    """The two study sections (Monte Carlo, tuned PID)."""
+    """The three study sections (Monte Carlo, tuned PID, the robust sweep)."""
     samples, trials = (24, 30) if duration is None else (4, 6)
     quick = duration is not None  # a few short runs: in this process, no worker start-up
     fixed = {} if duration is None else {"duration": float(duration)}
@@ -118,4 +122,29 @@ def sections(out_dir, duration=None, progress=None) -> list:
     tuned_sec = Section("Tuned PID beside the paper's PID and DCARC1", text,
                         [Table("Gains and L2[e] on set 2 (the tuning case)", gains_t),
                          Table("Percentiles over the Monte Carlo cases", table)], figs)
-    return [mc, tuned_sec]
+    return [mc, tuned_sec, robust_section(out_dir, duration, progress)]
+
+
+def robust_section(out_dir, duration=None, progress=None) -> Section:
+    """The built-in sweep dcarc-case1-robust (256 cases; 4 with ``duration``) with the paper's PID,
+    DCARC1, DCARC1-fast and the PID-robust preset: percentiles of L2[e] and the worst margins."""
+    from . import dcarc_robust
+
+    quick = duration is not None
+    entries = dcarc_robust.study(4 if quick else None, duration)
+    store = Store(":memory:")
+    rows = dcarc_robust.run(entries, store, workers=None if quick else runner.default_workers(), inline=quick,
+                            progress=progress)
+    store.close()
+    sw = entries[0][1]
+    recs = [r for row in rows for r in row["records"]]
+    figs = [Figure("L2[e] of the measured error against each uncertain parameter, every case of dcarc-case1-robust",
+                   save(sweep_report.metric_figure(sw, recs, "e_meas_rms_um"), out_dir, "dcarc_case1_robust"))]
+    text = (f"The built-in sweep `linmotor sweep dcarc-case1-robust`: Case 1 set 1 with {len(sw.cases)} scrambled "
+            "Sobol' cases of payload 0-10 kg, viscous B x[0.7, 1.3], a motor-side structural mode of 400-800 Hz "
+            "(damping 0.02-0.05, load fraction 0.2-0.4) and a first-order current loop of 1-3 kHz. L2[e] is that "
+            "of the measured error; the margins are those of the loop model of `linmotor analyze` on every case "
+            "(DCARC with its estimates frozen at theta(0)), the worst over the cases. PID-robust is the PID of "
+            "eq (39) tuned with `linmotor tune --robust` under the default margins on every case (docs/sweeps.md).")
+    return Section("Robust: Case 1 on a stage known to a band (mode, current loop, payload, friction)", text,
+                   [Table("Percentiles over the cases and worst margins", dcarc_robust.frame(rows))], figs)

@@ -1,0 +1,94 @@
+"""The robust study beside the DCARC reproduction: the built-in sweep ``dcarc-case1-robust``
+(Case 1 set 1 with payload, viscous friction, a motor-side structural mode and a current loop
+known only to a band) run with the paper's PID, DCARC1, DCARC1-fast and the ``PID-robust``
+preset; per controller the percentiles of L2[e] of the measured error and the worst margins of
+the loop model over the same cases (:mod:`linmotor.sweeps.margins`).
+
+``benchmarks/robust_table.py`` prints the same table; ``reproduce dcarc`` has it as a section.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import sweeps
+from ..sweeps import margins as M
+from ..sweeps import runner
+from ..sweeps.tune import Evaluator, Problem
+
+SWEEP = "dcarc-case1-robust"
+#: presets run on the same cases as the sweep's first controller with that preset
+EXTRA = ("PID-robust",)
+
+
+def study(samples: int | None = None, duration: float | None = None, extra=EXTRA):
+    """[(label, sweep, controller)]: the built-in sweep (``samples`` cases, ``duration`` runs when
+    given) for each of its controllers, then one sweep per extra preset."""
+    base = sweeps.load(SWEEP)
+    vary = [v.model_dump(exclude_none=True) for v in base.config.vary]
+    fixed = {**base.fixed, **({"duration": float(duration)} if duration else {})}
+
+    def make(name, controllers, extra_set):
+        return sweeps.Sweep(base=base.config.base, controllers=list(controllers), design=base.config.design,
+                            samples=samples or base.config.samples, seed=base.config.seed, name=name,
+                            set={**fixed, **extra_set}, vary=vary, metrics=list(base.metrics),
+                            description=base.config.description)
+
+    sw = make(base.name, base.controllers, {})
+    out = [(c, sw, c) for c in sw.controllers]
+    first = sw.controllers[0]
+    for preset in extra:
+        out.append((preset, make(f"{base.name}-{preset}", [first], {f"controllers[{first}].preset": preset}), first))
+    return out
+
+
+def run(entries, store, workers: int | None = None, inline: bool = False, progress=None) -> list:
+    """Run every entry's sweep into ``store`` and analyse every case; one row per controller:
+    ``controller``, ``cases``, ``failed``, p50/p90/p99/max of ``e_meas_rms_um``, ``saturated_max``,
+    ``worst_pm``, ``worst_gm``, ``max_s_db``, ``unstable``, ``margin_misses`` (cases with PM < 30 deg or
+    peak |S| > 6 dB, or unstable), and ``records`` (the runs, labelled)."""
+    done, rows = set(), []
+    for label, sw, ctrl in entries:
+        if id(sw) not in done:
+            if progress:
+                progress(f"{sw.name}: {len(sw.cases)} cases x {len(sw.controllers)} controllers")
+            runner.run(sw, store, workers=workers, inline=inline)
+            done.add(id(sw))
+        recs = [dict(r, controller=label) for r in runner.records(sw, store) if r["controller"] == ctrl]
+        prob = Problem(base_text=sw.base_text, base_label=sw.name, controller=ctrl, params=(), ranges={},
+                       cases=[c.overrides for c in sw.cases], start={}, plugin_dir=sw.plugin_dir)
+        ev = Evaluator(prob, 1 if inline else (workers or 1))
+        try:
+            ms = ev.map(prob.tasks({}), M.case_margins)
+        finally:
+            ev.close()
+        ok = [m for m in ms if m["status"] == "ok"]
+        w = M.worst(ok) if ok else {}
+        good = [r for r in recs if r.get("status", "ok") == "ok"]
+        e = np.array([r["e_meas_rms_um"] for r in good], float)
+
+        def pct(p):
+            return float(np.percentile(e, p)) if e.size else None
+
+        misses = sum(1 for m in ok if not m["closed_loop_stable"] or m["phase_margin_deg"] is None
+                     or m["phase_margin_deg"] < 30 or m["sensitivity_peak_db"] is None or m["sensitivity_peak_db"] > 6)
+        rows.append({"controller": label, "cases": len(recs), "failed": len(recs) - len(good),
+                     "p50": pct(50), "p90": pct(90), "p99": pct(99), "max": float(e.max()) if e.size else None,
+                     "saturated_max": max((r["saturated_fraction"] for r in good), default=None),
+                     "worst_pm": w.get("phase_margin_deg"), "worst_gm": w.get("gain_margin_db"),
+                     "max_s_db": w.get("sensitivity_peak_db"),
+                     "unstable": sum(1 for m in ok if not m["closed_loop_stable"]), "margin_misses": misses,
+                     "no_model": len(ms) - len(ok), "records": recs})
+    return rows
+
+
+def frame(rows):
+    """The table of :func:`run`'s rows (pandas), the columns named for a report."""
+    import pandas as pd
+
+    return pd.DataFrame([{"controller": r["controller"], "cases": r["cases"], "failed": r["failed"],
+                          "L2[e] p50 [um]": r["p50"], "p90 [um]": r["p90"], "p99 [um]": r["p99"],
+                          "max [um]": r["max"], "saturated (max)": r["saturated_max"],
+                          "worst PM [deg]": r["worst_pm"], "worst GM [dB]": r["worst_gm"],
+                          "max |S| [dB]": r["max_s_db"], "cases missing PM 30 / |S| 6 dB": r["margin_misses"]}
+                         for r in rows]).set_index("controller")
