@@ -236,7 +236,9 @@ def cmd_tune(args) -> int:
     ratio = out.start_value / out.best_value if out.start_value and out.best_value > 0 else math.nan
     if objectives:
         print(f"# the Pareto front's point of least {objectives[0]} (the whole front below)", file=dest)
-    print(f"# {problem.names[0]}: start {out.start_value:.4g} -> best {out.best_value:.4g} ({ratio:.2f}x better)"
+    start_ok = out.start_feasible
+    print(f"# {problem.names[0]}: start {out.start_value:.4g} -> best {out.best_value:.4g} "
+          + (f"({ratio:.2f}x better)" if start_ok else "(the start misses a constraint, so it cannot be the best)")
           if out.start_value is not None else f"# {problem.names[0]}: best {out.best_value:.4g}", file=dest)
     for name, m in (("start", out.start_metrics), ("best", out.best_metrics)):
         if m:
@@ -257,7 +259,8 @@ def cmd_tune(args) -> int:
             info(f"wrote {out_dir}/: tune_pareto.png/.svg, pareto.csv", args.quiet)
     result = {"scenario": label, "controller": args.controller, "objective": args.objective,
               "aggregate": problem.aggregate, "best_params": out.best_params, "best_value": out.best_value,
-              "start_params": start, "start_value": out.start_value, "improvement": ratio, "trials": out.trials,
+              "start_params": start, "start_value": out.start_value, "start_feasible": out.start_feasible,
+              "improvement": ratio, "trials": out.trials,
               "feasible_trials": out.feasible, "best_metrics": out.best_metrics, "start_metrics": out.start_metrics,
               "constraints": {"max_saturated": args.max_saturated, "max_chattering": args.max_chattering,
                               "max_u": args.max_u, "min_phase_margin_deg": args.min_phase_margin,

@@ -184,6 +184,7 @@ class Outcome:
     pareto: list = field(default_factory=list)   # multi-objective: the feasible non-dominated trials
     start_values: list | None = None    # multi-objective: every objective at the start
     feasible_values: list = field(default_factory=list)   # the objectives of every feasible trial
+    start_feasible: bool = False        # the start met every constraint (margins included)
 
 
 def tune(problem: Problem, trials: int, storage: str | None = None, workers: int = 1, seed: int = 0,
@@ -289,6 +290,7 @@ def tune(problem: Problem, trials: int, storage: str | None = None, workers: int
                    start_value=float(start.values[0]) if started else None,
                    start_values=[float(v) for v in start.values] if started else None,
                    feasible_values=[[float(v) for v in t.values] for t in feasible],
+                   start_feasible=bool(started and _feasible(start)),
                    pareto=[{"trial": t.number, "params": {p: t.params[p] for p in problem.params},
                             "objectives": dict(zip(problem.names, (float(v) for v in t.values))),
                             "margins": t.user_attrs.get("margins")}
