@@ -63,10 +63,14 @@ def is_gantry(spec: str) -> bool:
     if spec in builtin_names() and not p.exists():
         return True
     if spec != "-" and p.is_file() and p.suffix == ".toml":
+        from ..scenarios.source import MAX_BYTES
+
         try:
+            if p.stat().st_size > MAX_BYTES:
+                return False  # the loader says why
             with open(p, "rb") as f:
                 return "axes" in tomllib.load(f)
-        except (OSError, tomllib.TOMLDecodeError):
+        except (OSError, UnicodeDecodeError, RecursionError, tomllib.TOMLDecodeError):
             return False
     return False
 
