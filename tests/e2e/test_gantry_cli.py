@@ -54,7 +54,7 @@ def test_on_gantry_circle_at_1_m_s_the_contour_loop_beats_per_axis_dcarc1_which_
 
 
 @pytest.mark.slow
-def test_reproduce_gantry_writes_the_three_cases(tmp_path):
+def test_reproduce_gantry_writes_every_case(tmp_path):
     rc, stdout, err = cli("reproduce", "gantry", "--duration", "0.3", "--out", tmp_path / "g", "--json",
                           tmp_path / "g.json", "-q")
     assert rc == 0, err
