@@ -50,3 +50,13 @@ def test_a_compliance_or_a_delay_is_still_model_error(stage, variant):
     e = _fit(stage, variant)
     assert e.residual_ratio > 3.0, e.residual_ratio
     assert any(MODEL_ERROR in w and "quantization" in w for w in e.warnings), e.warnings
+
+
+def test_an_excitation_at_whole_encoder_steps_per_sample_is_warned_about(stage):
+    from linmotor.identify.experiments import excitation_run
+
+    for speeds, warned in (((0.1, 0.2), True), ((0.1063, 0.2091), False)):   # 10, 20 steps per sample; not whole
+        r = excitation_run(stage.stage, stage.options, speeds=speeds, stroke=0.05)
+        e = identify_motion(r.t, r.y, r.u, pitch=0.032, harmonics=2, units="N", kf=35.0)
+        assert any("near whole encoder steps per sample" in w for w in e.warnings) == warned, (speeds, e.warnings)
+        assert not any(MODEL_ERROR in w for w in e.warnings)

@@ -57,6 +57,11 @@ LABELS = {"mass": "the mass M", "viscous": "the viscous coefficient B", "coulomb
 # the rest is model error. Over seeds of encoder noise the ratio spreads by about +-0.05 around 1
 # (334 fitted rows, docs/identify.md), so 1.5 is far beyond what noise alone reaches.
 RESIDUAL_EXCESS = 1.5
+# The quantization's predicted equation error over what white noise of its variance q^2/12 would
+# leave, above which the log moves near whole encoder steps per sample (an aliased sawtooth in the
+# pass band). Measured on a 1 um, 10 kHz stage: 5.3 for an excitation at 5/10/20/40 steps per
+# sample, 1.7 for an S-curve run, 0.5 at non-integer steps, 1.0 with 1 um of noise (docs/identify.md).
+QUANTIZATION_ALIASED = 3.0
 
 
 @dataclass(frozen=True)
@@ -220,7 +225,7 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         resolution = quantum(info["x"])
     elif not (math.isfinite(resolution) and resolution >= 0):
         raise ValueError(f"resolution = {resolution!r}: accepted is a number >= 0 [m] (0: not quantized)")
-    fit, sigma2, ratio, excess, predicted = _noise_fit(X, y, names, info, resolution or None)
+    fit, sigma2, ratio, excess, predicted, aliased = _noise_fit(X, y, names, info, resolution or None)
     scale = kf if units == "N" else 1.0
     th = fit.theta * scale
     ci = {n: (float(lo * scale), float(hi * scale)) for n, (lo, hi) in zip(names, fit.ci95)}
@@ -236,6 +241,12 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
                         "the model leaves something out (cogging "
                         "harmonics not fitted, compliance, friction beyond Coulomb, input timing), and the intervals "
                         "count that part as uncorrelated between rows")
+    if aliased > QUANTIZATION_ALIASED:
+        warnings.append(f"the position's quantization leaves {aliased:.3g} times the equation error that white noise "
+                        f"of its size (q/sqrt(12), q = {resolution * 1e9:.4g} nm) would: the motion runs near whole "
+                        "encoder steps per sample, where the quantization error falls in the fit's pass band and can "
+                        "hide model errors of that size; excite at speeds with a fractional number of steps per "
+                        "sample (v Ts / q not an integer)")
     est = dict(zip(names, th))
     cog = None
     if pitch is not None:
@@ -280,10 +291,11 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
 def _noise_fit(X, y, names, info, q: float | None = None):
     """The least-squares fit with the covariance of :mod:`linmotor.identify.noise`.
 
-    Returns (fit, sigma^2, ratio, excess, predicted): the fit with its covariance and intervals
-    replaced, the position-noise variance found in the log, the equation-error RMS over the RMS
-    that noise and quantization predict, whether the ratio exceeds RESIDUAL_EXCESS, and that
-    predicted RMS. A quantized log (step ``q``) predicts with
+    Returns (fit, sigma^2, ratio, excess, predicted, aliased): the fit with its covariance and
+    intervals replaced, the position-noise variance found in the log, the equation-error RMS over
+    the RMS that noise and quantization predict, whether the ratio exceeds RESIDUAL_EXCESS, that
+    predicted RMS, and its ratio to the white-noise prediction with the quantizer's q^2/12 (0 when
+    not quantized). A quantized log (step ``q``) predicts with
     :func:`linmotor.identify.noise.quantization_prediction`, and the white-noise covariance is
     scaled by the predicted variance over the white prediction when that is larger (quantization
     error passing the filter). Then the excess share (1 - 1/ratio^2) of the standard covariance is
@@ -294,9 +306,11 @@ def _noise_fit(X, y, names, info, q: float | None = None):
     fit = ols(X, y, names)
     sigma2 = sensor_noise_variance(info["x"], info["moving"])
     cov, e_noise = propagated_covariance(X, fit.theta, names, info, sigma2)
-    predicted = e_noise
+    predicted, aliased = e_noise, 0.0
     if q:
-        predicted, _ = quantization_prediction(fit.theta, names, info, q, sigma2)
+        predicted, sw2 = quantization_prediction(fit.theta, names, info, q, sigma2)
+        if sigma2 > 0 and e_noise > 0:
+            aliased = predicted / (e_noise * math.sqrt((sw2 + q * q / 12.0) / sigma2))
         if e_noise > 0 and predicted > e_noise:
             cov = cov * (predicted / e_noise) ** 2
     ratio = fit.residual_rms / predicted if predicted > 0 else math.inf
@@ -306,4 +320,4 @@ def _noise_fit(X, y, names, info, q: float | None = None):
     cov[~np.isfinite(fit.cov)] = np.inf  # directions the data do not see stay unbounded
     hw = t_quantile(fit.dof) * np.sqrt(np.clip(np.diag(cov), 0.0, None))
     ci = np.column_stack((fit.theta - hw, fit.theta + hw))
-    return dataclasses.replace(fit, cov=cov, ci95=ci), sigma2, ratio, excess, predicted
+    return dataclasses.replace(fit, cov=cov, ci95=ci), sigma2, ratio, excess, predicted, aliased
