@@ -22,22 +22,22 @@ from linmotor.plant.stage import Stage
 
 def runs():
     out = {}
-    sc = scenarios.load("dcarc-case1-set1")
+    sc = scenarios.load("dcarc-case1-set1", {"sim.substeps": 10})  # the stored runs are at 10 substeps
     for name in ("PID", "DCARC1"):
         out[f"case1_{name}"] = sc.run(name, 0.2)
-    sc = scenarios.load("padob-case1")
+    sc = scenarios.load("padob-case1", {"sim.substeps": 10})
     out["padob_PI-DOB"] = sc.run("PI-DOB", 0.2)
     ref = Sinusoid(0.01, 20.0)
     pid = PIDFF(kp=16000.0, kd=50.0, ki=300000.0, mass_ff=0.1, viscous_ff=0.2)
     motor = Motor(mass=6.9, viscous=13.8, kf=69.0)
     lugre = Plant(motor, (LuGre(sigma0=1e6, sigma1=1000.0, sigma2=0.5, fc=0.1 * 69, fs=0.05 * 69, vs=0.01),))
     enc = Encoder(resolution=1e-7, velocity_cutoff=800.0, velocity_filter_order=2)
-    out["lugre_compiled"] = simulate(Stage(lugre, enc), pid, ref, 0.05)
-    out["lugre_python"] = simulate(Stage(lugre, enc), pid, ref, 0.02, backend="python")
+    out["lugre_compiled"] = simulate(Stage(lugre, enc), pid, ref, 0.05, substeps=10)
+    out["lugre_python"] = simulate(Stage(lugre, enc), pid, ref, 0.02, backend="python", substeps=10)
     smooth = Plant(motor, (Friction(fc=0.1 * 69, model="smooth"),), external=ExternalForce(bias=1.0))
-    out["smooth_solve_ivp"] = simulate(Stage(smooth, enc), pid, ref, 0.01, backend="solve_ivp")
+    out["smooth_solve_ivp"] = simulate(Stage(smooth, enc), pid, ref, 0.01, backend="solve_ivp", substeps=10)
     ext = Plant(motor, (Friction(fc=0.1 * 69),), external=ExternalForce(bias=0.5, func=lambda t: 3.0 * np.sin(200 * t)))
-    out["extvar_compiled"] = simulate(Stage(ext, enc), pid, ref, 0.05, delay=1)
+    out["extvar_compiled"] = simulate(Stage(ext, enc), pid, ref, 0.05, delay=1, substeps=10)
     return out
 
 
