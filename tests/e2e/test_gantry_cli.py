@@ -44,21 +44,27 @@ def test_on_gantry_circle_at_1_m_s_the_contour_loop_beats_per_axis_dcarc1_which_
     rc, _, err = cli("run", "gantry-circle", "-c", "PID", "-c", "DCARC1", "-c", "CCC-DCARC1", "--json",
                      tmp_path / "r.json", "-q")
     assert rc == 0, err
-    rms = {r["controller"]: r["contour_rms_um"] for r in json.loads((tmp_path / "r.json").read_text())}
+    recs = json.loads((tmp_path / "r.json").read_text())
+    rms = {r["controller"]: r["contour_rms_um"] for r in recs}
     assert rms["CCC-DCARC1"] < rms["DCARC1"] < rms["PID"], rms
+    for r in recs:  # 0.2 s ramp, then three laps of 2 pi 0.05 / 1 s
+        assert len(r["contour_max_per_rev_um"]) == 3 == len(r["contour_rms_per_rev_um"])
+        assert max(r["contour_max_per_rev_um"]) <= r["contour_max_steady_um"] <= r["contour_max_um"]
+        assert "contour_corner_max_um" not in r
 
 
 @pytest.mark.slow
-def test_reproduce_gantry_writes_the_three_cases(tmp_path):
+def test_reproduce_gantry_writes_every_case(tmp_path):
     rc, stdout, err = cli("reproduce", "gantry", "--duration", "0.3", "--out", tmp_path / "g", "--json",
                           tmp_path / "g.json", "-q")
     assert rc == 0, err
     recs = json.loads((tmp_path / "g.json").read_text())
-    assert {r["paper"] for r in recs} == {"gantry"} and len(recs) == 16
+    assert {r["paper"] for r in recs} == {"gantry"} and len(recs) == 20
     assert {r["scenario"] for r in recs} == {"gantry-circle", "gantry-circle (path.speed = 0.5)", "gantry-corner",
-                                           "gantry-corner (corners blended, radius 5 mm)"}
+                                           "gantry-corner (corners blended, radius 5 mm)", "gantry-hframe"}
     assert "contour_rms_um" in stdout.splitlines()[0]
-    for stem in ("gantry_circle_1mps_xy", "gantry_circle_0p5mps_contour", "gantry_corner_xy", "gantry_corner_blended_xy"):
+    for stem in ("gantry_circle_1mps_xy", "gantry_circle_0p5mps_contour", "gantry_corner_xy", "gantry_corner_blended_xy",
+                 "gantry_hframe_xy"):
         assert (tmp_path / "g" / "gantry" / f"{stem}.png").is_file(), stem
 
 
@@ -83,3 +89,9 @@ def test_show_resolves_a_gantry_scenario_that_validate_reads_back(tmp_path):
     assert GS.load(str(f)).path == GS.load("gantry-corner", {"path.speed": 0.1}).path
     rc, out, _ = cli("list")
     assert "gantry-circle" in out and "gantry-corner" in out
+
+
+def test_a_one_axis_command_refuses_a_gantry_scenario_in_one_line():
+    rc, _, err = cli("analyze", "gantry-circle")
+    assert rc == 2 and one_line_error(err)
+    assert "'gantry-circle' is invalid for analyze: it is a gantry scenario" in err

@@ -158,3 +158,134 @@ def test_identify_cogging_of_a_long_map_fits_in_bounded_memory(tmp_path, n):
     est = json.loads((tmp_path / "c.json").read_text())
     assert est["cogging"]["pitch"] == pytest.approx(0.05, rel=1e-5)
     assert est["cogging"]["amplitudes"][:3] == pytest.approx([1.4, 2.8, 2.1], abs=0.01)
+
+
+# ---- 6 and 9. identify motion: logs it cannot fit are refused, never hang, never print nonsense ----
+
+@pytest.fixture(scope="module")
+def motion_logs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("logs")
+    rc, out, err = cli("experiment", "excitation", "demo", "--speeds", "0.1,0.2", "--out", d / "log.csv", "-q")
+    assert rc == 0, err
+    t, x, u = np.loadtxt(d / "log.csv", delimiter=",", comments="#", skiprows=2).T
+
+    def save(name, t, x, u):
+        np.savetxt(d / name, np.column_stack((t, x, u)), delimiter=",", header="t,x,u", comments="", fmt="%.12g")
+
+    save("constant_position.csv", t, np.full_like(x, 0.1), u)
+    save("constant_speed.csv", t, 0.1 * t, u)
+    save("huge_positions.csv", t, x * 1e300, u)
+    save("tiny_positions.csv", t, x * 1e-300, u)
+    save("huge_times.csv", t * 1e290, x, u)
+    save("huge_inputs.csv", t, x, u * 1e307)
+    return d
+
+
+@pytest.mark.parametrize("log, extra, needle", [
+    ("constant_position.csv", [], "moves over 0 m"),
+    ("constant_position.csv", ["--pitch", "0.05"], "moves over 0 m"),
+    ("constant_speed.csv", [], "does not determine"),
+    ("huge_positions.csv", [], "positions within"),
+    ("tiny_positions.csv", [], "moves over"),
+    ("huge_times.csv", [], "sample period"),
+    ("huge_inputs.csv", [], "inputs within"),
+    ("log.csv", ["--pitch", "1e-300"], "pitch = 1e-300"),
+    ("log.csv", ["--pitch", "1e300"], "the log's travel"),
+    ("log.csv", ["--pitch", "1e-9"], "two samples' travel"),
+    ("log.csv", ["--cutoff", "2500"], "half the Nyquist"),
+    ("log.csv", ["--pitch", "0.05", "--harmonics", "auto"], "auto is for identify cogging"),
+])
+def test_identify_motion_refuses_a_log_that_does_not_determine_the_fit(motion_logs, log, extra, needle):
+    rc, out, err = cli("identify", "motion", motion_logs / log, *extra, "--json", motion_logs / "est.json")
+    assert rc == 2 and one_line_error(err) and needle in err, err
+    assert out == "" and not (motion_logs / "est.json").exists()
+
+
+def test_identify_motion_refuses_a_regression_too_large_for_memory(monkeypatch):
+    from linmotor.identify import motion
+
+    monkeypatch.setattr(motion, "MAX_REGRESSION_FLOATS", 1000.0)  # the bound of a 1e7-row log, scaled down
+    t = np.arange(400) * 1e-3
+    with pytest.raises(ValueError, match="decimate the log or fit fewer harmonics"):
+        motion.identify_motion(t, 0.01 * np.sin(20 * t), np.cos(20 * t), pitch=0.005, harmonics=100)
+
+
+# ---- 10. identify cogging: a map shorter than two periods, harmonics beyond what it resolves ----
+
+def test_identify_cogging_refuses_a_pitch_longer_than_half_the_map_and_unresolved_harmonics(tmp_path):
+    short = cogging_map(tmp_path / "short.csv", 30, span=0.029)
+    rc, out, err = cli("identify", "cogging", short)
+    assert rc == 2 and one_line_error(err) and "less than two periods" in err, err
+    full = cogging_map(tmp_path / "map.csv", 331)
+    rc, out, err = cli("identify", "cogging", full, "--harmonics", "100")
+    assert rc == 2 and one_line_error(err) and "Nyquist" in err and "at most 24 harmonics" in err, err
+    rc, out, err = cli("identify", "cogging", full, "--pitch", "0.2")
+    assert rc == 0 and "less than two pitches" in err, err
+
+
+# ---- 7. a scenario of 2e5 unknown keys: the work per file is bounded --------------------------
+
+def test_a_scenario_of_two_hundred_thousand_keys_is_refused_before_it_is_parsed(tmp_path):
+    from linmotor.scenarios import source
+
+    f = write(tmp_path / "many.toml", cli("show", "demo").stdout
+              + "".join(f"[junk{i}]\nk = 1\n" for i in range(200_000)))
+    calls = []
+    real = source.tomllib.loads
+    source.tomllib.loads = lambda text: calls.append(1) or real(text)
+    try:
+        rc, out, err = cli("validate", f)
+    finally:
+        source.tomllib.loads = real
+    assert rc == 2 and one_line_error(err) and "more than 10000 keys and tables" in err, err
+    assert calls == []  # refused from a count of its lines, not after parsing 400 000 lines of TOML
+    few = write(tmp_path / "few.toml", cli("show", "demo").stdout + "".join(f"[junk{i}]\nk = 1\n" for i in range(3000)))
+    rc, out, err = cli("validate", few)
+    assert rc == 2 and one_line_error(err) and "junk0: unknown key" in err and len(err) < 400, err
+
+
+# ---- 12. sweep and tune: unknown metrics, a sweep store as a study storage, absurd values ------
+
+def test_sweep_and_tune_refuse_what_would_be_reported_as_nonsense(tmp_path):
+    sw = write(tmp_path / "m.toml", 'base = "demo"\nmetrics = ["foo_e_max_um"]\ndesign = "grid"\n[[vary]]\n'
+                                    'path = "plant.motor.payload"\nvalues = [0.0, 1.0]\n')
+    rc, out, err = cli("sweep", sw, "-q")
+    assert rc == 2 and one_line_error(err) and "'foo' is not a window" in err, err
+    ok = write(tmp_path / "ok.toml", 'base = "demo"\ndesign = "grid"\n[set]\nduration = 0.02\n[[vary]]\n'
+                                     'path = "plant.motor.payload"\nvalues = [0.0]\n')
+    store = tmp_path / "st.sqlite"
+    assert cli("sweep", ok, "--store", store, "-q", "-j", "1").returncode == 0
+    before = store.read_bytes()
+    rc, out, err = cli("tune", "demo", "-c", "PID", "--params", "kp", "--trials", "1", "--duration", "0.02",
+                       "--storage", store, "-q")
+    assert rc == 2 and one_line_error(err) and "is a sweep store" in err, err
+    assert store.read_bytes() == before
+    for key in ("encoder.resolution", "encoder.noise_std"):
+        rc, out, err = cli("validate", "demo", "--set", f"{key}=1e308")
+        assert rc == 2 and one_line_error(err) and key in err and "1000" in err, err
+
+
+# ---- 13. bad input is exit 2 with one line, never "unexpected error" -------------------------
+
+@pytest.mark.parametrize("args, needle", [
+    (["validate", "demo", "--set", "sim.Ts=1e-308"], "samples"),
+    (["validate", "demo", "--set", "duration=1e308"], "samples"),
+    (["tune", "demo", "-c", "PID", "--params", "kp", "--trials", "1", "--duration", "1e308", "-q"], "samples"),
+    (["validate", "dcarc-case2", "--set", "reference.a_max=1e-300"], "a_max = 1e-300"),
+    (["validate", "dcarc-case2", "--set", "reference.j_max=1e-300"], "j_max = 1e-300"),
+    (["validate", "demo", "--set", "plant.external.frequency=1e308"], "plant.external.frequency"),
+    (["identify", "cogging", "{d}/huge_forces.csv"], "forces within"),
+    (["sweep", "{d}/seed.toml"], "seed"),
+    (["validate", "{d}/extends.toml"], "5000 characters"),
+    (["validate", "a" * 5000], "5000 characters"),
+    (["sweep", "a" * 5000], "too long"),
+])
+def test_bad_input_is_exit_2_in_one_line(tmp_path, args, needle):
+    x = np.linspace(0.05, 0.38, 331)
+    np.savetxt(tmp_path / "huge_forces.csv", np.column_stack((x, 1e300 * np.sin(2 * np.pi * x / 0.05))),
+               delimiter=",", header="position,force", comments="")
+    write(tmp_path / "seed.toml", 'base = "demo"\nseed = -1\ndesign = "random"\nsamples = 2\n[[vary]]\n'
+                                  'path = "plant.motor.payload"\nuniform = [0.0, 1.0]\n')
+    write(tmp_path / "extends.toml", f'extends = "{"a" * 5000}"\n')
+    rc, out, err = cli(*[a.format(d=tmp_path) for a in args])
+    assert rc == 2 and one_line_error(err) and needle in err and "please report" not in err, err

@@ -129,7 +129,11 @@ def scenario_inputs(spec: str, scenario=None) -> list:
     from pathlib import Path as _P
 
     out = []
-    if spec != "-" and _P(spec).is_file():
+    try:
+        is_file = spec != "-" and _P(spec).is_file()
+    except OSError:  # a name too long to be a file
+        is_file = False
+    if is_file:
         out.append(("scenario file", spec))
     ref = getattr(getattr(getattr(scenario, "config", None), "reference", None), "file", None)
     if isinstance(ref, str) and ref:
@@ -151,12 +155,22 @@ def check_stems(names: list, scenario: str) -> None:
 
 # ---- scenarios ---------------------------------------------------------------------------
 
+def refuse_gantry(spec: str, command: str) -> None:
+    """UsageError when ``spec`` is a gantry scenario (two or three axes), which ``command`` does not take."""
+    from ..gantry.scenario import is_gantry
+
+    if is_gantry(spec):
+        raise UsageError(f"scenario = {spec!r} is invalid for {command}: it is a gantry scenario (several axes); "
+                         f"accepted is a one-axis scenario (run, show, validate and reproduce gantry take gantry "
+                         "scenarios: docs/gantry.md)")
+
+
 def load_scenario(spec: str, sets, quiet: bool, controllers=None):
     """Load a scenario with ``--set`` overrides (``controllers``: only these of its controllers are
     built and checked); say so when a local file shadows the built-in scenario of the same name."""
     from .. import scenarios
 
-    if spec != "-" and Path(spec).exists() and spec in scenarios.builtin_names():
+    if spec != "-" and spec in scenarios.builtin_names() and Path(spec).exists():
         info(f"linmotor: note: {spec!r} is the file ./{spec}, not the built-in scenario {spec!r} "
              f"(name the built-in one from another directory, or the file as ./{spec})", quiet)
     return scenarios.load(spec, overrides(sets), controllers=controllers)

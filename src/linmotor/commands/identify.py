@@ -35,6 +35,13 @@ def _harmonics(text):
     return n
 
 
+def _motion_harmonics(text):
+    if text == "auto":
+        raise argparse.ArgumentTypeError("'auto' is invalid: accepted is an integer from 1 to 100 (the number of "
+                                         "cogging harmonics fitted; auto is for identify cogging)")
+    return _harmonics(text)
+
+
 def _seed(text):
     try:
         n = int(text)
@@ -315,8 +322,11 @@ def _write_scenario(args, text, notes):
     if text is None:
         return
     _write_text(args.scenario_out, text)
+    for n in notes:   # a value the scenario could not take as estimated: a warning, even with -q
+        if " converted from " not in n:
+            _warn(f"--scenario-out {args.scenario_out}: {n}")
     if not args.quiet:
-        extra = "".join(f"; {n}" for n in notes)
+        extra = "".join(f"; {n}" for n in notes if " converted from " in n)
         print(f"wrote {args.scenario_out}: {args.base} with the identified values{extra} "
               f"(run it: linmotor run {args.scenario_out})", file=sys.stderr)
 
@@ -457,7 +467,7 @@ def register(sub) -> None:
     m.add_argument("--position", default="x", metavar="COL", help="measured position column [m] (default x)")
     m.add_argument("--input", default="u", metavar="COL", help="applied input column (default u)")
     m.add_argument("--pitch", type=_positive, metavar="P", help="magnet pitch [m]: fit the cogging harmonics too")
-    m.add_argument("--harmonics", type=_harmonics, metavar="N", help="cogging harmonics 1..N (default 3)")
+    m.add_argument("--harmonics", type=_motion_harmonics, metavar="N", help="cogging harmonics 1..N (default 3)")
     m.add_argument("--units", choices=("N", "V"), default="N",
                    help="N: SI estimates (input times --kf); V: per volt, the DCARC paper's normalized units")
     m.add_argument("--kf", type=_positive, metavar="K",

@@ -57,6 +57,20 @@ LABELS = {"mass": "the mass M", "viscous": "the viscous coefficient B", "coulomb
 # the rest is model error. Over seeds of encoder noise the ratio spreads by about +-0.05 around 1
 # (334 fitted rows, docs/identify.md), so 1.5 is far beyond what noise alone reaches.
 RESIDUAL_EXCESS = 1.5
+# The quantization's predicted equation error over what white noise of its variance q^2/12 would
+# leave, above which the log moves near whole encoder steps per sample (an aliased sawtooth in the
+# pass band). Measured on a 1 um, 10 kHz stage: 5.3 for an excitation at 5/10/20/40 steps per
+# sample, 1.7 for an S-curve run, 0.5 at non-integer steps, 1.0 with 1 um of noise (docs/identify.md).
+QUANTIZATION_ALIASED = 3.0
+
+#: what a log of a linear-motor stage can hold: sample periods [s] from 10 ns (100 MHz) to 1 s, positions
+#: within 1 km, a travel of at least 1 nm (below any encoder's resolution), inputs within 1e9 (V or N)
+TS_RANGE = (1e-8, 1.0)
+MAX_POSITION = 1e3
+MIN_TRAVEL = 1e-9
+MAX_INPUT = 1e9
+#: the most floats of the regression's columns (rows x columns), about 2 GB
+MAX_REGRESSION_FLOATS = 2.5e8
 
 
 @dataclass(frozen=True)
@@ -132,6 +146,20 @@ def check_log(t, x, u):
                          "accepted is a uniformly sampled log (resample it first)")
     if np.ptp(u) == 0:
         raise ValueError(f"the input is constant ({float(u[0])!r}): accepted is a log of a run that excites the stage")
+    if not TS_RANGE[0] <= Ts <= TS_RANGE[1]:
+        raise ValueError(f"the sample period is {Ts:g} s: accepted is a log sampled every {TS_RANGE[0]:g} to "
+                         f"{TS_RANGE[1]:g} s (time in seconds)")
+    big = float(np.max(np.abs(x)))
+    if big > MAX_POSITION:
+        raise ValueError(f"a position is {big:g} m: accepted are positions within {MAX_POSITION:g} m (position "
+                         "in metres)")
+    travel = float(np.ptp(x))
+    if travel < MIN_TRAVEL:
+        raise ValueError(f"the position moves over {travel:g} m: accepted is a log in which the stage moves "
+                         f"(at least {MIN_TRAVEL:g} m; position in metres)")
+    peak = float(np.max(np.abs(u)))
+    if peak > MAX_INPUT:
+        raise ValueError(f"an input is {peak:g}: accepted are inputs within {MAX_INPUT:g} (volts or newtons)")
     return t, x, u, Ts
 
 
@@ -144,8 +172,22 @@ def regression(t, x, u, *, pitch=None, harmonics: int = 3, cutoff: float | None 
     t, x, u, Ts = check_log(t, x, u)
     fs = 1.0 / Ts
     fc = float(cutoff) if cutoff is not None else min(50.0, fs / 20.0)
-    if not (0 < fc < fs / 2):
-        raise ValueError(f"cutoff = {cutoff!r} Hz: accepted is 0 < cutoff < {fs / 2:g} Hz (half the sample rate)")
+    if not (0 < fc < fs / 4):  # above half the Nyquist limit, differencing twice no longer tracks x''
+        raise ValueError(f"cutoff = {cutoff!r} Hz: accepted is 0 < cutoff < {fs / 4:g} Hz (half the Nyquist "
+                         "frequency of the log)")
+    n_cols = 4 + (2 * harmonics if pitch is not None else 0)
+    if x.size * n_cols > MAX_REGRESSION_FLOATS:
+        raise ValueError(f"the log has {x.size} rows for {n_cols} regressors ({x.size * n_cols * 8 / 1e9:.3g} GB): "
+                         f"accepted is at most {int(MAX_REGRESSION_FLOATS / n_cols)} rows with these harmonics "
+                         "(decimate the log or fit fewer harmonics)")
+    if x.size <= n_cols:
+        raise ValueError(f"the log has {x.size} rows for {n_cols} parameters: accepted is a longer log with motion")
+    if pitch is not None:
+        step = float(np.max(np.abs(np.diff(x))))
+        travel = float(np.ptp(x))
+        if not 2 * step <= float(pitch) <= travel:
+            raise ValueError(f"pitch = {pitch!r} m: accepted is a pitch from two samples' travel ({2 * step:.4g} m, "
+                             f"the largest position step of the log doubled) to the log's travel ({travel:.4g} m)")
     if input_timing not in ("hold", "sample"):
         raise ValueError(f"input_timing = {input_timing!r}: accepted is hold or sample")
     sos = butter(order, fc, fs=fs, output="sos")
@@ -220,7 +262,8 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         resolution = quantum(info["x"])
     elif not (math.isfinite(resolution) and resolution >= 0):
         raise ValueError(f"resolution = {resolution!r}: accepted is a number >= 0 [m] (0: not quantized)")
-    fit, sigma2, ratio, excess, predicted = _noise_fit(X, y, names, info, resolution or None)
+    fit, sigma2, ratio, excess, predicted, aliased = _noise_fit(X, y, names, info, resolution or None)
+    _check_determined(fit, names)
     scale = kf if units == "N" else 1.0
     th = fit.theta * scale
     ci = {n: (float(lo * scale), float(hi * scale)) for n, (lo, hi) in zip(names, fit.ci95)}
@@ -236,6 +279,12 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
                         "the model leaves something out (cogging "
                         "harmonics not fitted, compliance, friction beyond Coulomb, input timing), and the intervals "
                         "count that part as uncorrelated between rows")
+    if aliased > QUANTIZATION_ALIASED:
+        warnings.append(f"the position's quantization leaves {aliased:.3g} times the equation error that white noise "
+                        f"of its size (q/sqrt(12), q = {resolution * 1e9:.4g} nm) would: the motion runs near whole "
+                        "encoder steps per sample, where the quantization error falls in the fit's pass band and can "
+                        "hide model errors of that size; excite at speeds with a fractional number of steps per "
+                        "sample (v Ts / q not an integer)")
     est = dict(zip(names, th))
     cog = None
     if pitch is not None:
@@ -277,13 +326,33 @@ def identify_motion(t, x, u, *, pitch: float | None = None, harmonics: int = 3, 
         predicted_rms=predicted * scale)
 
 
+def _check_determined(fit, names) -> None:
+    """ValueError unless the log determines the fit: every estimate finite with a bounded
+    interval, and a mass whose interval excludes zero (every stage has a mass; a log whose
+    acceleration is noise does not say which)."""
+    bad = [n for n, th, (lo, hi) in zip(names, fit.theta, fit.ci95)
+           if not (math.isfinite(th) and math.isfinite(lo) and math.isfinite(hi))]
+    if bad:
+        raise ValueError(f"the log does not determine {', '.join(LABELS.get(n, n) for n in bad)}: "
+                         f"{'its' if len(bad) == 1 else 'their'} 95 % interval is unbounded (the regression has "
+                         f"{fit.rank} independent directions for {len(names)} parameters); accepted is a log whose "
+                         "motion excites every parameter (speeds in both directions, accelerations)")
+    i = names.index("mass")
+    lo, hi = fit.ci95[i]
+    if not lo > 0:
+        raise ValueError(f"the log does not determine the mass M: its estimate {fit.theta[i]:.4g} has the 95 % "
+                         f"interval [{lo:.4g}, {hi:.4g}], which reaches zero or below (the acceleration in the log is "
+                         "mostly noise); accepted is a log with accelerations that stand out of the position noise")
+
+
 def _noise_fit(X, y, names, info, q: float | None = None):
     """The least-squares fit with the covariance of :mod:`linmotor.identify.noise`.
 
-    Returns (fit, sigma^2, ratio, excess, predicted): the fit with its covariance and intervals
-    replaced, the position-noise variance found in the log, the equation-error RMS over the RMS
-    that noise and quantization predict, whether the ratio exceeds RESIDUAL_EXCESS, and that
-    predicted RMS. A quantized log (step ``q``) predicts with
+    Returns (fit, sigma^2, ratio, excess, predicted, aliased): the fit with its covariance and
+    intervals replaced, the position-noise variance found in the log, the equation-error RMS over
+    the RMS that noise and quantization predict, whether the ratio exceeds RESIDUAL_EXCESS, that
+    predicted RMS, and its ratio to the white-noise prediction with the quantizer's q^2/12 (0 when
+    not quantized). A quantized log (step ``q``) predicts with
     :func:`linmotor.identify.noise.quantization_prediction`, and the white-noise covariance is
     scaled by the predicted variance over the white prediction when that is larger (quantization
     error passing the filter). Then the excess share (1 - 1/ratio^2) of the standard covariance is
@@ -294,9 +363,11 @@ def _noise_fit(X, y, names, info, q: float | None = None):
     fit = ols(X, y, names)
     sigma2 = sensor_noise_variance(info["x"], info["moving"])
     cov, e_noise = propagated_covariance(X, fit.theta, names, info, sigma2)
-    predicted = e_noise
+    predicted, aliased = e_noise, 0.0
     if q:
-        predicted, _ = quantization_prediction(fit.theta, names, info, q, sigma2)
+        predicted, sw2 = quantization_prediction(fit.theta, names, info, q, sigma2)
+        if sigma2 > 0 and e_noise > 0:
+            aliased = predicted / (e_noise * math.sqrt((sw2 + q * q / 12.0) / sigma2))
         if e_noise > 0 and predicted > e_noise:
             cov = cov * (predicted / e_noise) ** 2
     ratio = fit.residual_rms / predicted if predicted > 0 else math.inf
@@ -306,4 +377,4 @@ def _noise_fit(X, y, names, info, q: float | None = None):
     cov[~np.isfinite(fit.cov)] = np.inf  # directions the data do not see stay unbounded
     hw = t_quantile(fit.dof) * np.sqrt(np.clip(np.diag(cov), 0.0, None))
     ci = np.column_stack((fit.theta - hw, fit.theta + hw))
-    return dataclasses.replace(fit, cov=cov, ci95=ci), sigma2, ratio, excess, predicted
+    return dataclasses.replace(fit, cov=cov, ci95=ci), sigma2, ratio, excess, predicted, aliased
