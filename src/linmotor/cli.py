@@ -20,7 +20,14 @@ from .errors import RunFailed, ScenarioError
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error message (and exit code 2)."""
+    """argparse with a one-line error message (and exit code 2); a negative number in e-notation
+    (``--start -5e-3``) is a value, not an option."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        import re
+
+        self._negative_number_matcher = re.compile(r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$")
 
     def error(self, message):
         raise UsageError(f"{message} (see `{self.prog} --help`)")

@@ -289,3 +289,25 @@ def test_bad_input_is_exit_2_in_one_line(tmp_path, args, needle):
     write(tmp_path / "extends.toml", f'extends = "{"a" * 5000}"\n')
     rc, out, err = cli(*[a.format(d=tmp_path) for a in args])
     assert rc == 2 and one_line_error(err) and needle in err and "please report" not in err, err
+
+
+# ---- 14. messages: in the user's words, one short line, no library warnings ------------------
+
+def test_messages_name_the_users_mistake_in_one_short_line(tmp_path, motion_logs):
+    rc, out, err = cli("experiment", "blocked-force", "demo", "--start", "-5e-3", "--stop", "0.05", "--out",
+                       tmp_path / "m.csv", "-q")
+    assert rc == 0, err  # a negative number in e-notation is a value, not an option
+    assert np.loadtxt(tmp_path / "m.csv", delimiter=",", comments="#", skiprows=2)[0, 0] == pytest.approx(-5e-3)
+    rc, out, err = cli("analyze", "demo", "--velocity", "1e308")
+    assert rc == 2 and one_line_error(err) and "--velocity" in err and "RuntimeWarning" not in err, err
+    rc, out, err = cli("validate", "demo", "--set", "sim.Ts=[" + ", ".join(["1.0"] * 20000) + "]")
+    assert rc == 2 and one_line_error(err) and "sim.Ts" in err and len(err) < 1100, len(err)
+    lines = (motion_logs / "log.csv").read_text().splitlines()
+    write(tmp_path / "trailing.csv", "\n".join(["t,x,u"] + [ln + "," for ln in lines[2:]]) + "\n")
+    rc, out, err = cli("identify", "motion", tmp_path / "trailing.csv", "-q")
+    assert rc == 0 and "mass" in out, err  # a trailing comma on every row is an empty last field
+    sw = write(tmp_path / "nokind.toml", 'base = "demo"\n[[vary]]\npath = "plant.motor.payload"\n')
+    rc, out, err = cli("sweep", sw)
+    assert rc == 2 and one_line_error(err) and "no values or distribution is given" in err, err
+    rc, out, err = cli("run", "demo", *SHORT, "--json", "/dev/full")
+    assert rc == 1 and one_line_error(err) and "cannot write /dev/full" in err, err

@@ -24,7 +24,7 @@ COLUMNS = ("controller", "closed_loop_stable", "crossover_hz", "phase_margin_deg
 MEASURED_COLUMNS = ("measured_L_max_abs_db", "measured_L_max_abs_deg")
 
 
-_velocity = number("a finite speed in m/s")
+_velocity = number("a finite speed in m/s from -1000 to 1000", lambda v: abs(v) <= 1e3)
 
 def register(sub) -> None:
     """Add the ``analyze`` subcommand to the ``linmotor`` parser's subparsers."""

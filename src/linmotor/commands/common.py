@@ -169,8 +169,16 @@ def load_scenario(spec: str, sets, quiet: bool, controllers=None):
 # ---- stderr ------------------------------------------------------------------------------
 
 def error(msg) -> None:
-    """The one-line error of the command on stderr (whitespace runs made single spaces)."""
-    print(f"linmotor: error: {' '.join(str(msg).split())}", file=sys.stderr)
+    """The one-line error of the command on stderr (whitespace runs made single spaces; a message
+    longer than :data:`MAX_ERROR` characters, e.g. one echoing a long table, is cut in the middle)."""
+    text = " ".join(str(msg).split())
+    if len(text) > MAX_ERROR:
+        text = f"{text[:MAX_ERROR - 300]} ... ({len(text) - MAX_ERROR + 100} characters left out) ... {text[-200:]}"
+    print(f"linmotor: error: {text}", file=sys.stderr)
+
+
+#: the longest error line printed [characters]
+MAX_ERROR = 1000
 
 
 def info(msg: str, quiet: bool) -> None:

@@ -76,7 +76,7 @@ def _read_table(path: str, columns: dict, what: str):
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     try:
-        df = pd.read_csv(p, skipinitialspace=True, comment="#")
+        df = pd.read_csv(p, skipinitialspace=True, comment="#", index_col=False)  # a trailing comma: no index
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
         raise UsageError(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
     df.columns = [str(c).strip() for c in df.columns]

@@ -224,8 +224,8 @@ def _check(cfg, source: str) -> None:
         where = f"{source}: vary[{i}] ({v.path})"
         given = [k for k in KINDS if getattr(v, k) is not None]
         if len(given) != 1:
-            raise SweepError(f"{where}: {'no' if not given else ' and '.join(given)} "
-                             f"given: accepted is exactly one of {', '.join(KINDS)}")
+            what = "no values or distribution is given" if not given else f"{' and '.join(given)} are both given"
+            raise SweepError(f"{where}: {what}: accepted is exactly one of {', '.join(KINDS)}")
         kind = given[0]
         if v.path in seen:
             raise SweepError(f"{where}: path appears twice: accepted is one [[vary]] per key path")
