@@ -311,3 +311,23 @@ def test_messages_name_the_users_mistake_in_one_short_line(tmp_path, motion_logs
     assert rc == 2 and one_line_error(err) and "no values or distribution is given" in err, err
     rc, out, err = cli("run", "demo", *SHORT, "--json", "/dev/full")
     assert rc == 1 and one_line_error(err) and "cannot write /dev/full" in err, err
+
+
+# ---- 11. experiments and measurements of a loop that does not work are flagged --------------
+
+def test_an_experiment_whose_loop_does_not_follow_is_flagged_in_the_file_and_on_stderr(tmp_path):
+    out = tmp_path / "e.csv"
+    rc, so, err = cli("experiment", "excitation", "demo", "--speeds", "0.1", "--bandwidth", "1e-300", "--out", out)
+    assert rc == 0 and "warning: loop: the stage did not follow" in err, err
+    assert "# warning: loop: the stage did not follow" in out.read_text()
+    rc, so, err = cli("experiment", "blocked-force", "demo", "--noise", "1e308", "--out", tmp_path / "m.csv")
+    assert rc == 2 and one_line_error(err) and "--noise" in err and not (tmp_path / "m.csv").exists(), err
+
+
+def test_analyze_does_not_measure_an_unstable_loop():
+    rc, out, err = cli("analyze", "dcarc-case1-set1", "-c", "PID", "--measure", "--json", "-",
+                       "--set", 'plant.flexible={frequency=200.0, sensor="load"}')
+    assert rc == 0, err
+    rec = json.loads(out)[0]
+    assert rec["closed_loop_stable"] is False and not any(k.startswith("measured_") for k in rec)
+    assert "not measured: the loop is unstable" in err

@@ -103,7 +103,10 @@ def cmd_analyze(args) -> int:
             continue
         except ValueError as exc:   # e.g. a Q-filter or velocity filter that does not fit Ts
             raise UsageError(f"{s.name}: controller {c.name}: {exc}") from None
-        if args.measure:
+        if args.measure and rec.get("closed_loop_stable") is False:
+            notes.append(f"linmotor analyze: {c.name}: not measured: the loop is unstable, so the simulation has no "
+                         "frequency response to measure (its margins above are the model's)")
+        elif args.measure:
             try:
                 rec, model, meas = analyze_controller(s, c, args.velocity, True)
             except SimulationDiverged as exc:

@@ -11,7 +11,7 @@ import math
 import sys
 from pathlib import Path
 
-from .common import UsageError, check_json_dest, check_outputs_apart, overrides, scenario_inputs
+from .common import UsageError, check_json_dest, check_outputs_apart, number, overrides, scenario_inputs
 from .common import finite as _number
 from .common import nonnegative as _nonneg
 from .common import positive as _positive
@@ -40,6 +40,9 @@ def _motion_harmonics(text):
         raise argparse.ArgumentTypeError("'auto' is invalid: accepted is an integer from 1 to 100 (the number of "
                                          "cogging harmonics fitted; auto is for identify cogging)")
     return _harmonics(text)
+
+
+_noise = number("a force-sensor noise std from 0 to 1e6 N", lambda v: 0 <= v <= 1e6)
 
 
 def _seed(text):
@@ -143,7 +146,14 @@ def _read_log(args):
         return r.t, r.y, r.u, {"u_max": r.info.u_max, "resolution": r.info.resolution}
     cols = _read_table(args.data, {"time": args.time, "position": args.position, "input": args.input},
                        "time, position and input")
-    return cols["time"], cols["position"], cols["input"], {}
+    flagged = []
+    with open(args.data, encoding="utf-8", errors="replace") as fh:  # the header a linmotor experiment wrote
+        for line in fh:
+            if not line.startswith("#"):
+                break
+            if line.startswith("# warning: "):
+                flagged.append(line[len("# warning: "):].strip())
+    return cols["time"], cols["position"], cols["input"], ({"flagged": flagged} if flagged else {})
 
 
 def _check_dest(opt: str, dest: str | None, allow_stdout: bool = True):
@@ -281,12 +291,13 @@ def cmd_identify_motion(args) -> int:
             print(f"    {key:<9} = [{', '.join(f'{v:.5g}' for v in theta[key])}]", file=out)
         print(f"    harmonics = {theta['harmonics']}, pitch = {theta['pitch']:g}, ks1 = {theta['ks1']:.4g}",
               file=out)
-    if meta and args.units == "N" and args.kf is None:
+    if "u_max" in meta and args.units == "N" and args.kf is None:
         _warn("a linmotor result's input is in volts and no --kf was given: the estimates are per volt, "
               "not SI (give --kf K in N/V, or --units V)")
-    for w in est.warnings:
+    flagged = [f"the log is flagged: {w}" for w in meta.get("flagged", [])]
+    for w in flagged + list(est.warnings):
         _warn(w)
-    rec["warnings"] = list(est.warnings)
+    rec["warnings"] = flagged + list(est.warnings)
     if args.json:
         _write_text(args.json, _json_text(rec))
     if scen_text is not None:
@@ -416,14 +427,24 @@ def cmd_excitation(args) -> int:
     from ..report.records import input_unit
 
     unit = input_unit(stage.plant.motor.kf)
+    flags = []
+    e_max = float(np.max(np.abs(r.state[:, 0] - r.ref[:, 0])))
+    moved = float(np.ptp(r.y))
+    if not (e_max < 0.5 * args.stroke and moved > 0.5 * args.stroke):
+        flags.append(f"loop: the stage did not follow the excitation (max tracking error {e_max:.3g} m, travel "
+                     f"{moved:.3g} m, for moves of {args.stroke:g} m): the loop is unstable or far too slow at "
+                     f"--bandwidth {args.bandwidth:g} Hz, and the log does not show the stage's own dynamics")
+    if sat > 0.001:
+        flags.append(f"saturation: the input saturated in {100 * sat:.1f} % of the samples: lower --accel or --speeds")
     lines = [f"# excitation run of {s.name}: measured position x [m], applied input u [{unit}] (held over "
-             f"[t, t+Ts)); speeds {','.join(f'{v:g}' for v in args.speeds)} m/s, stroke {args.stroke:g} m", "t,x,u"]
+             f"[t, t+Ts)); speeds {','.join(f'{v:g}' for v in args.speeds)} m/s, stroke {args.stroke:g} m",
+             *[f"# warning: {w}" for w in flags], "t,x,u"]
     lines += [f"{a:.9g},{b:.12g},{c:.9g}" for a, b, c in zip(r.t, r.y, r.u)]
     _write_text(args.out, "\n".join(lines) + "\n")
     if args.npz:
         r.save(args.npz)
-    if sat > 0.001:
-        _warn(f"the input saturated in {100 * sat:.1f} % of the samples: lower --accel or --speeds")
+    for w in flags:
+        _warn(w)
     if args.out != "-" and not args.quiet:
         print(f"wrote {args.out}: {r.t.size} samples, {r.t[-1]:.3g} s, max |u| {np.max(np.abs(r.u)):.3g} {unit}",
               file=sys.stderr)
@@ -488,7 +509,7 @@ def register(sub) -> None:
     b.add_argument("--start", type=_number, default=0.05, metavar="X", help="first position [m] (default 0.05)")
     b.add_argument("--stop", type=_number, default=0.38, metavar="X", help="last position [m] (default 0.38)")
     b.add_argument("--step", type=_positive, default=0.001, metavar="DX", help="spacing [m] (default 0.001)")
-    b.add_argument("--noise", type=_nonneg, default=0.05, metavar="N", help="force-sensor noise std [N] (default 0.05)")
+    b.add_argument("--noise", type=_noise, default=0.05, metavar="N", help="force-sensor noise std [N] (default 0.05)")
     b.add_argument("--seed", type=_seed, default=0, metavar="S", help="noise seed (default 0)")
     b.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scenario value")
     b.add_argument("--out", default="-", metavar="FILE", help="CSV file (default - : stdout)")
