@@ -331,3 +331,43 @@ def test_analyze_does_not_measure_an_unstable_loop():
     rec = json.loads(out)[0]
     assert rec["closed_loop_stable"] is False and not any(k.startswith("measured_") for k in rec)
     assert "not measured: the loop is unstable" in err
+
+
+# ---- 8. a --dask address that is not a Dask scheduler ----------------------------------------
+
+@pytest.mark.parametrize("greeting, needle", [(None, "sent nothing"),            # an HTTP server waits for a request
+                                              (b"HTTP/1.0 400 Bad\r\n\r\n", "replied 'HTTP/1.0"),
+                                              ("2GB", "the first of 2147483648 bytes")])
+def test_a_dask_address_that_is_not_a_scheduler_is_one_line_saying_what_answered(tmp_path, greeting, needle):
+    import socket
+    import struct
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+    port = srv.getsockname()[1]
+    held = []
+
+    def serve():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            held.append(c)
+            if greeting == "2GB":
+                c.sendall(struct.pack("<QQ", 1, 2 * 1024**3))
+            elif greeting is not None:
+                c.sendall(greeting)
+
+    threading.Thread(target=serve, daemon=True).start()
+    sw = write(tmp_path / "s.toml", 'base = "demo"\ndesign = "grid"\n[set]\nduration = 0.02\n[[vary]]\n'
+                                    'path = "plant.motor.payload"\nvalues = [0.0]\n')
+    try:
+        rc, out, err = cli("sweep", sw, "--dask", f"127.0.0.1:{port}", "-q")
+    finally:
+        srv.close()
+        for c in held:
+            c.close()
+    assert rc == 2 and one_line_error(err) and "not a Dask scheduler" in err and needle in err, err

@@ -235,8 +235,8 @@ class Periodogram:
         return float(self.freqs[k] + shift * (self.freqs[1] - self.freqs[0]))
 
     def __call__(self, r) -> np.ndarray:
-        """The amplitude spectrum of values ``r`` at the rows' positions (mean removed)."""
-        r = np.asarray(r, float) - float(np.mean(r))
+        """The amplitude spectrum of values ``r`` (their mean removed first) at the rows' positions."""
+        r = np.asarray(r, float)
         if self.exact:
             from scipy.signal import lombscargle
 
@@ -245,7 +245,7 @@ class Periodogram:
             p = np.concatenate([lombscargle(self.x, r, w[i:i + step]) for i in range(0, w.size, step)]) \
                 if w.size else np.zeros(0)
             return 2.0 * np.sqrt(np.clip(p, 0.0, None) / self.x.size)
-        sums = np.bincount(self.cells, weights=r, minlength=self.counts.size)
+        sums = np.bincount(self.cells, weights=r - float(np.mean(r)), minlength=self.counts.size)
         grid = np.divide(sums, self.counts, out=np.zeros_like(sums), where=self.counts > 0)
         spec = np.abs(np.fft.rfft(grid, self.n_fft))[self.keep]
         return 2.0 * spec / max(self.filled, 1)
@@ -258,7 +258,7 @@ def spectrum(x, f, oversample: int = 10):
     the amplitude [N] of a sinusoid fitted at each.
     """
     pg = Periodogram(x, oversample)
-    return pg.freqs, pg(f)
+    return pg.freqs, pg(f - f.mean())
 
 
 def spectral_peaks(x, f, periodogram: Periodogram, rel_height: float = 0.1, max_peaks: int = 8):
@@ -327,7 +327,7 @@ def identify_cogging(x, f, pitch: float | str = "auto", harmonics: int | str = "
         raise ValueError("the force column is constant: a cogging map varies with position (accepted is a map "
                          "of the holding force at each position)")
     pg = Periodogram(x)
-    freqs, amp = pg.freqs, pg(f)
+    freqs, amp = pg.freqs, pg(f - f.mean())
     if pitch == "auto":
         f0, hi = fundamental(spectral_peaks(x, f, pg), span)
         p0 = 1.0 / f0

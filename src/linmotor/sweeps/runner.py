@@ -203,6 +203,46 @@ def check_dask_address(address: str) -> str:
     return addr
 
 
+def _not_a_scheduler(addr: str, wait: float) -> str | None:
+    """Why the server at a tcp address is not a Dask scheduler, or None when it may be one.
+
+    A scheduler greets a new connection first, with its handshake in Dask's TCP framing: the
+    number of frames and each frame's length as little-endian 64-bit integers, then the frames (a
+    few hundred bytes). A server that says nothing within ``wait`` seconds (an HTTP server waits
+    for a request), or whose first bytes announce an absurd frame, is something else; nothing is
+    sent to it."""
+    import socket
+    import struct
+
+    scheme, _, rest = addr.partition("://")
+    host, _, port = rest.rpartition(":")
+    if scheme != "tcp":
+        return None
+    try:
+        s = socket.create_connection((host.strip("[]"), int(port)), timeout=wait)
+    except (OSError, ValueError):
+        return None  # nothing listens: the client's own error says so
+    with s:
+        head = b""
+        try:
+            while len(head) < 16:
+                chunk = s.recv(16 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+        except OSError:  # the wait is over
+            pass
+    if not head:
+        return f"the server sent nothing in {wait:g} s (a Dask scheduler greets a new connection at once)"
+    if head[:1].isalpha() or len(head) < 16:
+        return f"the server replied {head.decode('ascii', 'replace')!r}, which is not Dask's framing"
+    n, first = struct.unpack("<QQ", head)
+    if not 1 <= n <= 64 or first > 64 * 1024**2:
+        return (f"the server announced {n} frames, the first of {first} bytes (a Dask handshake is a few frames "
+                "of a few hundred bytes)")
+    return None
+
+
 class DaskSession:
     """A dask.distributed Client (and its LocalCluster for ``local``), closed on exit."""
 
@@ -220,12 +260,20 @@ class DaskSession:
             self.client = Client(self.cluster)
         else:
             t0 = time.monotonic()
+            why = _not_a_scheduler(addr, DASK_CONNECT_TIMEOUT_S / 2)
+            if why:
+                raise SweepError(f"--dask {address}: not a Dask scheduler: {why}; accepted is the address of a "
+                                 "running scheduler (dask scheduler) or local")
             try:
                 self.client = Client(addr, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
             except (OSError, TimeoutError) as exc:
                 raise SweepError(f"--dask {address}: no Dask scheduler answered within "
                                  f"{DASK_CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}); accepted is the "
                                  "address of a running scheduler (dask scheduler) or local") from None
+            except (MemoryError, Exception) as exc:  # noqa: BLE001 - another protocol's bytes read as Dask frames
+                raise SweepError(f"--dask {address}: not a Dask scheduler: its reply could not be read as Dask's "
+                                 f"protocol ({type(exc).__name__}); accepted is the address of a running scheduler "
+                                 "(dask scheduler) or local") from None
             try:
                 self.client.wait_for_workers(1, timeout=max(1.0, DASK_CONNECT_TIMEOUT_S - (time.monotonic() - t0)))
             except (OSError, TimeoutError):
