@@ -371,3 +371,20 @@ def test_a_dask_address_that_is_not_a_scheduler_is_one_line_saying_what_answered
         for c in held:
             c.close()
     assert rc == 2 and one_line_error(err) and "not a Dask scheduler" in err and needle in err, err
+
+
+# ---- 13 (concurrency). two tunings of one storage at once both finish -------------------------
+
+@pytest.mark.slow
+def test_two_tunings_of_one_storage_at_once_both_finish(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from helpers import cli_process
+
+    args = ("tune", "demo", "-c", "PID", "--params", "kp", "--trials", "3", "--duration", "0.05",
+            "--storage", tmp_path / "t.sqlite", "--json", "-")
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda _: cli_process(*args), range(2)))
+    for rc, out, err in runs:
+        assert rc == 0 and "Traceback" not in err and "please report" not in err, err
+        assert json.loads(out)["trials"] == 3

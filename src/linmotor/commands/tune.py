@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import sys
+from contextlib import contextmanager
 
 from .common import UsageError, check_json_dest, check_outputs_apart, info, integer, nonnegative, overrides, scenario_inputs
 
@@ -167,8 +168,9 @@ def cmd_tune(args) -> int:
             print(f"\r  trial {number}: {'failed' if v is None else f'{v:.4g}'}   ", end="", file=sys.stderr)
 
     try:
-        out = tune.tune(problem, args.trials, storage=args.storage, workers=args.workers, seed=args.seed,
-                        progress=progress)
+        with _storage_turn(args.storage, args.quiet):
+            out = tune.tune(problem, args.trials, storage=args.storage, workers=args.workers, seed=args.seed,
+                            progress=progress)
     except tune.NoFeasibleTrial as exc:
         from ..errors import RunFailed
 
@@ -211,6 +213,29 @@ def cmd_tune(args) -> int:
 
         write_json(result, args.json)
     return 0
+
+
+@contextmanager
+def _storage_turn(path: str | None, quiet: bool):
+    """Tunings of one storage take turns (an ``flock`` on the file, which SQLite's own locks
+    ignore): a second waits until the first has finished, then continues the study, so neither
+    marks the other's running trials failed."""
+    if path is None:
+        yield
+        return
+    import fcntl
+    import os
+
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            info(f"linmotor tune: --storage {path} is in use by another tuning: waiting for it to finish", quiet)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
 
 
 def _check_storage(path: str) -> None:
