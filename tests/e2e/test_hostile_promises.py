@@ -388,3 +388,8 @@ def test_two_tunings_of_one_storage_at_once_both_finish(tmp_path):
     for rc, out, err in runs:
         assert rc == 0 and "Traceback" not in err and "please report" not in err, err
         assert json.loads(out)["trials"] == 3
+
+
+def test_identify_motion_refuses_a_cutoff_below_four_cycles_of_the_log(motion_logs):
+    rc, out, err = cli("identify", "motion", motion_logs / "log.csv", "--cutoff", "1e-9")
+    assert rc == 2 and one_line_error(err) and "four cycles over the log" in err and "Singular" not in err, err

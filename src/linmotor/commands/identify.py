@@ -422,7 +422,8 @@ def cmd_excitation(args) -> int:
 
         raise RunFailed(f"excitation of {s.name}: {exc}") from None
     except ValueError as exc:
-        raise UsageError(f"experiment excitation: {exc}") from None
+        raise UsageError(f"experiment excitation with --speeds {','.join(f'{v:g}' for v in args.speeds)} --stroke "
+                         f"{args.stroke:g} --accel {args.accel:g}: {exc}") from None
     sat = float(np.mean(np.abs(r.u_cmd) >= stage.actuator.u_max))
     from ..report.records import input_unit
 

@@ -171,6 +171,10 @@ def regression(t, x, u, *, pitch=None, harmonics: int = 3, cutoff: float | None 
                          "(decimate the log or fit fewer harmonics)")
     if x.size <= n_cols:
         raise ValueError(f"the log has {x.size} rows for {n_cols} parameters: accepted is a longer log with motion")
+    span = float(t[-1] - t[0])
+    if fc * span < 4.0:  # fewer than four cycles of the cut-off over the log: the filtered signals are its trend
+        raise ValueError(f"cutoff = {fc:g} Hz is invalid for a log of {span:g} s: accepted is a cut-off of at least "
+                         f"{4.0 / span:.3g} Hz (four cycles over the log) and below {fs / 4:g} Hz")
     if pitch is not None:
         step = float(np.max(np.abs(np.diff(x))))
         travel = float(np.ptp(x))
