@@ -154,8 +154,26 @@ def main(argv: list | None = None) -> int:
         error("out of memory: shorten the run (duration) or raise the sample period (sim.Ts)")
         return 1
     except Exception as exc:  # noqa: BLE001 - last resort: one line, never a traceback
+        cause = _interrupt_in(exc)  # Ctrl-C inside e.g. a class's __set_name__ comes wrapped in a RuntimeError
+        if isinstance(cause, KeyboardInterrupt):
+            error("interrupted; nothing half-written was left")
+            return 130
+        if isinstance(cause, Terminated):
+            error(f"terminated by signal {cause.args[0]}; nothing half-written was left")
+            return 128 + int(cause.args[0])
         error(f"unexpected error {type(exc).__name__}: {exc} (please report this, with the command line)")
         return 1
+
+
+def _interrupt_in(exc: BaseException):
+    """The KeyboardInterrupt or Terminated among the causes of ``exc``, or None."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, (KeyboardInterrupt, Terminated)):
+            return exc
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def _quiet_exit() -> None:

@@ -425,3 +425,29 @@ def test_command_options_that_are_refused_at_once(tmp_path, monkeypatch, args, n
     rc, out, err = cli(*args)
     assert rc == 2 and needle in err and err.count("\n") == 1, err
     assert not (tmp_path / "m.csv").exists()
+
+
+def test_ctrl_c_wrapped_by_python_in_another_error_is_still_an_interruption(monkeypatch):
+    """Ctrl-C while a class is created (its fields' ``__set_name__``, e.g. a controller's dataclass
+    being imported) reaches the command as a RuntimeError caused by the KeyboardInterrupt."""
+    from linmotor import cli as command_line
+    from linmotor.commands import list as list_command
+
+    class Interrupted:
+        def __set_name__(self, owner, name):
+            raise KeyboardInterrupt
+
+    def interrupted(args):
+        type("Law", (), {"field": Interrupted()})
+
+    monkeypatch.setattr(list_command, "cmd_list", interrupted)
+    build = command_line.build_parser
+
+    def parser(argv):
+        p = build(argv)
+        p._subparsers._group_actions[0].choices["list"].set_defaults(func=interrupted)
+        return p
+
+    monkeypatch.setattr(command_line, "build_parser", parser)
+    rc, out, err = cli("list")
+    assert rc == 130 and err == "linmotor: error: interrupted; nothing half-written was left\n", (rc, err)
