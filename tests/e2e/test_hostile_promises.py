@@ -289,3 +289,107 @@ def test_bad_input_is_exit_2_in_one_line(tmp_path, args, needle):
     write(tmp_path / "extends.toml", f'extends = "{"a" * 5000}"\n')
     rc, out, err = cli(*[a.format(d=tmp_path) for a in args])
     assert rc == 2 and one_line_error(err) and needle in err and "please report" not in err, err
+
+
+# ---- 14. messages: in the user's words, one short line, no library warnings ------------------
+
+def test_messages_name_the_users_mistake_in_one_short_line(tmp_path, motion_logs):
+    rc, out, err = cli("experiment", "blocked-force", "demo", "--start", "-5e-3", "--stop", "0.05", "--out",
+                       tmp_path / "m.csv", "-q")
+    assert rc == 0, err  # a negative number in e-notation is a value, not an option
+    assert np.loadtxt(tmp_path / "m.csv", delimiter=",", comments="#", skiprows=2)[0, 0] == pytest.approx(-5e-3)
+    rc, out, err = cli("analyze", "demo", "--velocity", "1e308")
+    assert rc == 2 and one_line_error(err) and "--velocity" in err and "RuntimeWarning" not in err, err
+    rc, out, err = cli("validate", "demo", "--set", "sim.Ts=[" + ", ".join(["1.0"] * 20000) + "]")
+    assert rc == 2 and one_line_error(err) and "sim.Ts" in err and len(err) < 1100, len(err)
+    lines = (motion_logs / "log.csv").read_text().splitlines()
+    write(tmp_path / "trailing.csv", "\n".join(["t,x,u"] + [ln + "," for ln in lines[2:]]) + "\n")
+    rc, out, err = cli("identify", "motion", tmp_path / "trailing.csv", "-q")
+    assert rc == 0 and "mass" in out, err  # a trailing comma on every row is an empty last field
+    sw = write(tmp_path / "nokind.toml", 'base = "demo"\n[[vary]]\npath = "plant.motor.payload"\n')
+    rc, out, err = cli("sweep", sw)
+    assert rc == 2 and one_line_error(err) and "no values or distribution is given" in err, err
+    rc, out, err = cli("run", "demo", *SHORT, "--json", "/dev/full")
+    assert rc == 1 and one_line_error(err) and "cannot write /dev/full" in err, err
+
+
+# ---- 11. experiments and measurements of a loop that does not work are flagged --------------
+
+def test_an_experiment_whose_loop_does_not_follow_is_flagged_in_the_file_and_on_stderr(tmp_path):
+    out = tmp_path / "e.csv"
+    rc, so, err = cli("experiment", "excitation", "demo", "--speeds", "0.1", "--bandwidth", "1e-300", "--out", out)
+    assert rc == 0 and "warning: loop: the stage did not follow" in err, err
+    assert "# warning: loop: the stage did not follow" in out.read_text()
+    rc, so, err = cli("experiment", "blocked-force", "demo", "--noise", "1e308", "--out", tmp_path / "m.csv")
+    assert rc == 2 and one_line_error(err) and "--noise" in err and not (tmp_path / "m.csv").exists(), err
+
+
+def test_analyze_does_not_measure_an_unstable_loop():
+    rc, out, err = cli("analyze", "dcarc-case1-set1", "-c", "PID", "--measure", "--json", "-",
+                       "--set", 'plant.flexible={frequency=200.0, sensor="load"}')
+    assert rc == 0, err
+    rec = json.loads(out)[0]
+    assert rec["closed_loop_stable"] is False and not any(k.startswith("measured_") for k in rec)
+    assert "not measured: the loop is unstable" in err
+
+
+# ---- 8. a --dask address that is not a Dask scheduler ----------------------------------------
+
+@pytest.mark.parametrize("greeting, needle", [(None, "sent nothing"),            # an HTTP server waits for a request
+                                              (b"HTTP/1.0 400 Bad\r\n\r\n", "replied 'HTTP/1.0"),
+                                              ("2GB", "the first of 2147483648 bytes")])
+def test_a_dask_address_that_is_not_a_scheduler_is_one_line_saying_what_answered(tmp_path, greeting, needle):
+    import socket
+    import struct
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+    port = srv.getsockname()[1]
+    held = []
+
+    def serve():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            held.append(c)
+            if greeting == "2GB":
+                c.sendall(struct.pack("<QQ", 1, 2 * 1024**3))
+            elif greeting is not None:
+                c.sendall(greeting)
+
+    threading.Thread(target=serve, daemon=True).start()
+    sw = write(tmp_path / "s.toml", 'base = "demo"\ndesign = "grid"\n[set]\nduration = 0.02\n[[vary]]\n'
+                                    'path = "plant.motor.payload"\nvalues = [0.0]\n')
+    try:
+        rc, out, err = cli("sweep", sw, "--dask", f"127.0.0.1:{port}", "-q")
+    finally:
+        srv.close()
+        for c in held:
+            c.close()
+    assert rc == 2 and one_line_error(err) and "not a Dask scheduler" in err and needle in err, err
+
+
+# ---- 13 (concurrency). two tunings of one storage at once both finish -------------------------
+
+@pytest.mark.slow
+def test_two_tunings_of_one_storage_at_once_both_finish(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from helpers import cli_process
+
+    args = ("tune", "demo", "-c", "PID", "--params", "kp", "--trials", "3", "--duration", "0.05",
+            "--storage", tmp_path / "t.sqlite", "--json", "-")
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda _: cli_process(*args), range(2)))
+    for rc, out, err in runs:
+        assert rc == 0 and "Traceback" not in err and "please report" not in err, err
+        assert json.loads(out)["trials"] == 3
+
+
+def test_identify_motion_refuses_a_cutoff_below_four_cycles_of_the_log(motion_logs):
+    rc, out, err = cli("identify", "motion", motion_logs / "log.csv", "--cutoff", "1e-9")
+    assert rc == 2 and one_line_error(err) and "four cycles over the log" in err and "Singular" not in err, err

@@ -25,7 +25,7 @@ COLUMNS = ("controller", "closed_loop_stable", "crossover_hz", "phase_margin_deg
 MEASURED_COLUMNS = ("measured_L_max_abs_db", "measured_L_max_abs_deg")
 
 
-_velocity = number("a finite speed in m/s")
+_velocity = number("a finite speed in m/s from -1000 to 1000", lambda v: abs(v) <= 1e3)
 
 def register(sub) -> None:
     """Add the ``analyze`` subcommand to the ``linmotor`` parser's subparsers."""
@@ -118,7 +118,10 @@ def cmd_analyze(args) -> int:
             continue
         except ValueError as exc:   # e.g. a Q-filter or velocity filter that does not fit Ts
             raise UsageError(f"{s.name}: controller {c.name}: {exc}") from None
-        if args.measure:
+        if args.measure and rec.get("closed_loop_stable") is False:
+            notes.append(f"linmotor analyze: {c.name}: not measured: the loop is unstable, so the simulation has no "
+                         "frequency response to measure (its margins above are the model's)")
+        elif args.measure:
             try:
                 rec, model, meas = analyze_controller(s, c, args.velocity, True)
             except SimulationDiverged as exc:
