@@ -108,6 +108,6 @@ preset("PID", PIDFF, "PID with feedforward, DCARC paper eq (39), Kp=16000 Kd=50 
 # gain margin >= 6 dB, peak |S| <= 6 dB on every case: Kp, Ki and the mass feedforward, Kd kept at the
 # paper's 50 (the lightly damped mode bounds it); docs/sweeps.md ("dcarc-case1-robust")
 preset("PID-robust", PIDFF, "PID with feedforward (eq (39)) tuned robustly for a stage with a 400-800 Hz mode and "
-       "a 1-3 kHz current loop under the default margins (docs/sweeps.md)",
+       "a 1-3 kHz current loop, under the default margins on 16 cases of that band (docs/sweeps.md)",
        kp=20830.60636172791, kd=50.0, ki=555930.5898988199, mass_ff=0.1438189321795438, viscous_ff=0.2,
        coulomb_ff=0.1)
