@@ -125,23 +125,42 @@ def test_a_bad_estimate_file_is_one_line(tmp_path, text, words):
 
 @pytest.mark.slow
 def test_the_chain_on_a_stage_of_its_own(tmp_path):
-    """Simulated experiment -> identify -> design from the estimate -> analyze -> run, on the 2.4 kg,
-    kf = 35 N/A, 10 kHz stage: the plant identified within 1 %, the designed loop within 10 % of the
-    requested crossover with a phase margin of 30 degrees or more, the run exits 0."""
-    log, est, new, ana = (tmp_path / n for n in ("exc.csv", "est.json", "new.toml", "ana.json"))
-    assert cli("experiment", "excitation", MY_STAGE, "--out", log, "-q").returncode == 0
-    r = cli("identify", "motion", log, "--kf", "35", "--pitch", "0.024", "--harmonics", "3", "--json", est)
+    """Simulated experiment -> identify into the user's scenario (--base) -> design on the updated
+    scenario -> analyze -> run, on the 2.4 kg, kf = 35 N/A, 10 kHz stage: the plant identified within
+    1 % and carried into the scenario with the user's reference and delay kept, the designed loop
+    within 10 % of the requested crossover with a phase margin of 30 degrees or more, the run exits 0."""
+    import linmotor as lm
+
+    log, est, new, designed, ana = (tmp_path / n for n in ("exc.csv", "est.json", "new.toml", "designed.toml",
+                                                           "ana.json"))
+    r = cli("experiment", "excitation", MY_STAGE, "--speeds", "0.0537,0.1063,0.2091", "--stroke", "0.05",
+            "--out", log, "-q")
+    assert r.returncode == 0, r.stderr
+    r = cli("identify", "motion", log, "--kf", "35", "--pitch", "0.024", "--harmonics", "3", "--json", est,
+            "--base", MY_STAGE, "--scenario-out", new, "-q")
     assert r.returncode == 0, r.stderr
     e = json.loads(est.read_text())
-    for k, true in (("mass", 2.4), ("viscous", 6.0), ("coulomb", 4.0)):
-        assert abs(e[k] / true - 1) < 0.01, (k, e[k])
-    r = cli("design", MY_STAGE, "-c", "DCARC1", "--bandwidth", "50", "--from-estimate", est, "--scenario-out", new, "-q")
+    truth = {"mass": 2.4, "viscous": 6.0, "coulomb": 4.0, "bias": 0.8}
+    for k, v in truth.items():
+        assert abs(e[k] / v - 1) < 0.01, (k, e[k])
+    sc = lm.load_scenario(str(new))
+    plant = sc.stage.plant
+    friction = next(f for f in plant.forces if type(f).__name__ == "Friction")
+    for got, (k, v) in zip((plant.motor.mass, plant.motor.viscous, friction.fc, plant.external.bias), truth.items()):
+        assert got == pytest.approx(e[k], rel=1e-9) and abs(got / v - 1) < 0.01, k   # the identified values
+    base = lm.load_scenario(MY_STAGE)
+    assert sc.reference == base.reference and sc.stage.actuator == base.stage.actuator
+    r = cli("design", new, "-c", "DCARC1", "--bandwidth", "50", "--scenario-out", designed, "--json", "-", "-q")
     assert r.returncode == 0, r.stderr
-    r = cli("analyze", new, "-c", "DCARC1", "--json", ana)
+    rec = json.loads(r.stdout)
+    assert rec["nominal"]["M"] == pytest.approx(e["mass"] / 35.0, rel=1e-9)   # the identified plant is nominal
+    assert rec["nominal"]["delay"] == 1                                       # the user's delay kept
+    r = cli("analyze", designed, "-c", "DCARC1", "--json", ana)
     assert r.returncode == 0, r.stderr
     loop = json.loads(ana.read_text())[0]
-    assert abs(loop["crossover_hz"] / 50.0 - 1) < 0.1 and loop["phase_margin_deg"] >= 30, loop
-    r = cli("run", new, "-c", "DCARC1", "--duration", "0.5")
+    assert loop["closed_loop_stable"] and abs(loop["crossover_hz"] / 50.0 - 1) < 0.1, loop
+    assert loop["phase_margin_deg"] >= 30, loop
+    r = cli("run", designed, "-c", "DCARC1", "--duration", "0.5")
     assert r.returncode == 0, r.stderr
 
 
