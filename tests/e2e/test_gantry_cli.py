@@ -30,6 +30,16 @@ def test_run_gantry_circle_prints_the_contour_table_and_writes_the_records(tmp_p
     assert "magnified ×" in (out / "report.html").read_text(encoding="utf-8")
 
 
+def test_a_gantry_run_that_ends_inside_the_start_ramp_has_no_steady_contour_measures(tmp_path):
+    """gantry-circle ramps up to 1 m/s over its first 0.2 s (5 m/s^2): a 0.15 s run has no steady part."""
+    rc, stdout, err = cli("run", "gantry-circle", "-c", "PID", "--duration", "0.15", "--json", tmp_path / "r.json", "-q")
+    assert rc == 0, err
+    rec = json.loads((tmp_path / "r.json").read_text())[0]
+    assert rec["contour_max_steady_um"] is None and rec["contour_rms_steady_um"] is None
+    assert 0.0 < rec["contour_rms_um"] <= rec["contour_max_um"] and rec["status"] == "ok"
+    assert "contour_max_steady_um" not in stdout.splitlines()[0] and "gantry-circle" in stdout
+
+
 @pytest.mark.parametrize("args, says", [
     (("--set", "path.speed=-1"), "path.speed: Input should be greater than 0; got -1"),
     (("-c", "LQR"), "controller = 'LQR' is invalid for scenario 'gantry-circle'"),

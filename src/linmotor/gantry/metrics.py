@@ -6,7 +6,8 @@ sample instant. A record holds
 
 * ``contour_max_um``, ``contour_rms_um``: max |eps_c| and its RMS over the run;
 * ``contour_max_steady_um``, ``contour_rms_steady_um``: the same after the path's start ramp
-  (``Path.steady_from``; the whole run of a path without one, such as sharp corners);
+  (``Path.steady_from``; the whole run of a path without one, such as sharp corners; None for a run that
+  ends inside the ramp);
 * ``contour_max_per_rev_um``, ``contour_rms_per_rev_um``: per full lap of a closed path, laps counted
   from the end of the start ramp;
 * ``contour_corner_max_um``: max |eps_c| where the desired point is within ``CORNER_RADIUS`` of a
@@ -54,8 +55,9 @@ def record(res, scenario: str | None = None) -> dict:
     rec = {"scenario": scenario or res.scenario, "controller": res.controller,
            "contour_max_um": e_max(eps) * 1e6, "contour_rms_um": l2(eps) * 1e6}
     steady = t >= path.steady_from - 1e-12
-    rec["contour_max_steady_um"] = e_max(eps[steady]) * 1e6
-    rec["contour_rms_steady_um"] = l2(eps[steady]) * 1e6
+    # a run that ends inside the start ramp has no steady part: null, as the corner maximum of a path without corners
+    rec["contour_max_steady_um"] = e_max(eps[steady]) * 1e6 if np.any(steady) else None
+    rec["contour_rms_steady_um"] = l2(eps[steady]) * 1e6 if np.any(steady) else None
     per = laps(t, path.steady_from, path.lap, float(t[-1]) + float(t[1] - t[0]))
     rec["contour_max_per_rev_um"] = [e_max(eps[(t >= a - 1e-12) & (t < b - 1e-12)]) * 1e6 for a, b in per]
     rec["contour_rms_per_rev_um"] = [l2(eps[(t >= a - 1e-12) & (t < b - 1e-12)]) * 1e6 for a, b in per]
