@@ -110,7 +110,8 @@ def test_a_stacked_axis_whose_other_axis_holds_still_is_the_one_axis_run_with_th
         res = g.run(ctl)
         for i, axis in enumerate(("X", "Y")):
             added = carried if axis == "Y" else 0.0
-            one = scenarios.load("dcarc-case1-set1", {"plant.motor.payload": added, "plant.x0": 0.15})
+            one = scenarios.load("dcarc-case1-set1", {"plant.motor.payload": added, "plant.x0": 0.15,
+                                                       "sim.substeps": g.options.substeps})
             want = simulate(one.stage, one.controller(ctl), g.references[i], 0.3, one.options)
             got = res.axes[axis]
             assert np.array_equal(got.state, want.state), (ctl, axis)
@@ -315,6 +316,7 @@ def test_a_symmetric_h_frame_moves_its_two_y_drives_as_one_axis_of_half_the_fram
     assert np.array_equal(y1.state, y2.state) and np.array_equal(y1.u, y2.u)
     half = 0.5 * (2 * 6.9 + 6.9 + 6.9)  # the movers, the beam (6.9 kg) and the X carriage, shared by two drives
     one = scenarios.load("dcarc-case1-set1", {"plant.motor.payload": half - 6.9, "plant.x0": 0.15,
+                                              "sim.substeps": g.options.substeps,
                                               "plant.forces[1].fc": 0.2, "plant.forces[1].model": "smooth",
                                               "plant.forces[0].phases": [1.1, 2.4, 0.5, 1.5, 0.2]})
     ctl = g.axis_controllers["Y1"]["PID"]
