@@ -25,7 +25,7 @@ browser:
 PIN := $(shell grep -qw avx2 /proc/cpuinfo 2>/dev/null && echo 'OPENBLAS_CORETYPE=Haswell NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"')
 
 test: $(STAMP) browser
-	$(PIN) $(PY) -m pytest -q -n auto
+	$(PIN) $(PY) -m pytest -q -n auto --durations=10
 
 # the edit-and-test loop: the library's tests (tests/unit) without the ones marked slow
 test-fast: $(STAMP)
