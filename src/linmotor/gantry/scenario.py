@@ -60,9 +60,13 @@ def _read(spec: str) -> tuple[dict, str]:
 def is_gantry(spec: str) -> bool:
     """Whether ``spec`` names a gantry scenario: a gantry built-in, or a TOML file with ``[[axes]]``."""
     p = Path(spec)
-    if spec in builtin_names() and not p.exists():
+    try:
+        exists, is_file = p.exists(), p.is_file()
+    except OSError:  # a name the file system cannot hold: not a gantry, the loader says what it is
+        return False
+    if spec in builtin_names() and not exists:
         return True
-    if spec != "-" and p.is_file() and p.suffix == ".toml":
+    if spec != "-" and is_file and p.suffix == ".toml":
         from ..scenarios.source import MAX_BYTES
 
         try:

@@ -63,7 +63,7 @@ def _count_or_choice(s: C.Spec):
         try:
             return handler(value)
         except ValidationError:
-            raise PydanticCustomError("count_or_choice", "accepted is " + accepted) from None
+            raise PydanticCustomError("count_or_choice", "is invalid: accepted is " + accepted) from None
 
     return Annotated[Union[Literal[tuple(s.choices)], Annotated[int, Field(**lo)]], WrapValidator(one_message)]
 

@@ -1,5 +1,6 @@
 /* PADOB, Section III.B of the PADOB paper: law (14) + DOB while x_s < 2 x_sp; the decomposition
- * (12)-(13); law (16) with the periodic adaptation (17)-(18) (linmotor.control.padob.padob_step).
+ * (12)-(13); law (16) with the periodic adaptation (17)-(18) and the phase lead of its memory update
+ * (linmotor.control.padob.padob_step).
  * The memory is indexed by the integer sample k (never by the time t). */
 
 /* Python's a % b for b > 0 (the step's indices are >= 0; kept exact for any sign) */
@@ -21,7 +22,7 @@ static real lm_mem(const real *buf, long k, long N, long L, long m, const real *
 LM_STEP_SIGNATURE
 {
     const real Ts = p->Ts, Mn = p->Mn, Bn = p->Bn, K0 = p->K0, lam = p->lam;
-    const long N = (long)p->N, L = (long)p->L, m = (long)p->m;
+    const long N = (long)p->N, L = (long)p->L, m = (long)p->m, lead = (long)p->lead;
     const real *q = p->q;
     real *tau = s->tau, *aM = s->a_M, *bB = s->b_B;
     real tau_hat, e, de, Sk, a_m, b_b, fg, ta, tm, u;
@@ -57,11 +58,11 @@ LM_STEP_SIGNATURE
         due = (real)k >= p->switch_periods * (real)N;       /* switch = 'samples' */
     else
         due = s->x_s >= p->switch_periods * p->x_sp;        /* switch = 'travel' */
-    if (s->phase < LM_R(0.5) && due && k >= N + m) {
+    if (s->phase < LM_R(0.5) && due && k >= N + m + lead) {
         /* switch: eqs (12)-(13) on the DOB output of the last period -> a_M0, b_B0 */
         s->phase = LM_R(1.0);
         s->k_switch = (real)k;
-        for (i = k - N - m; i < k; i++) {
+        for (i = k - N - m - lead; i < k; i++) {
             j = lm_mod(i, N);
             jm = lm_mod(N - j, N);
             ta = tau[j];
@@ -78,8 +79,10 @@ LM_STEP_SIGNATURE
         fg = p->forgetting;
         a_m = lm_mem(aM, k, N, L, m, q, fg) - p->K1 * Sk;   /* eq (17) */
         b_b = lm_mem(bB, k, N, L, m, q, fg) - p->K2 * Sk;   /* eq (18) */
-        aM[lm_mod(k, L)] = a_m;
-        bB[lm_mod(k, L)] = b_b;
+        /* the memory: S(k) updates the slot `lead` samples back (lead = 0: a_M(k), b_B(k) themselves) */
+        j = k - lead;
+        aM[lm_mod(j, L)] = lm_mem(aM, j, N, L, m, q, fg) - p->K1 * Sk;
+        bB[lm_mod(j, L)] = lm_mem(bB, j, N, L, m, q, fg) - p->K2 * Sk;
         u = -K0 * Sk - Mn * lam * de + Bn * v + Mn * (real)ref[RF_acc] + a_m + b_b;   /* eq (16) */
     }
     s->sig[G(tau_hat)] = tau_hat;
