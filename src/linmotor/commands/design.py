@@ -9,7 +9,7 @@
 Prints the rule's values, every designed parameter and the designed loop's crossover and margins
 on the loop model as simulated (:func:`linmotor.design.loop_check`); ``--json`` writes them by
 name (``kp``, ``ki``, ``kd``, ...); ``--scenario-out`` writes the scenario with the designed
-controller's entry (replacing the entry of that name, or added). See docs/design.md.
+controller's entry (replacing the entry of that name, or added). See docs/designing.md.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def _controller(text: str) -> str:
 def register(sub) -> None:
     """Add the ``design`` subcommand to the ``linmotor`` parser's subparsers."""
     sp = sub.add_parser("design", help="compute a controller's parameters from the scenario's nominal plant "
-                        "(pole pattern at a bandwidth; docs/design.md)")
+                        "(pole pattern at a bandwidth; docs/designing.md)")
     sp.add_argument("scenario", metavar="FILE|NAME")
     sp.add_argument("--controller", "-c", required=True, type=_controller, metavar="PRESET",
                     help="the preset to design: " + ", ".join(CONTROLLERS))
@@ -207,7 +207,7 @@ def _scenario_text(s, d, entry: str, source_desc: str, dest: str) -> str:
     else:
         ctrls.append(new)
     head = (f"# Scenario {s.name!r} with controller {entry!r} ({d.controller}) designed by `linmotor design` for a\n"
-            f"# crossover of {d.bandwidth_hz:.6g} Hz from {source_desc}; the rules: docs/design.md.\n"
+            f"# crossover of {d.bandwidth_hz:.6g} Hz from {source_desc}; the rules: docs/designing.md.\n"
             "# Check it with `linmotor validate FILE`, run it with `linmotor run FILE`.\n")
     return head + tomli_w.dumps(data)
 

@@ -5,7 +5,7 @@ Each computes every parameter of its preset from the nominal plant (:mod:`.nomin
 scenario or an identification record) by the rules of :mod:`.laws` and the pole patterns of
 :mod:`.pattern`, and returns a :class:`~linmotor.design.laws.Design` (``params`` by name,
 ``build()`` the controller); :func:`~linmotor.design.check.loop_check` measures the designed loop's
-crossover and margins on the loop model as simulated. See docs/design.md.
+crossover and margins on the loop model as simulated. See docs/designing.md.
 
 The names are loaded on first use (the package itself imports nothing heavy).
 """

@@ -5,7 +5,7 @@ One function per preset (``pid``, ``dcarc1``, ``dcarc2``, ``dcarc1_fast``, ``arc
 :class:`linmotor.Scenario`, a :class:`~linmotor.design.nominal.Nominal` or the JSON record of
 ``linmotor identify motion --json``) and a bandwidth [Hz] (the loop's gain crossover; None: the
 reference design, the paper's) and returns a :class:`Design` whose ``params`` are the preset's
-parameters by name. The rules (docs/design.md):
+parameters by name. The rules (docs/designing.md):
 
 * feedback: the pole patterns of :mod:`linmotor.design.pattern`, scaled to the bandwidth;
 * feedforward and ``theta_hat(0)``: the nominal ``M``, ``B``, ``A_f`` (the paper's offline

@@ -6,7 +6,7 @@ in mm identifies as 0.0024 kg). These checks compare the data with what a linear
 can be (docs/identify.md, *Units*):
 
 * stroke: a linear stage travels at most a few metres; positions spanning more than
-  :data:`STROKE_MAX` are not metres;
+  :data:`STROKE_MAX` are in another unit than metres;
 * position step and noise: a servo's position sensor resolves micrometres or better; a
   quantization step or white noise above :data:`RESOLUTION_MAX` is not one in metres;
 * peak speed above :data:`SPEED_MAX` (a linear motor reaches a few m/s);
