@@ -79,22 +79,7 @@ def nyquist_figure(model, m: dict, title: str = ""):
     fig, ax = plt.subplots(figsize=(5.6, 5.2))
     ax.plot(L.real, L.imag, "C0", lw=1.2, label="L, 0 → Nyquist")
     ax.plot(L.real, -L.imag, "C0", lw=0.6, ls="--", label="mirror")
-    t = np.linspace(0, 2 * np.pi, 400)
-    ax.plot(np.cos(t), np.sin(t), "k", lw=0.5)
-    mm = m.get("modulus_margin")
-    if mm:
-        ax.plot(-1 + mm * np.cos(t), mm * np.sin(t), "C1", lw=0.8, label=f"modulus margin {mm:.3f}")
-    ax.plot([-1], [0], "r+", ms=10)
-    ax.set_xlim(-3, 1.5)
-    ax.set_ylim(-2.5, 2.5)
-    ax.set_aspect("equal")
-    ax.grid(True, alpha=0.3)
-    ax.set_xlabel("Re L")
-    ax.set_ylabel("Im L")
-    ax.legend(fontsize=7, loc="lower right")
-    ax.set_title(f"{title}: Nyquist (near -1)", fontsize=10)
-    fig.tight_layout()
-    return fig
+    return _nyquist_frame(fig, ax, m, title)
 
 
 def frf_bode_figure(loop, m: dict, title: str = ""):
@@ -167,6 +152,11 @@ def frf_nyquist_figure(loop, m: dict, title: str = ""):
     ax.plot(Lm.real, Lm.imag, "0.5", lw=0.8, ls="--", label="L, model plant")
     ax.plot(L.real, L.imag, "C0", lw=1.2, label=f"L, measured plant ({f[0]:g} .. {f[-1]:g} Hz)")
     ax.plot(loop.L.real, loop.L.imag, "o", color="C0", ms=3, mfc="none")
+    return _nyquist_frame(fig, ax, m, title)
+
+
+def _nyquist_frame(fig, ax, m: dict, title: str):
+    """The unit circle, the modulus-margin circle about -1, the axes and the title of a Nyquist figure."""
     t = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(t), np.sin(t), "k", lw=0.5)
     mm = m.get("modulus_margin")
