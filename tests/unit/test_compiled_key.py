@@ -7,19 +7,12 @@ from __future__ import annotations
 import ast
 import shutil
 
+import source_tree
 from helpers import ROOT
 from linmotor import jit
 
 SRC = ROOT / "src"
 MARKS = ("njit", "cfunc")
-
-
-def _modules(src):
-    out = {}
-    for f in (src / "linmotor").rglob("*.py"):
-        parts = list(f.relative_to(src).with_suffix("").parts)
-        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = f
-    return out
 
 
 def _declares_kernel(tree) -> bool:
@@ -59,8 +52,8 @@ def _imports(name, tree, is_package, mods) -> set:
 
 def compiled_closure(src) -> set:
     """The modules that declare a kernel and every module of the package they import, transitively."""
-    mods = _modules(src)
-    trees = {m: ast.parse(f.read_text()) for m, f in mods.items()}
+    mods = source_tree.modules(src)
+    trees = {m: source_tree.parse(f) for m, f in mods.items()}  # a file of the same text is parsed once
     todo = [m for m, t in trees.items() if _declares_kernel(t)]
     seen = set(todo)
     while todo:

@@ -6,7 +6,9 @@ uses a private name of another. Read from the source (ast), nothing imported."""
 from __future__ import annotations
 
 import ast
+from functools import lru_cache
 
+import source_tree
 from helpers import ROOT
 
 SRC = ROOT / "src"
@@ -14,10 +16,8 @@ SRC = ROOT / "src"
 
 def _modules():
     """(dotted name, is a package, parsed source) of every module of src/linmotor."""
-    for f in sorted((SRC / "linmotor").rglob("*.py")):
-        parts = list(f.relative_to(SRC).with_suffix("").parts)
-        pkg = parts[-1] == "__init__"
-        yield ".".join(parts[:-1] if pkg else parts), pkg, ast.parse(f.read_text(encoding="utf-8"))
+    for name, f in source_tree.modules(SRC).items():
+        yield name, f.name == "__init__.py", source_tree.parse(f)
 
 
 def _resolve(name: str, pkg: bool, node: ast.ImportFrom) -> str:
@@ -42,8 +42,10 @@ def _imports(name: str, pkg: bool, tree) -> list[tuple[str, str | None, str]]:
     return out
 
 
+@lru_cache(maxsize=1)
 def _graph() -> dict[str, set[str]]:
-    """module -> the linmotor modules it imports (``from pkg import sub`` names the submodule)."""
+    """module -> the linmotor modules it imports (``from pkg import sub`` names the submodule); read
+    once per test process (callers must not change it)."""
     mods = {name: (pkg, tree) for name, pkg, tree in _modules()}
     out = {}
     for name, (pkg, tree) in mods.items():

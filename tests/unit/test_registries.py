@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import linmotor
+import source_tree
 from helpers import ROOT
 from linmotor import components as C
 from linmotor.control import registry
@@ -23,8 +24,8 @@ def _module(path) -> str:
 def _calls(name: str, source_module: str) -> set[str]:
     """The package's modules that call ``name`` imported from ``source_module`` (as a decorator or not)."""
     out = set()
-    for f in (SRC / "linmotor").rglob("*.py"):
-        tree = ast.parse(f.read_text())
+    for f in source_tree.modules(SRC).values():
+        tree = source_tree.parse(f)
         names = {a.asname or a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
                  and (n.module or "").endswith(source_module) for a in n.names if a.name == name}
         if names and any(isinstance(n, ast.Call) and getattr(n.func, "id", None) in names for n in ast.walk(tree)):
