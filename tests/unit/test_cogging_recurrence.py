@@ -9,32 +9,25 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from linmotor import jit
+from linmotor.jit import njit
 from linmotor.plant import CoggingHarmonics, Motor, Plant
+from linmotor.plant import kernel as K
 
 N_EVAL = 1_000_000
 
 
-def _forces_along(xs, anchor_every):
+@njit(cache=True)  # cached beside the package's kernels, under the digest of the code it calls
+def _forces_along(xs, every, ti, pf):
     """The kernel's cogging force at every position of ``xs``, the anchor set at the first position
-    of each group of ``anchor_every`` (as the loop sets it once per sample interval)."""
-    jit.load()
-    import numba
-
-    from linmotor.plant.kernel import N_ANCHOR, net_force, set_anchors
-
-    @numba.njit(cache=False)
-    def along(xs, every, ti, pf):
-        anc = np.zeros((ti.shape[0], N_ANCHOR))
-        dum = np.zeros(2)
-        out = np.empty(xs.shape[0])
-        for i in range(xs.shape[0]):
-            if i % every == 0:
-                set_anchors(xs[i], ti, pf, anc)
-            out[i] = -net_force(xs[i], 0.0, 0.0, dum, ti, pf, anc)
-        return out
-
-    return along
+    of each group of ``every`` (as the loop sets it once per sample interval)."""
+    anc = np.zeros((ti.shape[0], K.N_ANCHOR))
+    dum = np.zeros(2)
+    out = np.empty(xs.shape[0])
+    for i in range(xs.shape[0]):
+        if i % every == 0:
+            K.set_anchors(xs[i], ti, pf, anc)
+        out[i] = -K.net_force(xs[i], 0.0, 0.0, dum, ti, pf, anc)
+    return out
 
 
 @pytest.mark.parametrize("step", [2.5e-6, 4e-4], ids=["near-anchor-taylor", "far-libm"])
@@ -47,7 +40,7 @@ def test_recurrence_equals_direct_evaluation_over_1e6_steps(step):
     # RK4-stage-like positions: a sinusoidal sweep of +-0.15 m plus the step between evaluations,
     # the anchor reset every 8 evaluations (2 substeps x 4 stages)
     xs = 0.15 + 0.15 * np.sin(2e-5 * k) + step * (k % 8)
-    got = _forces_along(xs, 8)(xs, 8, cp.ti, cp.pf)
+    got = _forces_along(xs, 8, cp.ti, cp.pf)
     want = cog.force(xs)  # one libm sin per harmonic
     err = np.abs(got - want)
     assert err.max() <= 1e-12, (err.max(), int(err.argmax()))
