@@ -22,3 +22,36 @@ if "NUMBA_CACHE_DIR" not in os.environ:
         from numba.core import config
 
         config.reload_config()
+
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+
+def _read_only(result):
+    for a in (result.t, result.ref, result.state, result.y, result.v_meas, result.u_cmd, result.u,
+              *result.signals.values()):
+        if isinstance(a, np.ndarray):
+            a.flags.writeable = False
+    return result
+
+
+@pytest.fixture(scope="session")
+def builtin_run():
+    """``builtin_run(scenario, controller, duration)``: the Result of a run of a built-in scenario as
+    shipped, made once per test process for the tests that read the same run (its arrays are read-only).
+
+    A longer run of the same scenario and controller starts with the samples of a shorter one once the
+    run covers the first period of the reference (``substeps = 'auto'`` chooses from that period), so
+    tests ask for the same duration and read the part they check."""
+    from linmotor import scenarios
+
+    runs = {}
+
+    def run(scenario: str, controller: str, duration: float):
+        key = (scenario, controller, float(duration))
+        if key not in runs:
+            runs[key] = _read_only(scenarios.load(scenario).run(controller, duration=float(duration)))
+        return runs[key]
+
+    return run

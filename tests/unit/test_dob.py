@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from linmotor import scenarios
 from linmotor.control import registry
 from linmotor.control.base import ControlContext
 from linmotor.control.dob import DOBController, QFilter, design_dob_filters, sensitivity
@@ -54,14 +53,13 @@ def test_dob_estimates_a_constant_force_exactly():
     assert np.max(np.abs(r.e[r.t > 0.5])) < 1e-6
 
 
-def test_dob_beats_no_dob_on_case1():
-    sc = scenarios.load("padob-case1")
-    r = sc.run("DOB", duration=4.0)
+def test_dob_beats_no_dob_on_case1(builtin_run):
+    r = builtin_run("padob-case1", "DOB", 4.0)
     tau = r.signals["tau_hat"]
     assert np.all(np.isfinite(tau))
     assert 10.0 < np.max(np.abs(tau)) < 60.0  # friction 20 N + detent + inertia errors
     assert np.max(np.abs(r.e)) < 100e-6
-    pi = sc.run("PI-DOB", duration=4.0)
+    pi = builtin_run("padob-case1", "PI-DOB", 20.0)  # the run tests/unit/test_padob.py reads too
     assert np.max(np.abs(pi.e[pi.t > 2])) < 100e-6
 
 

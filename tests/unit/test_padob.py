@@ -21,12 +21,11 @@ def _ctx(ref=REF, Ts=TS):
 
 
 @pytest.fixture(scope="module")
-def runs():
+def runs(builtin_run):
     out = {}
     for case in (1, 2):
-        sc = scenarios.load(f"padob-case{case}")
         for name in ("PI-DOB", "PADOB"):
-            r = sc.run(name, duration=20.0)
+            r = builtin_run(f"padob-case{case}", name, 20.0)
             out[case, name] = (r, np.array(per_period_max(r.t, r.e, 2.0, r.duration)) * 1e6)
     return out
 
@@ -63,9 +62,9 @@ def test_case2_within_30_percent_of_case1(runs):
     assert abs(e2 - e1) <= 0.3 * e1, (e1, e2)
 
 
-def test_phase_switch_after_two_periods_of_travel_or_of_time(runs):
+def test_phase_switch_after_two_periods_of_travel_or_of_time(runs, builtin_run):
     # PADOB-paper: switch = "travel", the paper's x_s >= 2 x_sp (x_sp = 0.4 m per period)
-    r = scenarios.load("padob-case1").run("PADOB-paper", duration=4.5)
+    r = builtin_run("padob-case1", "PADOB-paper", 7.0)
     ph, xs = r.signals["phase"], r.signals["x_s"]
     k = int(np.argmax(ph > 0.5))
     assert k > 0 and np.all(ph[k:] == 1.0) and np.all(ph[:k] == 0.0)
@@ -76,17 +75,17 @@ def test_phase_switch_after_two_periods_of_travel_or_of_time(runs):
     ph = r.signals["phase"]
     k = int(np.argmax(ph > 0.5))
     assert k == 20000 and np.all(ph[k:] == 1.0) and np.all(ph[:k] == 0.0)
-    # before the switch PADOB is the DOB law: identical to the DOB preset
-    sc = scenarios.load("padob-case1")
-    d = sc.run("DOB", duration=3.0)
-    np.testing.assert_allclose(r.u[: d.t.size], d.u, atol=1e-9)
+    # before the switch PADOB is the DOB law: identical to the DOB preset up to the switch
+    d = builtin_run("padob-case1", "DOB", 4.0)
+    assert d.t.size == k
+    np.testing.assert_allclose(r.u[:k], d.u, atol=1e-9)
 
 
-def test_decomposition_initializes_from_dob_output():
+def test_decomposition_initializes_from_dob_output(builtin_run):
     """Eqs (12)-(13): over the first PADOB period, a_M(k) + K1 S(k) = even part and
     b_B(k) + K2 S(k) = odd part (about P/2) of the DOB output of the last DOB period."""
     sc = scenarios.load("padob-case1")
-    r = sc.run("PADOB-paper", duration=7.0)
+    r = builtin_run("padob-case1", "PADOB-paper", 7.0)
     c = sc.controller("PADOB-paper")
     k = int(np.argmax(r.signals["phase"] > 0.5))
     N = 10000
