@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -41,6 +40,8 @@ def _stage(kind, flexible=None, amplifier=None, encoder=None):
 
 
 def _model_response(model, ref, t):
+    import control as ct  # python-control: imported by the tests that use it, not at collection
+
     R = ref.evaluate(t)
     z = np.zeros_like(t)
     out = ct.forced_response(model.closed, T=t, U=np.vstack([R[:, 0], R[:, 1], R[:, 2], z, z]))

@@ -12,7 +12,6 @@ import tomli_w
 
 import linmotor as lm
 from linmotor import sweeps
-from linmotor.papers.dcarc_studies import payload_friction
 from linmotor.sweeps.schema import SweepCfg
 
 from helpers import ROOT
@@ -28,9 +27,16 @@ def test_the_constructor_takes_exactly_the_keys_of_a_sweep_file():
     assert lm.Sweep is sweeps.Sweep
 
 
-@pytest.mark.parametrize("keys", [GRID, payload_friction(["PID", "DCARC1"], 8, fixed={"duration": 0.3})],
-                         ids=["grid", "lhs"])
-def test_the_constructor_gives_the_sweep_of_the_file(keys):
+def _studies_lhs():
+    """The keys of the papers' own latin-hypercube study (imported here: it imports pandas and matplotlib)."""
+    from linmotor.papers.dcarc_studies import payload_friction
+
+    return payload_friction(["PID", "DCARC1"], 8, fixed={"duration": 0.3})
+
+
+@pytest.mark.parametrize("make", [lambda: GRID, _studies_lhs], ids=["grid", "lhs"])
+def test_the_constructor_gives_the_sweep_of_the_file(make):
+    keys = make()
     built = sweeps.Sweep(**keys, source="s.toml")
     read = sweeps.load_text(tomli_w.dumps(keys), "s.toml")
     assert built.cases == read.cases and len(built.cases) == (6 if keys is GRID else 8)
