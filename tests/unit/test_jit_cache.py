@@ -5,8 +5,7 @@ those modules starts a fresh cache instead of running machine code compiled agai
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
+from pathlib import Path
 
 from linmotor import jit
 
@@ -23,12 +22,15 @@ def test_cache_dir_is_writable_and_replaces_older_digests(tmp_path, monkeypatch)
     assert not old.exists()
 
 
-def test_a_run_sets_numba_cache_dir_unless_the_user_did(tmp_path):
-    code = ("import os, linmotor.jit as j; j.load(); print(os.environ['NUMBA_CACHE_DIR'])")
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
-    assert p.returncode == 0, p.stderr
-    assert f"numba-{jit._digest()}" in p.stdout
-    env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
-    assert p.stdout.strip() == str(tmp_path / "mine")
+def test_a_run_sets_numba_cache_dir_unless_the_user_did(tmp_path, monkeypatch):
+    """What load() does where numba is not loaded yet (as at the start of a run), in this process: numba
+    is told the digest's directory, or keeps the user's own."""
+    monkeypatch.setattr(jit, "_numba", None)
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    jit.load()
+    assert os.environ["NUMBA_CACHE_DIR"] == str(jit.cache_dir()) and jit.loaded()
+    assert Path(os.environ["NUMBA_CACHE_DIR"]).name == f"numba-{jit._digest()}"
+    monkeypatch.setattr(jit, "_numba", None)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    jit.load()
+    assert os.environ["NUMBA_CACHE_DIR"] == str(tmp_path / "mine") and jit.loaded()

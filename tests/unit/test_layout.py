@@ -64,7 +64,7 @@ def test_compiled_step_reads_named_slots_and_blocks():
     import numba
 
     p = P.pack(Ts=1e-3, kp=2.0, a=[1.0, 2.0, 3.0], b=[4.0, 5.0])
-    assert numba.njit(_step)(p) == _step(p) == 2.0 * 9.0 + 1.0
+    assert numba.njit(cache=True)(_step)(p) == _step(p) == 2.0 * 9.0 + 1.0  # cached under the package's digest
 
 
 def test_a_step_reading_an_undeclared_name_fails_naming_it():
