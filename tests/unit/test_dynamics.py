@@ -49,7 +49,7 @@ def _multisine(n, Ts, f_lo, f_hi, nper, amp, seed=1):
 
 @pytest.mark.parametrize("sensor", ["motor", "load"])
 def test_open_loop_resonance_and_antiresonance_at_the_stated_frequencies(sensor):
-    Ts, nper = 2e-4, 20000          # 0.25 Hz lines
+    Ts, nper = 2e-4, 10000          # 0.5 Hz lines: the 1 % tolerances are 2 and 1.5 Hz
     mode = FlexibleMode(frequency=200.0, damping=0.01, load_fraction=0.4, sensor=sensor)
     plant = Plant(Motor(mass=6.9, kf=69.0), flexible=mode)
     n = 3 * nper

@@ -20,6 +20,7 @@ from linmotor.plant.forces import KARNOPP
 from linmotor.reference import PointToPoint, Sinusoid
 from linmotor.plant.sensors import Encoder
 from linmotor.sim import simulate
+from linmotor.sim.options import AUTO_SUBSTEPS
 from linmotor.plant.stage import Stage
 
 from helpers import KF, ZERO_REF, Sequence, dcarc_cogging, dcarc_motor, zoh_propagate
@@ -182,15 +183,20 @@ def test_smooth_friction_creeps_at_v_eps_atanh():
     assert res.v[-1] == pytest.approx(1e-4 * math.atanh(0.5), rel=1e-6)
 
 
+#: RK4 steps per sample of the friction-model runs: the finest count ``substeps = 'auto'`` may choose (64;
+#: it chooses 2 to 64 for these models), so the runs differ by the friction model, not by the integration
+FINE = AUTO_SUBSTEPS[-1]
+
+
 def _pid_rms(friction: Friction, reference, duration: float) -> float:
     stage = Stage(Plant(dcarc_motor(), (dcarc_cogging(), friction)), Encoder(0.0), Actuator(10.0))
     ctrl = PIDFF(kp=16000, kd=50, ki=300000, mass_ff=0.1, viscous_ff=0.2)
-    return simulate(stage, ctrl, reference, duration).metrics()["e_rms_um"]
+    return simulate(stage, ctrl, reference, duration, substeps=FINE).metrics()["e_rms_um"]
 
 
 def test_smooth_and_karnopp_converge_on_sinusoid():
     """DCARC sinusoid under PID: halving v_eps / dv changes the RMS error by < 0.001 um and the
-    two models agree to < 0.002 um (measured: 3e-5, 2e-11 and 7e-5 um)."""
+    two models agree to < 0.002 um (measured: 3.4e-5, 3.7e-5 and 5.9e-5 um)."""
     ref = Sinusoid(0.15, 5.0, phase=-math.pi / 2, offset=0.15)
     T = 2 * math.pi / 5
     kw = dict(fc=0.1 * KF, fs=0.02 * KF, vs=0.01)
@@ -205,7 +211,7 @@ def test_smooth_and_karnopp_converge_on_sinusoid():
 
 def test_karnopp_band_converges_with_dwell():
     """Point-to-point with dwells (the mover sticks ~45% of the time): halving dv from 1e-4
-    changes the RMS error by < 1e-3 um (measured 1.4e-5 um)."""
+    changes the RMS error by < 1e-3 um (measured 1.2e-5 um)."""
     ref = PointToPoint(0.01, 0.1, 2.0, dwell=0.2)
     kw = dict(fc=0.1 * KF, fs=0.02 * KF, vs=0.01)
     k1 = _pid_rms(Friction(model="karnopp", dv=1e-4, **kw), ref, 0.8)
