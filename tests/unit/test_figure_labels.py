@@ -77,14 +77,14 @@ def test_median_and_band_only_over_bins_of_twenty_runs(n, bands):
     plt.close("all")
 
 
-def test_the_dcarc_estimates_figure_names_every_estimate_with_its_unit():
+def test_the_dcarc_estimates_figure_names_every_estimate_with_its_unit(builtin_run):
     import matplotlib.pyplot as plt
 
     from linmotor.papers.dcarc import _theta_figure
     from linmotor.papers.dcarc_truth import true_theta
 
     sc = scenarios.load("dcarc-case1-set1")
-    res = [sc.run("DCARC1", duration=0.05)]
+    res = [builtin_run("dcarc-case1-set1", "DCARC1", 0.05)]  # the run test_result_frame reads too
     fig = _theta_figure(res, true_theta(sc), "estimates")
     assert [a.get_ylabel() for a in fig.axes] == ["mass M\n[V/(m/s²)]", "viscous B\n[V/(m/s)]", "Coulomb A_f\n[V]",
                                                   "disturbance d_n\n[V]", "cogging A_r\n[V]"]

@@ -24,8 +24,8 @@ from helpers import ROOT  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def dcarc_run():
-    return lm.load_scenario("dcarc-case1-set1").run("DCARC1", duration=0.05)
+def dcarc_run(builtin_run):
+    return builtin_run("dcarc-case1-set1", "DCARC1", 0.05)
 
 
 def test_every_column_has_its_unit_in_attrs(dcarc_run):
