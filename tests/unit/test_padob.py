@@ -62,7 +62,7 @@ def test_case2_within_30_percent_of_case1(runs):
     assert abs(e2 - e1) <= 0.3 * e1, (e1, e2)
 
 
-def test_phase_switch_after_two_periods_of_travel_or_of_time(runs, builtin_run):
+def test_phase_switch_after_two_periods_of_travel_or_of_time(builtin_run):
     # PADOB-paper: switch = "travel", the paper's x_s >= 2 x_sp (x_sp = 0.4 m per period)
     r = builtin_run("padob-case1", "PADOB-paper", 7.0)
     ph, xs = r.signals["phase"], r.signals["x_s"]
@@ -71,7 +71,7 @@ def test_phase_switch_after_two_periods_of_travel_or_of_time(runs, builtin_run):
     assert xs[k] >= 0.8 > xs[k - 1]
     assert abs(r.t[k] - 4.0) < 0.02
     # PADOB: switch = "samples", at exactly two periods of samples (2 N = 20000)
-    r = runs[1, "PADOB"][0]
+    r = builtin_run("padob-case1", "PADOB", 20.0)  # the run of the `runs` fixture
     ph = r.signals["phase"]
     k = int(np.argmax(ph > 0.5))
     assert k == 20000 and np.all(ph[k:] == 1.0) and np.all(ph[:k] == 0.0)
