@@ -73,3 +73,29 @@ def test_tolerance_moves_the_choice():
 
     assert count(1e-6) <= count(1e-9) <= count(1e-12)
     assert count(1e-12) > count(1e-6)
+
+
+def test_doubling_errors_equal_each_pair_integrated_apart():
+    """The chain integrates each step count once; its d(N) are, bit for bit, those of every pair
+    (N, 2N) integrated interval by interval with ``rk4_interval`` from the recorded states."""
+    from linmotor.plant.kernel import N_ANCHOR, N_WORK, rk4_interval
+
+    sc = scenarios.load("dcarc-case1-set1")
+    r = sc.run("DCARC1", 0.05)
+    opt = sc.options
+    cp = sc.stage.plant.compile()
+    grid = _ext_grid(sc.stage, len(r.u), opt)
+    counts = [1, 2, 4, 8]
+    d = accuracy.doubling_errors(r.state, r.u, cp, opt, grid, counts)
+
+    def end(k, n):
+        s = np.array(r.state[k], dtype=float)
+        work, anc = np.zeros((N_WORK, s.size)), np.zeros((max(cp.ti.shape[0], 1), N_ANCHOR))
+        rk4_interval(s, float(r.u[k]), grid(n), 2 * n * k, n, opt.Ts / n, cp.ti, cp.pf, work, anc)
+        return s[0]
+
+    for n in counts:
+        direct = max(abs(end(k, n) - end(k, 2 * n)) for k in range(len(r.u)))
+        assert d[n] == direct, (n, d[n], direct)
+        assert d[n] == accuracy.interval_error(r.state, r.u, sc.stage.plant, cp, opt, grid, n, 2 * n)
+    assert d[1] > d[8] > 0.0

@@ -315,27 +315,41 @@ def rhs_py(ti, pf):
 
 
 @njit(**_JIT)
+def interval_ends(states, u, fext, nsub, Ts, ti, pf):
+    """The plant's state at the end of every sample interval of a recorded run, each interval
+    integrated by ``nsub`` RK4 steps from the recorded state ``states[k]`` under the recorded
+    input ``u[k]`` (``fext``: the external-force grid of ``nsub`` steps); a ``(len(u), n)`` array."""
+    m = u.shape[0]
+    ns = states.shape[1]
+    out = np.empty((m, ns))
+    work = np.zeros((N_WORK, ns))
+    anc = np.zeros((max(ti.shape[0], 1), N_ANCHOR))
+    h = Ts / nsub
+    for k in range(m):
+        s = out[k]
+        for j in range(ns):
+            s[j] = states[k, j]
+        rk4_interval(s, u[k], fext, 2 * nsub * k, nsub, h, ti, pf, work, anc)
+    return out
+
+
+@njit(**_JIT)
+def end_position_difference(a, b, pos):
+    """The largest difference, over the rows of two arrays of interval end states, of the motor
+    side's position and of state ``pos`` (the position the encoder reads)."""
+    err = 0.0
+    for k in range(a.shape[0]):
+        d = max(abs(a[k, X.x] - b[k, X.x]), abs(a[k, pos] - b[k, pos]))
+        if not d <= err:
+            err = d
+    return err
+
+
 def interval_position_error(states, u, fext_a, fext_b, nsub_a, nsub_b, Ts, ti, pf, pos):
     """The largest position difference, over the sample intervals of a recorded run, between
     ``nsub_a`` and ``nsub_b`` RK4 steps per interval, each interval started from the recorded
     state ``states[k]`` under the recorded input ``u[k]`` (the external-force grids ``fext_a``,
     ``fext_b`` of the two step counts). Compared are the motor side's position and state
     ``pos`` (the position the encoder reads)."""
-    ns = states.shape[1]
-    work = np.zeros((N_WORK, ns))
-    anc = np.zeros((max(ti.shape[0], 1), N_ANCHOR))
-    sa = np.empty(ns)
-    sb = np.empty(ns)
-    ha = Ts / nsub_a
-    hb = Ts / nsub_b
-    err = 0.0
-    for k in range(u.shape[0]):
-        for j in range(ns):
-            sa[j] = states[k, j]
-            sb[j] = states[k, j]
-        rk4_interval(sa, u[k], fext_a, 2 * nsub_a * k, nsub_a, ha, ti, pf, work, anc)
-        rk4_interval(sb, u[k], fext_b, 2 * nsub_b * k, nsub_b, hb, ti, pf, work, anc)
-        d = max(abs(sa[X.x] - sb[X.x]), abs(sa[pos] - sb[pos]))
-        if not d <= err:  # a NaN counts as the largest
-            err = d
-    return err
+    return end_position_difference(interval_ends(states, u, fext_a, nsub_a, Ts, ti, pf),
+                                   interval_ends(states, u, fext_b, nsub_b, Ts, ti, pf), pos)

@@ -73,10 +73,10 @@ class Encoder:
 
     def velocity_filter(self, Ts: float) -> tuple[np.ndarray, np.ndarray]:
         """IIR coefficients (b, a) of the velocity low-pass at sample time Ts (identity if none)."""
-        from scipy import signal  # slow to import: only when a filter is designed
-
         self.check(Ts)
         if self.velocity_cutoff is None:
             return np.array([1.0]), np.array([1.0])
+        from scipy import signal  # slow to import: only when a filter is designed
+
         b, a = signal.butter(self.velocity_filter_order, self.velocity_cutoff, fs=1.0 / Ts)
         return b / a[0], a / a[0]

@@ -41,7 +41,7 @@ from .options import AUTO_SUBSTEPS, SimOptions
 #: the substeps of the pilot run that records the states and inputs the estimate replays
 PILOT_SUBSTEPS = 8
 
-__all__ = ["PILOT_SUBSTEPS", "SubstepChoice", "candidates", "choose", "interval_error", "window"]
+__all__ = ["PILOT_SUBSTEPS", "SubstepChoice", "candidates", "choose", "doubling_errors", "interval_error", "window"]
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,30 @@ def interval_error(states, u, plant, cp, opt: SimOptions, ext_grid, n_a: int, n_
                                          float(opt.Ts), cp.ti, cp.pf, int(cp.position_state or 0)))
 
 
+def doubling_errors(states, u, cp, opt: SimOptions, ext_grid, counts) -> dict:
+    """``{N: d(N)}``, d(N) = max_k |x_N - x_2N| at the end of each recorded interval, for every
+    ``N`` of ``counts``: the values of :func:`interval_error` for ``(N, 2N)``, with the interval
+    ends of each step count integrated once (``x_2N`` serves ``d(N)`` and ``d(2N)``)."""
+    from ..plant.kernel import end_position_difference, interval_ends
+
+    states = np.ascontiguousarray(states, dtype=float)
+    u = np.ascontiguousarray(u, dtype=float)
+    pos = int(cp.position_state or 0)
+    ends: dict = {}
+
+    def end(n):
+        if n not in ends:
+            ends[n] = interval_ends(states, u, ext_grid(n), int(n), float(opt.Ts), cp.ti, cp.pf)
+        return ends[n]
+
+    d = {}
+    for n in sorted(counts):
+        d[n] = float(end_position_difference(end(n), end(2 * n), pos))
+        for m in [m for m in ends if m < 2 * n]:  # no longer needed: the counts go up
+            del ends[m]
+    return d
+
+
 def choose(states, u, plant, cp, opt: SimOptions, ext_grid, window_s: float) -> SubstepChoice:
     """The substeps for a run from a pilot run's states and inputs (see the module's text)."""
     cands = candidates(plant, opt)
@@ -98,7 +122,7 @@ def choose(states, u, plant, cp, opt: SimOptions, ext_grid, window_s: float) -> 
         plant.check_sampling(opt.Ts, opt.Ts / AUTO_SUBSTEPS[-1])
     top = cands[-1]
     # the step-doubling differences d(N) = max_k |x_N - x_2N| up the chain, finest first
-    d = {n: interval_error(states, u, plant, cp, opt, ext_grid, n, 2 * n) for n in cands}
+    d = doubling_errors(states, u, cp, opt, ext_grid, cands)
     tail = d[top]  # the finest pair's difference stands for the error of the finest count itself
     est = {}
     acc = tail
