@@ -157,7 +157,7 @@ def check_stems(names: list, scenario: str) -> None:
 
 def refuse_gantry(spec: str, command: str) -> None:
     """UsageError when ``spec`` is a gantry scenario (two or three axes), which ``command`` does not take."""
-    from ..gantry.scenario import is_gantry
+    from ..gantry.builtin import is_gantry
 
     if is_gantry(spec):
         raise UsageError(f"scenario = {spec!r} is invalid for {command}: it is a gantry scenario (several axes); "

@@ -78,7 +78,7 @@ def cmd_run(args) -> int:
     if args.precision != "float64" and args.backend != "c":
         raise UsageError(f"--precision {args.precision} is invalid with --backend {args.backend}: accepted is "
                          "--backend c (the simulator computes in double)")
-    from ..gantry.scenario import is_gantry
+    from ..gantry.builtin import is_gantry
 
     if is_gantry(args.scenario):
         if args.backend != BACKENDS[0]:

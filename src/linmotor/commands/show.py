@@ -17,9 +17,11 @@ def register(sub) -> None:
 
 def cmd_show(args) -> int:
     from .. import scenarios
-    from ..gantry import scenario as gantry
+    from ..gantry.builtin import is_gantry
 
-    if gantry.is_gantry(args.scenario):
+    if is_gantry(args.scenario):
+        from ..gantry import scenario as gantry
+
         cfg, _ = gantry.load_config(args.scenario, overrides(args.set))
         sys.stdout.write(gantry.to_toml(cfg))
         return 0

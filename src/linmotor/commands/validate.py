@@ -14,7 +14,7 @@ def register(sub) -> None:
 
 
 def cmd_validate(args) -> int:
-    from ..gantry.scenario import is_gantry
+    from ..gantry.builtin import is_gantry
 
     if is_gantry(args.file):
         from ..gantry import scenario as GS

@@ -17,7 +17,6 @@ contour loop of :mod:`linmotor.gantry.contour_law` when ``contour`` is given.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
@@ -32,7 +31,7 @@ from ..scenarios.overrides import parse_value, set_key
 from ..scenarios.validation import first_error
 from ..sim import SimOptions
 from ..sim.engine import check as check_run
-from .builtin import builtin_dir, builtin_names, description
+from .builtin import builtin_dir, builtin_names, description, is_gantry
 from .path import Blended, Circle, Ellipse, Figure8, Path as GPath, Polyline, TablePath
 from .sim import ContourLoop, GantryResult, HFrame, Sync, axis_references, simulate_gantry, simulate_hframe
 
@@ -55,28 +54,6 @@ def _read(spec: str) -> tuple[dict, str]:
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
     return parse(text, str(p)), str(p)
-
-
-def is_gantry(spec: str) -> bool:
-    """Whether ``spec`` names a gantry scenario: a gantry built-in, or a TOML file with ``[[axes]]``."""
-    p = Path(spec)
-    try:
-        exists, is_file = p.exists(), p.is_file()
-    except OSError:  # a name the file system cannot hold: not a gantry, the loader says what it is
-        return False
-    if spec in builtin_names() and not exists:
-        return True
-    if spec != "-" and is_file and p.suffix == ".toml":
-        from ..scenarios.source import MAX_BYTES
-
-        try:
-            if p.stat().st_size > MAX_BYTES:
-                return False  # the loader says why
-            with open(p, "rb") as f:
-                return "axes" in tomllib.load(f)
-        except (OSError, UnicodeDecodeError, RecursionError, tomllib.TOMLDecodeError):
-            return False
-    return False
 
 
 def _models():
