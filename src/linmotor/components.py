@@ -327,12 +327,22 @@ def load_entry_points() -> None:
         load_group(group, kind)
 
 
+_installed = None  # the installed entry points, read once (each reading scans every distribution)
+
+
+def _entry_points(group: str):
+    global _installed
+    if _installed is None:
+        from importlib.metadata import entry_points
+
+        _installed = entry_points()
+    return _installed.select(group=group)
+
+
 def load_group(group: str, what: str) -> None:
     """Load every installed entry point of ``group``: import its module, or call the function it
     names. ValueError naming the plugin (``what``: controller, force, ...) if one fails."""
-    from importlib.metadata import entry_points
-
-    for ep in entry_points(group=group):
+    for ep in _entry_points(group):
         try:
             obj = ep.load()
         except Exception as exc:  # noqa: BLE001 - a broken plugin must not hide the built-ins

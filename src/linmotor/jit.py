@@ -8,7 +8,12 @@ controller therefore never imports numba (a ~0.5 s import), so ``linmotor list``
 it runs anything, or on the first call of a placeholder) imports numba, makes every
 placeholder a real dispatcher and puts the dispatcher in place of the placeholder in every
 linmotor module that holds it, so that numba sees only dispatchers when it compiles one
-kernel that calls another. After :func:`load`, ``njit`` is numba's own decorator.
+kernel that calls another. After :func:`load`, ``njit`` makes the dispatcher at once.
+
+Each dispatcher is numba's; its on-disk cache loads a cached kernel on the kernel's first call
+(or, for a kernel declared with signatures, when the dispatcher is made) without refreshing
+numba's typing and target contexts first, which numba's own loader does and which costs a run's
+start-up about half a second (:func:`_cache_class`).
 
 numba's on-disk cache keys a kernel on its own source file only, yet a cached kernel holds the
 code of every kernel it calls and the constants it folded (layout indices, kernel codes, status
@@ -49,6 +54,7 @@ COMPILED_MODULES = (
 
 _pending: list["Deferred"] = []
 _numba = None
+_CACHE = None  # the cache class of the kernels (_cache_class), made for the first cached kernel
 
 
 class Deferred:
@@ -63,7 +69,7 @@ class Deferred:
 
     def _make(self):
         if self._dispatcher is None:
-            self._dispatcher = _numba.njit(*self._args, **self._kw)(self.py_func)
+            self._dispatcher = _dispatcher(self.py_func, self._args, self._kw)
         return self._dispatcher
 
     @property
@@ -82,10 +88,67 @@ class Deferred:
         return f"<{state} kernel {self.__module__}.{self.__qualname__}>"
 
 
+def _cache_class():
+    """numba's on-disk cache of a kernel, loading a cached kernel without first refreshing numba's
+    typing and target contexts.
+
+    numba's ``Cache.load_overload`` refreshes the target context before it reads the cache: it
+    installs every registry of typing and lowering, importing ``numba.np.linalg``,
+    ``numba.np.arraymath`` (and with it ``scipy.linalg``), the typed containers and the rest,
+    about half a second on this machine, once per process. Loading machine code compiled before
+    needs none of it, only numba's runtime (NRT), which this initializes; a cache miss compiles,
+    and numba's compiler refreshes both contexts itself (``numba.core.compiler.CompilerBase``).
+    Where numba's internals differ from these, numba's own loader runs."""
+    from numba.core.caching import FunctionCache
+    from numba.core.runtime import nrt
+
+    class LoadAsCompiled(FunctionCache):
+        def load_overload(self, sig, target_context):
+            guard = getattr(self, "_guard_against_spurious_io_errors", None)
+            load = getattr(self, "_load_overload", None)
+            initialize = getattr(getattr(nrt, "rtsys", None), "initialize", None)
+            if guard is None or load is None or initialize is None:
+                return super().load_overload(sig, target_context)
+            initialize(target_context)
+            with guard():
+                return load(sig, target_context)
+        # None returned if the `with` block swallows an exception (as numba's own loader)
+
+    return LoadAsCompiled
+
+
+def _dispatcher(fn, args, kw):
+    """``numba.njit(*args, **kw)(fn)``, its cache (``cache=True``) the one of :func:`_cache_class`.
+
+    Signatures given (eager compilation) are compiled, or loaded from the cache, here, and further
+    compilation disabled, as numba's decorator does."""
+    global _CACHE
+    kw = dict(kw)
+    cache = kw.pop("cache", False)
+    sigs = args[0] if args else kw.pop("signature_or_function", None)
+    if sigs is not None and not isinstance(sigs, list):
+        sigs = [sigs]
+    disp = _numba.njit(**kw)(fn)
+    if cache:
+        if _CACHE is None:
+            _CACHE = _cache_class()
+        disp._cache = _CACHE(disp.py_func)
+    if sigs is not None:
+        from numba.core import typeinfer
+
+        with typeinfer.register_dispatcher(disp):
+            for sig in sigs:
+                disp.compile(sig)
+            disp.disable_compile()
+    return disp
+
+
 def njit(*args, **kw):
     """``numba.njit`` with the same arguments, deferred until :func:`load` (see the module doc)."""
     if _numba is not None:
-        return _numba.njit(*args, **kw)
+        if len(args) == 1 and callable(args[0]) and not kw:  # bare @njit
+            return _dispatcher(args[0], (), {})
+        return lambda fn: _dispatcher(fn, args, kw)
     if len(args) == 1 and callable(args[0]) and not kw:  # bare @njit
         d = Deferred(args[0], (), {})
         _pending.append(d)

@@ -18,9 +18,10 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, types
+from numba import types
 
 from .. import jit
+from ..jit import njit
 
 jit.load()
 

@@ -98,14 +98,15 @@ LAW_SIGNATURE = "float64(float64, float64, CPointer(float64))"
 _LAWS: dict = {}
 
 
-def _jit_law(numba, py):
-    """``py`` compiled for :data:`LAW_SIGNATURE` (numpy's error model: 1/0 is inf, 0/0 nan)."""
+def _jit_law(jit, py):
+    """``py`` compiled for :data:`LAW_SIGNATURE` (numpy's error model: 1/0 is inf, 0/0 nan), by
+    ``jit.njit`` (numba's, after ``jit.load()``)."""
     try:
-        return numba.njit(LAW_SIGNATURE, error_model="numpy", cache=True)(py)
+        return jit.njit(LAW_SIGNATURE, error_model="numpy", cache=True)(py)
     except RuntimeError as exc:  # no file to cache beside (a law defined interactively)
         if "cannot cache" not in str(exc):
             raise
-    return numba.njit(LAW_SIGNATURE, error_model="numpy")(py)
+    return jit.njit(LAW_SIGNATURE, error_model="numpy")(py)
 
 
 def compile_law(fn):
@@ -122,7 +123,7 @@ def compile_law(fn):
         from .law_call import reason
 
         try:
-            law = _jit_law(numba, py)
+            law = _jit_law(jit, py)
         except Exception as exc:  # noqa: BLE001 - a user's function that does not compile is bad input
             raise ValueError(f"force law {py.__module__}.{py.__qualname__} does not compile as law(x, v, p) -> "
                              f"float: {reason(exc)}") from None

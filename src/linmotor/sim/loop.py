@@ -26,9 +26,10 @@ import types as _pytypes
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, types
+from numba import types
 
 from .. import jit
+from ..jit import njit
 
 jit.load()  # the kernels below are dispatchers, also for the Python backend (run_loop.py_func)
 
