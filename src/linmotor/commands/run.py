@@ -40,16 +40,18 @@ PRECISIONS = ("float64", "float32")
 def _run_controllers(s, controllers, duration, quiet, label, runner=None):
     """Run controllers of a scenario (``runner(scenario, name, duration)``: the scenario's own by
     default); (results, records, failure message or None)."""
-    from tqdm import tqdm
-
     from ..report.records import record
     from ..sim.engine import SimulationDiverged
 
     results, records, failed = [], [], None
-    bar = tqdm(controllers, desc=label, unit="run", file=sys.stderr, disable=not show_progress(quiet),
-               leave=False)
-    for c in bar:
-        bar.set_postfix_str(c)
+    bar = None
+    if show_progress(quiet):  # tqdm is imported only to draw the bar
+        from tqdm import tqdm
+
+        bar = tqdm(controllers, desc=label, unit="run", file=sys.stderr, leave=False)
+    for c in controllers if bar is None else bar:
+        if bar is not None:
+            bar.set_postfix_str(c)
         try:
             res = s.run(c, duration) if runner is None else runner(s, c, duration)
             status = "ok"
@@ -60,7 +62,8 @@ def _run_controllers(s, controllers, duration, quiet, label, runner=None):
         rec = record(res, s.name)
         rec["status"] = status
         records.append(rec)
-    bar.close()
+    if bar is not None:
+        bar.close()
     return results, records, failed
 
 
