@@ -33,6 +33,7 @@ if _has_avx2():
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", "X86_V4 AVX512_ICL AVX512_SPR")
 
 import json  # noqa: E402
+import resource
 import shlex
 import shutil
 import subprocess
@@ -124,10 +125,70 @@ def reproduction(tmp_path_factory) -> Reproduction:
 
 
 def pytest_collection_modifyitems(config, items):
-    """Everything under tests/e2e is end to end (``-m "not e2e"`` leaves it out)."""
+    """Everything under tests/e2e is end to end (``-m "not e2e"`` leaves it out).
+
+    The order is the schedule of pytest-xdist's workers: the files with tests marked slow first (their
+    slow tests first), so that the run does not end with one long test on one core while the others
+    idle; the files whose tests read the session's background reproduction last, when it is done.
+    Each file's tests stay together (its module fixtures are made once)."""
     for item in items:
         if "e2e" in Path(str(item.fspath)).parts:
             item.add_marker(pytest.mark.e2e)
+
+    def slow(item):
+        return item.get_closest_marker("slow") is not None
+
+    files: dict = {}
+    for i, item in enumerate(items):
+        files.setdefault(item.nodeid.split("::")[0], []).append(item)
+    rank = {}
+    for f, its in files.items():
+        rank[f] = 2 if any("reproduction" in it.fixturenames for it in its) else 0 if any(map(slow, its)) else 1
+    order = sorted(files, key=lambda f: rank[f])  # stable: collection order within each rank
+    items[:] = [it for f in order for it in sorted(files[f], key=lambda it: not slow(it))]
+
+
+def pytest_addoption(parser):
+    parser.addoption("--cpu-durations", type=int, default=None, metavar="N",
+                     help="list the N tests (0: all) that took the most CPU time: this process and the commands "
+                          "it waited for, setup to teardown; unlike --durations, not inflated by the machine's load")
+
+
+_T0 = pytest.StashKey[float]()
+_CPU: list = []
+
+
+def _cpu_s() -> float:
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    item.stash[_T0] = _cpu_s()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    if call.when == "teardown" and _T0 in item.stash:  # travels with the report to xdist's controller
+        outcome.get_result().user_properties.append(("cpu_s", _cpu_s() - item.stash[_T0]))
+
+
+def pytest_runtest_logreport(report):
+    if report.when == "teardown":
+        _CPU.extend((v, report.nodeid) for k, v in report.user_properties if k == "cpu_s")
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    n = config.getoption("--cpu-durations")
+    if n is None or not _CPU:
+        return
+    rows = sorted(_CPU, reverse=True)
+    terminalreporter.write_sep("=", f"CPU time of the costliest tests ({len(rows)} tests, "
+                                    f"{sum(r[0] for r in rows):.1f} s in all)")
+    for cpu, nodeid in rows[:n or None]:
+        terminalreporter.write_line(f"{cpu:8.2f}s  {nodeid}")
 
 
 def pytest_report_header(config):

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import helpers
 from helpers import ROOT, command
 from linmotor.papers.dcarc_studies import payload_friction_sweep
 from linmotor import cli, sweeps
@@ -287,29 +288,31 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+def store_count(store: Path) -> int:
+    """Rows committed to a sweep store that another process is writing (0 until its table exists)."""
+    if not store.exists():
+        return 0
+    try:
+        with sqlite3.connect(store, timeout=5) as db:
+            return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+
+
 @pytest.mark.slow
 def test_sigkill_mid_sweep_then_resume(tmp_path):
-    """Kill the sweep (parent and workers) at a random moment, rerun, compare with one uninterrupted run."""
-    f = small_sweep(tmp_path, duration=2.0, samples=24)
+    """Kill the sweep (parent and workers) once a few runs are committed, rerun, compare with one
+    uninterrupted run. Many short runs: the kill lands mid-sweep, at a count of finished runs."""
+    f = small_sweep(tmp_path, duration=0.2, samples=24)
     store = tmp_path / "k.sqlite"
     total = 48
-    rng = random.Random()
+    kill_at = random.Random().randint(2, 6)  # a different moment of the sweep on every test run
     p = subprocess.Popen(command("sweep", f, "--workers", "2", "--store", store, "-q"),
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
-        n = 0
-        while time.monotonic() < deadline and p.poll() is None:  # until the first commits
-            if store.exists():
-                try:
-                    with sqlite3.connect(store, timeout=5) as db:
-                        n = db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-                except sqlite3.OperationalError:
-                    n = 0
-                if n >= 2:
-                    break
-            time.sleep(0.02)
-        time.sleep(rng.uniform(0.0, 0.3))
+        while time.monotonic() < deadline and p.poll() is None and store_count(store) < kill_at:
+            time.sleep(0.005)
         assert p.poll() is None, "the sweep finished before it could be killed"
         workers = children(p.pid)
         os.kill(p.pid, signal.SIGKILL)  # the parent only, like kill -9 PID: its workers must follow
@@ -329,8 +332,7 @@ def test_sigkill_mid_sweep_then_resume(tmp_path):
         before = db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
     assert 2 <= before < total
     out = tmp_path / "resumed.json"
-    r = subprocess.run(command("sweep", f, "--workers", "2", "--store", store, "--json", out),
-                       capture_output=True, text=True, timeout=300)
+    r = helpers.cli("sweep", f, "--workers", "2", "--store", store, "--json", out)  # the rerun: in this process
     assert r.returncode == 0, r.stderr
     assert f"{total - before} runs done now" in r.stderr and f"{before} already in the store" in r.stderr
     with sqlite3.connect(store) as db:
