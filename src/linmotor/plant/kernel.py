@@ -315,27 +315,33 @@ def rhs_py(ti, pf):
 
 
 @njit(**_JIT)
-def interval_position_error(states, u, fext_a, fext_b, nsub_a, nsub_b, Ts, ti, pf, pos):
-    """The largest position difference, over the sample intervals of a recorded run, between
-    ``nsub_a`` and ``nsub_b`` RK4 steps per interval, each interval started from the recorded
-    state ``states[k]`` under the recorded input ``u[k]`` (the external-force grids ``fext_a``,
-    ``fext_b`` of the two step counts). Compared are the motor side's position and state
-    ``pos`` (the position the encoder reads)."""
+def interval_end_positions(states, u, fext, nsub, Ts, ti, pf, pos):
+    """The motor side's position and state ``pos`` (the position the encoder reads) at the end of
+    every sample interval of a recorded run, each interval integrated by ``nsub`` RK4 steps from the
+    recorded state ``states[k]`` under the recorded input ``u[k]`` (``fext``: the external-force grid
+    of that step count): a (K, 2) array."""
     ns = states.shape[1]
     work = np.zeros((N_WORK, ns))
     anc = np.zeros((max(ti.shape[0], 1), N_ANCHOR))
-    sa = np.empty(ns)
-    sb = np.empty(ns)
-    ha = Ts / nsub_a
-    hb = Ts / nsub_b
-    err = 0.0
+    s = np.empty(ns)
+    h = Ts / nsub
+    out = np.empty((u.shape[0], 2))
     for k in range(u.shape[0]):
         for j in range(ns):
-            sa[j] = states[k, j]
-            sb[j] = states[k, j]
-        rk4_interval(sa, u[k], fext_a, 2 * nsub_a * k, nsub_a, ha, ti, pf, work, anc)
-        rk4_interval(sb, u[k], fext_b, 2 * nsub_b * k, nsub_b, hb, ti, pf, work, anc)
-        d = max(abs(sa[X.x] - sb[X.x]), abs(sa[pos] - sb[pos]))
-        if not d <= err:  # a NaN counts as the largest
+            s[j] = states[k, j]
+        rk4_interval(s, u[k], fext, 2 * nsub * k, nsub, h, ti, pf, work, anc)
+        out[k, 0] = s[X.x]
+        out[k, 1] = s[pos]
+    return out
+
+
+@njit(**_JIT)
+def largest_position_difference(a, b):
+    """max_k of the larger of |a[k, 0] - b[k, 0]| and |a[k, 1] - b[k, 1]| (end positions of two step
+    counts, :func:`interval_end_positions`); a NaN counts as the largest."""
+    err = 0.0
+    for k in range(a.shape[0]):
+        d = max(abs(a[k, 0] - b[k, 0]), abs(a[k, 1] - b[k, 1]))
+        if not d <= err:
             err = d
     return err

@@ -80,15 +80,22 @@ def candidates(plant, opt: SimOptions) -> list[int]:
     return out
 
 
-def interval_error(states, u, plant, cp, opt: SimOptions, ext_grid, n_a: int, n_b: int) -> float:
+def interval_error(states, u, plant, cp, opt: SimOptions, ext_grid, n_a: int, n_b: int, ends=None) -> float:
     """max_k |x_{n_a} - x_{n_b}| at the end of each recorded interval, each started from ``states[k]``
-    under ``u[k]`` (``ext_grid(N)``: the external-force grid of the intervals at ``N`` substeps)."""
-    from ..plant.kernel import interval_position_error
+    under ``u[k]`` (``ext_grid(N)``: the external-force grid of the intervals at ``N`` substeps).
 
+    ``ends``: a dict that keeps each step count's end positions, so that a chain of differences
+    integrates every count once (each interval's integration depends on its own inputs only)."""
+    from ..plant.kernel import interval_end_positions, largest_position_difference
+
+    ends = {} if ends is None else ends
     states = np.ascontiguousarray(states, dtype=float)
     u = np.ascontiguousarray(u, dtype=float)
-    return float(interval_position_error(states, u, ext_grid(n_a), ext_grid(n_b), int(n_a), int(n_b),
-                                         float(opt.Ts), cp.ti, cp.pf, int(cp.position_state or 0)))
+    for n in (int(n_a), int(n_b)):
+        if n not in ends:
+            ends[n] = interval_end_positions(states, u, ext_grid(n), n, float(opt.Ts), cp.ti, cp.pf,
+                                             int(cp.position_state or 0))
+    return float(largest_position_difference(ends[int(n_a)], ends[int(n_b)]))
 
 
 def choose(states, u, plant, cp, opt: SimOptions, ext_grid, window_s: float) -> SubstepChoice:
@@ -98,7 +105,8 @@ def choose(states, u, plant, cp, opt: SimOptions, ext_grid, window_s: float) -> 
         plant.check_sampling(opt.Ts, opt.Ts / AUTO_SUBSTEPS[-1])
     top = cands[-1]
     # the step-doubling differences d(N) = max_k |x_N - x_2N| up the chain, finest first
-    d = {n: interval_error(states, u, plant, cp, opt, ext_grid, n, 2 * n) for n in cands}
+    ends: dict = {}  # N -> the end positions of N substeps, shared by d(N / 2) and d(N)
+    d = {n: interval_error(states, u, plant, cp, opt, ext_grid, n, 2 * n, ends) for n in cands}
     tail = d[top]  # the finest pair's difference stands for the error of the finest count itself
     est = {}
     acc = tail
