@@ -85,14 +85,15 @@ def test_run_backend_c_prints_the_numba_runs_metrics():
     assert a == b
 
 
-def test_bad_backend_precision_and_a_missing_compiler_are_one_line(tmp_path):
+def test_bad_backend_precision_and_a_missing_compiler_are_one_line(tmp_path, monkeypatch):
     rc, _, err = cli("run", "dcarc-case1-set1", "-c", "PID", "--backend", "fortran")
     assert rc == 2 and one_line_error(err) and "--backend 'fortran'" in err and "compiled, c" in err
     rc, _, err = cli("run", "dcarc-case1-set1", "-c", "PID", "--precision", "float32")
     assert rc == 2 and one_line_error(err) and "--backend c" in err
-    r = cli_process("run", "dcarc-case1-set1", "-c", "PID", "--backend", "c", env={"CC": "/nonexistent/gcc"})
+    monkeypatch.setenv("CC", "/nonexistent/gcc")
+    r = cli("run", "dcarc-case1-set1", "-c", "PID", "--backend", "c")
     assert r.returncode == 1 and one_line_error(r.stderr) and "install it" in r.stderr and "gcc" in r.stderr
-    r = cli_process("export", "c", "dcarc-case1-set1", "-c", "PID", "--out", tmp_path, env={"CC": "/nonexistent/gcc"})
+    r = cli("export", "c", "dcarc-case1-set1", "-c", "PID", "--out", tmp_path)
     assert r.returncode == 0 and "written unchecked" in r.stderr and (tmp_path / "PID.c").is_file()
 
 

@@ -52,8 +52,9 @@ class Scenario:
                                     f"{d!r} s: accepted is a window that ends within the run")
         with at(src, "encoder"):
             self.stage.encoder.check(self.options.Ts)
-        for i, c in enumerate(self.controllers):
-            with at(src, f"controllers[{i}] ({c.name})"):
+        entry = {e.name: i for i, e in enumerate(self.config.controllers)}  # its index in the file
+        for i, c in enumerate(self.controllers):  # all of them, or those named (run -c NAME)
+            with at(src, f"controllers[{entry.get(c.name, i)}] ({c.name})"):
                 check(self.stage, c, self.reference, d, self.options, check_grid=False)  # checked above
 
     def run(self, controller: str, duration: float | None = None, *, title: str | None = None) -> Result:
