@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
 import signal
 import stat
 import subprocess
@@ -57,7 +58,9 @@ def cases():
     for name in SCENARIOS:
         rc, text, err = cli("show", name)
         assert rc == 0, err
-        for path, value in leaves(tomllib.loads(text)):
+        resolved = tomllib.loads(text)
+        CONTROLLERS[name] = [c["name"] for c in resolved["controllers"]]
+        for path, value in leaves(resolved):
             if isinstance(value, bool):
                 values = {"string": '"no"', "number": "1", "float": "0.0"}
             elif isinstance(value, int):
@@ -72,7 +75,17 @@ def cases():
     return out
 
 
+#: scenario -> the names of its controllers, in order
+CONTROLLERS: dict = {}
 CASES = cases()
+
+
+def controller_of(name: str, path: str) -> list:
+    """``run``'s ``-c`` for a parameter of one controller entry (``controllers[2].params.kp``): that
+    controller alone, the only one the value changes; [] (every controller) for any other key (the world
+    side, or an entry's name or preset, which may rename it)."""
+    m = re.match(r"controllers\[(\d+)\]\.params\.", path)
+    return ["-c", CONTROLLERS[name][int(m.group(1))]] if m else []
 
 
 def check_one(name: str, path: str, value: str) -> str | None:
@@ -81,7 +94,7 @@ def check_one(name: str, path: str, value: str) -> str | None:
     if path != "duration":
         sets = ["--set", f"duration={SHORT[name]}", *sets]
     v_rc, v_out, v_err = cli("validate", name, *sets)
-    r_rc, r_out, r_err = cli("run", name, *sets, "-q")
+    r_rc, r_out, r_err = cli("run", name, *sets, *controller_of(name, path), "-q")
     for rc, err, cmd in ((v_rc, v_err, "validate"), (r_rc, r_err, "run")):
         if "Traceback" in err or "please report" in err:
             return f"{cmd}: {err.strip()}"
@@ -258,7 +271,8 @@ def complete_set(d: Path) -> tuple:
 
 
 def start(out: Path, *sets) -> subprocess.Popen:
-    args = [sys.executable, "-m", "linmotor", "run", "dcarc-case2", "-q", "--out", str(out)]
+    """``run dcarc-case2`` of two controllers (a set of several runs' files) into ``out``, as a user runs it."""
+    args = [sys.executable, "-m", "linmotor", "run", "dcarc-case2", "-c", "PID", "-c", "DCARC1", "-q", "--out", str(out)]
     for s in sets:
         args += ["--set", s]
     return subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -279,9 +293,15 @@ def test_an_interrupted_run_leaves_the_old_set_or_the_new_one(previous_set, sig)
     d, _ = previous_set
     old_metrics, old_names = complete_set(d)
     rng = random.Random(sig)
-    for attempt in range(3):
+    for attempt in range(2):
         p = start(d, "duration=0.6", f"plant.external.bias={attempt + 1}.0")
-        time.sleep(rng.uniform(0.3, 2.5))
+        if attempt == 0:  # while it writes the new set: once its staging directory is there
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and p.poll() is None and not any(
+                    q.name.startswith(".linmotor-staging") for q in d.parent.iterdir()):
+                time.sleep(0.002)
+        else:  # at a moment of the run drawn at random (importing, simulating or writing)
+            time.sleep(rng.uniform(0.3, 2.5))
         p.send_signal(sig)
         _, err = p.communicate(timeout=300)
         if sig != signal.SIGKILL and p.returncode >= 0:  # < 0: it came before Python ran linmotor at all

@@ -59,3 +59,12 @@ def test_show_is_a_complete_starting_point(tmp_path, name):
     for ra, rb in zip(a, b, strict=True):
         assert ra["controller"] == rb["controller"]
         assert ra["e_max_um"] == rb["e_max_um"] and ra["u_rms"] == rb["u_rms"]
+
+
+def test_run_of_one_controller_names_its_entry_by_its_index_in_the_file():
+    """``run -c DOB`` builds only the DOB entry, the second of padob-case1: its error names controllers[1]."""
+    sets = ("--set", "controllers[1].params.Mn=1e300")
+    v = cli("validate", "padob-case1", *sets)
+    r = cli("run", "padob-case1", "-c", "DOB", *sets)
+    assert v.returncode == r.returncode == 2 and one_line_error(r.stderr)
+    assert "controllers[1] (DOB)" in r.stderr and r.stderr == v.stderr
