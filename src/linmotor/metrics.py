@@ -104,19 +104,54 @@ def window_metrics(t, e, u, t0: float, t1: float) -> dict:
     return {"e_max_um": e_max(e[m]) * 1e6, "e_rms_um": l2(e[m]) * 1e6, "u_rms": rms(u[m])}
 
 
+def _span(m):
+    """A mask as the slice it selects when its samples are contiguous (the same elements, in the
+    same order, without a copy), else the mask itself."""
+    idx = np.flatnonzero(m)
+    if idx.size and idx[-1] - idx[0] + 1 == idx.size:
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return m
+
+
+def _selections(t, final_window, period, duration, windows) -> dict:
+    """The samples each metric of :func:`summary` reads: the final window, each period, each
+    named window (for one time grid, computed once per grid inside :func:`linmotor.shared.using`)."""
+    f0, f1 = final_window
+    out = {"final": _span(_in(t, f0, f1)), "periods": None, "windows": []}
+    if period:
+        out["periods"] = [_span(m) for m in _periods(t, period, duration)]
+    for name, wins in windows:
+        if not wins:
+            continue
+        m = np.zeros(t.shape, bool)
+        for t0, t1 in wins:
+            m |= (t >= t0) & (t <= t1)
+        if np.any(m):
+            out["windows"].append((name, _span(m)))
+    return out
+
+
 def summary(result) -> dict:
     """The standard metrics of a result (keys as in the command line's JSON records).
 
     ``e_*``: the true error x - y_d; ``e_meas_*``: the measured error y - y_d. ``u_peak`` is the
     peak commanded input.
     """
+    from . import shared
+
     t = result.t
     u, uc = result.u, result.u_cmd
     duration = result.duration
-    f0, f1 = result.final_window
-    mf = _in(t, f0, f1)
+    fw = tuple(float(x) for x in result.final_window)
+    wins = tuple((name, tuple((float(a), float(b)) for a, b in w)) for name, w in result.windows.items())
+    period = result.period
+    # keyed by the grid's identity (kept alive in the value, so the identity is not reused meanwhile)
+    sel = shared.get("metric-selections", (id(t), t.shape[0], fw, period, duration, wins),
+                     lambda: (t, _selections(t, fw, period, duration, wins)))[1]
+    errors = (("e", result.e), ("e_meas", result.e_meas))
+    mf = sel["final"]
     out = {}
-    for key, e in (("e", result.e), ("e_meas", result.e_meas)):
+    for key, e in errors:
         out[f"{key}_max_um"] = e_max(e) * 1e6
         out[f"{key}_rms_um"] = l2(e) * 1e6
         out[f"{key}_final_um"] = e_max(e[mf]) * 1e6
@@ -126,18 +161,13 @@ def summary(result) -> dict:
     out["saturated_fraction"] = saturated_fraction(uc, result.info.u_max)
     out["chattering"] = chattering_index(u)
     out["duration_s"] = duration
-    if result.period:
-        for key, e in (("e", result.e), ("e_meas", result.e_meas)):
-            out[f"{key}_max_per_period_um"] = [x * 1e6 for x in per_period_max(t, e, result.period, duration)]
-            out[f"{key}_rms_per_period_um"] = [x * 1e6 for x in per_period_rms(t, e, result.period, duration)]
-    for name, wins in result.windows.items():
-        if not wins:
-            continue
-        m = np.zeros(t.shape, bool)
-        for t0, t1 in wins:
-            m |= (t >= t0) & (t <= t1)
-        if np.any(m):
-            out[f"{name}_e_max_um"] = e_max(result.e[m]) * 1e6
-            out[f"{name}_e_rms_um"] = l2(result.e[m]) * 1e6
-            out[f"{name}_e_meas_max_um"] = e_max(result.e_meas[m]) * 1e6
+    if period:
+        for key, e in errors:
+            out[f"{key}_max_per_period_um"] = [e_max(e[m]) * 1e6 for m in sel["periods"]]
+            out[f"{key}_rms_per_period_um"] = [l2(e[m]) * 1e6 for m in sel["periods"]]
+    e, em = errors[0][1], errors[1][1]
+    for name, m in sel["windows"]:
+        out[f"{name}_e_max_um"] = e_max(e[m]) * 1e6
+        out[f"{name}_e_rms_um"] = l2(e[m]) * 1e6
+        out[f"{name}_e_meas_max_um"] = e_max(em[m]) * 1e6
     return out

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from ..errors import ScenarioError
 from ..plant.stage import Stage
-from ..sim import Result, SimOptions, check, simulate
+from ..sim import Prepared, Result, SimOptions, check, prepare, run
 from ..sim.checks import check_reference, check_timing
 from . import schema as S
 from .build import at
@@ -56,13 +56,23 @@ class Scenario:
             with at(src, f"controllers[{i}] ({c.name})"):
                 check(self.stage, c, self.reference, d, self.options, check_grid=False)  # checked above
 
-    def run(self, controller: str, duration: float | None = None, *, title: str | None = None) -> Result:
+    def run(self, controller: str, duration: float | None = None, *, title: str | None = None,
+            copy_signals: bool = True) -> Result:
         """Simulate one of the scenario's controllers (raises SimulationDiverged on divergence).
 
         The result carries the scenario's name, its windows (after the reference's own) and
-        ``title`` (by default ``"<scenario>: <controller>"``).
+        ``title`` (by default ``"<scenario>: <controller>"``); ``copy_signals`` as for
+        :func:`linmotor.sim.run`.
         """
+        return self.run_prepared(self.prepare(controller, duration), title=title, copy_signals=copy_signals)
+
+    def prepare(self, controller: str, duration: float | None = None) -> Prepared:
+        """The prepared run of one of the scenario's controllers (:func:`linmotor.sim.prepare`)."""
         c = self.controller(controller)
-        return simulate(self.stage, c, self.reference, duration or self.duration, self.options,
-                        scenario=self.name, title=f"{self.name}: {c.name}" if title is None else title,
-                        windows=[(w.name, w.t0, w.t1) for w in self.windows])
+        return prepare(self.stage, c, self.reference, duration or self.duration, self.options)
+
+    def run_prepared(self, prep: Prepared, *, title: str | None = None, copy_signals: bool = True) -> Result:
+        """Run a run prepared by :meth:`prepare`, its result labelled as :meth:`run` labels it."""
+        name = prep.controller.name
+        return run(prep, scenario=self.name, title=f"{self.name}: {name}" if title is None else title,
+                   windows=[(w.name, w.t0, w.t1) for w in self.windows], copy_signals=copy_signals)

@@ -18,6 +18,7 @@ from ..control.base import CompiledController, Controller
 from ..plant.stage import Stage
 from ..reference.base import COLUMNS as REFERENCE_COLUMNS
 from ..reference.base import Reference, rows
+from .. import shared
 from .options import SimOptions
 
 #: memory a run may take, as a fraction of this machine's physical memory
@@ -191,6 +192,10 @@ def check_trajectory(reference: Reference, n: int, Ts: float) -> None:
 
     while isinstance(reference, InitializationFilter):
         reference = reference.inner
+    shared.get("trajectory", (reference, int(n), float(Ts)), lambda: _check_trajectory(reference, n, Ts))
+
+
+def _check_trajectory(reference: Reference, n: int, Ts: float) -> bool:
     stride = max(1, -(-n // CHECK_TIMES))
     idx = np.arange(0, n, stride)
     try:
@@ -203,6 +208,7 @@ def check_trajectory(reference: Reference, n: int, Ts: float) -> None:
         for a in idx:
             reference_grid(reference, np.arange(a, min(a + stride, n)) * Ts)
         raise
+    return True
 
 
 # ---- the labels of the result ----------------------------------------------------------------------

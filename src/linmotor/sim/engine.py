@@ -30,6 +30,7 @@ from ..control.base import ControlContext, Controller
 from ..plant.kernel import X
 from ..plant.stage import Stage
 from ..reference.base import Reference
+from .. import shared
 from . import accuracy, run_warnings
 from .checks import check_compiled, check_labels, check_parts, check_timing, check_trajectory, reference_grid
 from .diagnosis import SimulationDiverged, StepFailed, diagnose, diverged, step_failed
@@ -70,9 +71,20 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
     n = check_timing(stage, duration, opt)
     plant = stage.plant
     plant.check_sampling(opt.Ts, opt.Ts / opt.finest_substeps)
-    choice = None
+    choice, timing = None, {}
     if opt.auto and sample:
-        choice = _choose_substeps(stage, controller, reference, n, opt)
+        t_w = accuracy.window(reference.start_from(plant.x0, plant.v0, 0.0), n * opt.Ts)
+        n_w = max(1, min(n, int(round(t_w / opt.Ts))))
+        t0, made = time.perf_counter(), []
+
+        def make():
+            made.append(True)
+            return _choose_substeps(stage, controller, reference, n_w, opt)
+
+        choice, timing = shared.get("substeps", (stage, controller, reference, n_w, opt), make)
+        timing = {**(timing if made else {"pilot_loop_s": 0.0, "pilot_loop_cpu_s": 0.0, "estimate_s": 0.0,
+                                          "estimate_cpu_s": 0.0}),
+                  "choose_s": time.perf_counter() - t0, "shared": not made}
         opt = dataclasses.replace(opt, substeps=choice.substeps)
         check_timing(stage, duration, opt)
     cp = plant.compile()
@@ -84,26 +96,28 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
         check_trajectory(ref_obj, n, opt.Ts)
     cc = controller.compile(ControlContext(Ts=opt.Ts, n_samples=n, reference=ref_obj, y0=y0))
     check_compiled(controller, cc)
-    prep = Prepared(stage, controller, ref_obj, opt, float(duration), n, cc, cp, substeps_auto=choice)
+    prep = Prepared(stage, controller, ref_obj, opt, float(duration), n, cc, cp, substeps_auto=choice,
+                    timing=timing)
     if sample:
-        prep.t = np.arange(n) * opt.Ts
-        prep.ref = reference_grid(ref_obj, prep.t)
+        prep.t = shared.times(n, opt.Ts)
+        prep.ref = shared.rows(ref_obj, n, opt.Ts, lambda: reference_grid(ref_obj, prep.t))
         prep.noise = noise
         prep.vb, prep.va = stage.encoder.velocity_filter(opt.Ts)
         prep.fext = _ext_grid(stage, n, opt)
     return prep
 
 
-def _choose_substeps(stage: Stage, controller: Controller, reference: Reference, n: int,
-                     opt: SimOptions) -> accuracy.SubstepChoice:
-    """``substeps = 'auto'``: a pilot run over the reference's first period or segment, then the
-    step-doubling estimate of :mod:`linmotor.sim.accuracy` on its recorded intervals."""
+def _choose_substeps(stage: Stage, controller: Controller, reference: Reference, n_w: int,
+                     opt: SimOptions) -> tuple:
+    """``substeps = 'auto'``: a pilot run over the reference's first period or segment (``n_w``
+    samples), then the step-doubling estimate of :mod:`linmotor.sim.accuracy` on its recorded
+    intervals. Returns the choice and the wall and CPU time [s] of the pilot's compiled loop
+    (``pilot_loop_s``, ``pilot_loop_cpu_s``) and of the estimate (``estimate_s``, ``estimate_cpu_s``)."""
     plant = stage.plant
-    t_w = accuracy.window(reference.start_from(plant.x0, plant.v0, 0.0), n * opt.Ts)
-    n_w = max(1, min(n, int(round(t_w / opt.Ts))))
     pilot = dataclasses.replace(opt, substeps=accuracy.PILOT_SUBSTEPS, backend="compiled")
     try:
-        res = run(prepare(stage, controller, reference, n_w * opt.Ts, pilot))
+        pilot_prep = prepare(stage, controller, reference, n_w * opt.Ts, pilot)
+        res = run(pilot_prep, copy_signals=False)
     except SimulationDiverged as exc:  # the intervals before the failure still tell the error
         res = exc.result
     m = int(np.sum(np.isfinite(res.u)))
@@ -114,7 +128,11 @@ def _choose_substeps(stage: Stage, controller: Controller, reference: Reference,
             ext[nsub] = _ext_grid(stage, max(m, 1), dataclasses.replace(opt, substeps=nsub))
         return ext[nsub]
 
-    return accuracy.choose(res.state[:m], res.u[:m], plant, plant.compile(), opt, grid, n_w * opt.Ts)
+    t0, c0 = time.perf_counter(), time.thread_time()
+    choice = accuracy.choose(res.state[:m], res.u[:m], plant, plant.compile(), opt, grid, n_w * opt.Ts)
+    return choice, {"pilot_loop_s": float(res.info.sim_wall_s),
+                    "pilot_loop_cpu_s": float(pilot_prep.timing["loop_cpu_s"]),
+                    "estimate_s": time.perf_counter() - t0, "estimate_cpu_s": time.thread_time() - c0}
 
 
 def check(stage: Stage, controller: Controller, reference: Reference, duration: float,
@@ -199,13 +217,16 @@ def _python_step(step, prep: Prepared):
     return call
 
 
-def run(prep: Prepared, *, scenario: str = "", title: str | None = None, windows=()) -> Result:
+def run(prep: Prepared, *, scenario: str = "", title: str | None = None, windows=(),
+        copy_signals: bool = True) -> Result:
     """Run a prepared simulation (see :func:`prepare`) and assemble its :class:`Result`.
 
     ``scenario`` and ``title`` label the result (``info.scenario``, ``info.title``: by default
     the controller's name); ``windows``, a sequence of ``(name, t0, t1)`` (or
     :class:`linmotor.reference.Window`), are added to the reference's windows for windowed
-    metrics. Raises :class:`SimulationDiverged` (with the partial result) if the run diverges.
+    metrics. ``copy_signals=False`` leaves the controller's signals as columns of the array the loop
+    wrote (views, not contiguous copies: for a caller that only reads the metrics).
+    Raises :class:`SimulationDiverged` (with the partial result) if the run diverges.
     """
     if prep.t is None:
         raise ValueError("prepared = a check-only preparation is invalid: accepted is prepare(..., sample=True)")
@@ -218,7 +239,7 @@ def run(prep: Prepared, *, scenario: str = "", title: str | None = None, windows
     backend = prep.options.backend
     if backend == "compiled" and not isinstance(li.step, CPUDispatcher):
         backend = "python"  # a plain Python step function cannot be called from compiled code
-    wall = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.thread_time()
     if backend == "compiled":
         try:
             status, k = run_loop(li.step, li.control, li.plant, li.sensor, li.limits, li.out)
@@ -230,8 +251,9 @@ def run(prep: Prepared, *, scenario: str = "", title: str | None = None, windows
         loop = python_loop(_solve_ivp_interval(prep) if backend == "solve_ivp" else None)
         status, k = loop(_python_step(li.step, prep), li.control, li.plant, li.sensor, li.limits, li.out)
     wall = time.perf_counter() - wall
+    prep.timing["loop_cpu_s"] = time.thread_time() - cpu
     res = assemble(prep, li, Outcome(int(status), int(k), backend, wall), scenario=scenario, title=title,
-                   windows=extra)
+                   windows=extra, copy_signals=copy_signals)
     if res.info.failure is not None:
         raise diverged(res)
     return res
@@ -261,7 +283,7 @@ def _warnings(cc, u_cmd, u_max: float, unit: str) -> tuple:
 
 
 def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str = "", title: str | None = None,
-             windows=()) -> Result:
+             windows=(), copy_signals: bool = True) -> Result:
     """The :class:`Result` of a run from what the loop recorded (a diverged run's too).
 
     ``windows``: extra ``(name, t0, t1)`` windows after the reference's own. A diverged run
@@ -296,7 +318,7 @@ def assemble(prep: Prepared, li: LoopInputs, outcome: Outcome, *, scenario: str 
     if failure is None:
         return Result(
             t=t, ref=ref, state=out.state[:n], y=out.y, v_meas=out.v, u_cmd=out.u, u=out.ua,
-            signals={name: out.sig[:, j].copy() for j, name in enumerate(names)},
+            signals={name: out.sig[:, j].copy() if copy_signals else out.sig[:, j] for j, name in enumerate(names)},
             info=info, windows=wins, final_window=ref_obj.final_window(n * opt.Ts), period=ref_obj.period,
         )
     m = k + 2

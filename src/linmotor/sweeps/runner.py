@@ -26,6 +26,7 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+from .. import shared
 from . import SweepError
 
 DASK_CONNECT_TIMEOUT_S = 4.0
@@ -123,19 +124,48 @@ def single_threaded_children():
 SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
+#: what the runs of this process share (reference rows, substep choices, metric masks: see
+#: :mod:`linmotor.shared`), kept from one task to the next
+MEMO = shared.Memo(32)
+
+#: the fields of a row that time its parts in the worker [s] (not stored: the store keeps wall_s, loop_s)
+TIMES = ("loop_s", "choose_s", "pilot_loop_s", "estimate_s", "compiled_s", "cpu_s", "compiled_cpu_s")
+
+
 def execute(task: dict) -> dict:
-    """One (case, controller) run: a store row. Never raises: a failure is a row."""
+    """One (case, controller) run: a store row. Never raises: a failure is a row.
+
+    Besides the store's columns the row has the times of :data:`TIMES`: ``loop_s`` the run's
+    compiled loop, ``choose_s`` choosing its ``'auto'`` substeps (of it ``pilot_loop_s``, the pilot
+    run's compiled loop, and ``estimate_s``, the step-doubling estimate: 0 when the choice was
+    shared), ``compiled_s`` the sum of the compiled parts (loop, pilot loop, estimate); ``wall_s``
+    less ``compiled_s`` is the Python work of the run in this process. ``cpu_s`` and
+    ``compiled_cpu_s`` are the same as CPU time of this thread (what a loaded machine does not
+    inflate)."""
+    with shared.using(MEMO):
+        return _execute(task)
+
+
+def execute_many(tasks: list) -> list:
+    """:func:`execute` of each task, in order (one task of a pool or a cluster: a chunk of runs)."""
+    return [execute(t) for t in tasks]
+
+
+def _execute(task: dict) -> dict:
     from .. import scenarios
     from ..report.records import record
     from ..sim.engine import SimulationDiverged
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     row = {k: task[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
-    rec, loop = None, None
+    rec, loop, timing = None, None, {}
     try:
-        s = scenarios.load(base_file(task["base_text"]), task["overrides"], task.get("plugin_dir"))
+        s = scenarios.load(base_file(task["base_text"]), task["overrides"], task.get("plugin_dir"),
+                           controllers=[task["controller"]])
+        prep = s.prepare(task["controller"])
+        timing = prep.timing
         try:
-            res = s.run(task["controller"])
+            res = s.run_prepared(prep, copy_signals=False)
             status, message = "ok", None
         except SimulationDiverged as exc:
             res, status, message = exc.result, "diverged", str(exc)
@@ -144,8 +174,14 @@ def execute(task: dict) -> dict:
         loop = float(res.info.sim_wall_s)
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
         status, message = "failed", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-    row.update(status=status, message=message, record=rec, loop_s=loop,
-               wall_s=time.perf_counter() - t0, worker=worker_name())
+    def get(key):
+        return float(timing.get(key, 0.0))
+
+    pilot, est = get("pilot_loop_s"), get("estimate_s")
+    row.update(status=status, message=message, record=rec, loop_s=loop, choose_s=get("choose_s"),
+               pilot_loop_s=pilot, estimate_s=est, compiled_s=(loop or 0.0) + pilot + est,
+               compiled_cpu_s=get("loop_cpu_s") + get("pilot_loop_cpu_s") + get("estimate_cpu_s"),
+               cpu_s=time.thread_time() - c0, wall_s=time.perf_counter() - t0, worker=worker_name())
     return row
 
 
