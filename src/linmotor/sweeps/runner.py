@@ -10,8 +10,18 @@ Executors:
   this machine (loopback only). Each worker is warmed the same way (``Client.run``).
 
 Both call the same :func:`execute` on the same task dicts, so a case gives the same row,
-bit for bit, wherever it runs. The parent process commits each row to the store as it
-arrives, so nothing is lost or run twice when the sweep is killed and rerun.
+bit for bit, wherever it runs (in this process too: ``inline``, the papers' studies' short
+runs). A task of a pool or a cluster is a chunk of consecutive runs (:func:`chunks`), and its
+rows come back as they are committed: the fields of the store and the times of the run's
+parts, never the run's arrays. The parent process commits each row to the store as it
+arrives, so nothing is lost or run twice when the sweep is killed and rerun (the runs of a
+chunk that had not come back run again).
+
+A worker process keeps what its runs share (:data:`MEMO`, :mod:`linmotor.shared`): the
+reference's rows and its check, the ``'auto'`` substep choice of equal (stage, controller,
+reference, options), the metrics' masks; so a case costs its compiled loop, its substep
+choice when that is its own, and a few milliseconds of Python (building the case's scenario,
+its arrays, its metrics: docs/timing.md measures them).
 """
 
 from __future__ import annotations
@@ -183,6 +193,30 @@ def _execute(task: dict) -> dict:
                compiled_cpu_s=get("loop_cpu_s") + get("pilot_loop_cpu_s") + get("estimate_cpu_s"),
                cpu_s=time.thread_time() - c0, wall_s=time.perf_counter() - t0, worker=worker_name())
     return row
+
+
+#: the most runs in one task of a pool or a cluster
+CHUNK_MAX = 8
+#: tasks per worker at least (when there are runs enough): the last ones finish close together
+CHUNKS_PER_WORKER = 8
+
+
+def chunks(todo: list, workers: int) -> list:
+    """The runs in consecutive chunks of at most :data:`CHUNK_MAX`, at least
+    :data:`CHUNKS_PER_WORKER` chunks per worker when there are runs enough: one task (its
+    transport, its scheduling) serves several runs, and the workers still end within about one
+    chunk of each other."""
+    size = max(1, min(CHUNK_MAX, len(todo) // (CHUNKS_PER_WORKER * max(1, workers))))
+    return [todo[i:i + size] for i in range(0, len(todo), size)]
+
+
+def _failed_rows(chunk: list, exc: BaseException) -> list:
+    rows = []
+    for t in chunk:
+        row = {k: t[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
+        row.update(status="failed", message=f"{type(exc).__name__}: {exc}", record=None)
+        rows.append(row)
+    return rows
 
 
 def tasks(sweep, done: set) -> list:
@@ -363,23 +397,24 @@ def run(sweep, store, *, workers: int | None = None, dask=None, progress=None, i
 
             session.client.run(warm, sweep.base_text, sweep.fixed, sweep.controllers, sweep.plugin_dir)
             out.workers = session.n_workers
-            futs = [session.client.submit(execute, t, pure=False, key=f"linmotor-{t['scenario_hash']}-{t['controller']}")
-                    for t in todo]
-            by_key = {f.key: t for f, t in zip(futs, todo)}
+            parts = chunks(todo, out.workers)
+            futs = [session.client.submit(execute_many, c, pure=False,
+                                          key=f"linmotor-{c[0]['scenario_hash']}-{c[0]['controller']}-{len(c)}")
+                    for c in parts]
+            by_key = {f.key: c for f, c in zip(futs, parts)}
             for fut in as_completed(futs):
                 try:
-                    row = fut.result()
+                    rows = fut.result()
                 except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: recorded as failed
-                    t = by_key[fut.key]
-                    row = {k: t[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
-                    row.update(status="failed", message=f"{type(exc).__name__}: {exc}", record=None)
-                commit(row)
+                    rows = _failed_rows(by_key[fut.key], exc)
+                for row in rows:
+                    commit(row)
         finally:
             session.close()
     elif inline:
         out.workers, out.executor = 1, "inline"
         for t in todo:
-            commit(execute(t))
+            commit(execute(t))  # each committed at once: there is no transport to save
     else:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
@@ -389,16 +424,17 @@ def run(sweep, store, *, workers: int | None = None, dask=None, progress=None, i
         pool = _pool(n, sweep)
         try:
             with single_threaded_children():  # the pool starts its processes as tasks arrive
-                futs = [pool.submit(execute, t) for t in todo]
+                futs = [pool.submit(execute_many, c) for c in chunks(todo, n)]
             for fut in as_completed(futs):
                 try:
-                    row = fut.result()
+                    rows = fut.result()
                 except BrokenProcessPool as exc:
                     raise SweepAborted(f"a worker process died ({exc}); {store.count()} runs are in the store; "
                                        "rerun the same command to resume (from a Python script: the workers "
                                        "re-import it, so run the sweep under `if __name__ == \"__main__\":`; "
                                        "a script without that guard makes every worker die at start)") from None
-                commit(row)
+                for row in rows:
+                    commit(row)
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
             raise
