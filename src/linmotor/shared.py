@@ -10,7 +10,8 @@ memo before it computes
 * the choice of ``substeps = 'auto'`` (``"substeps"``: the stage, the controller, the reference,
   the pilot run's number of samples and the run's options: everything the pilot run and the
   estimate read),
-* the sample times and the metrics' masks of those times (:mod:`linmotor.metrics`).
+* the sample times and the metrics' masks of those times (:mod:`linmotor.metrics`),
+* a scenario file's parsed text (``"toml"``: the text itself; :mod:`linmotor.scenarios.extends`).
 
 A key is made of the parts themselves: linmotor's stages, controllers, references and options
 are frozen dataclasses, equal when their values are, so two runs share a value exactly when
@@ -30,7 +31,7 @@ from contextvars import ContextVar
 
 import numpy as np
 
-__all__ = ["Memo", "get", "rows", "times", "using"]
+__all__ = ["Memo", "active", "get", "rows", "times", "using"]
 
 
 class Memo:
@@ -74,6 +75,11 @@ def using(memo: Memo):
         _CURRENT.reset(token)
 
 
+def active() -> bool:
+    """Whether values are shared here (inside :func:`using`)."""
+    return _CURRENT.get() is not None
+
+
 def get(kind: str, key: tuple, make):
     """``make()``, or the value an earlier call with an equal ``(kind, key)`` made, inside
     :func:`using`; always ``make()`` outside it or when the key cannot be hashed."""
@@ -97,4 +103,4 @@ def times(n: int, Ts: float) -> np.ndarray:
 def rows(reference, n: int, Ts: float, make) -> np.ndarray:
     """The reference's rows at the sample times (``make()``), as this run's own copy."""
     r = get("rows", (reference, int(n), float(Ts)), make)
-    return r.copy() if _CURRENT.get() is not None else r
+    return r.copy() if active() else r

@@ -9,6 +9,7 @@ machines) with the directories its plugins are found in.
 
 from __future__ import annotations
 
+import copy
 import os
 from pathlib import Path
 from typing import NamedTuple
@@ -159,7 +160,17 @@ def extend(data: dict, source: str, here: str, ident: str) -> Extended:
 def read_extended(spec: str) -> Extended:
     """A file path, ``-`` or a built-in name read, parsed and its ``extends`` chain merged in."""
     text, source, here, ident = read_spec(spec)
-    return extend(parse(text, source), source, here, ident)
+    return extend(_parsed(text, source), source, here, ident)
+
+
+def _parsed(text: str, source: str) -> dict:
+    """``parse(text, source)``; inside :func:`linmotor.shared.using` (a sweep's worker, which
+    loads the same base file for every case) parsed once per text and copied for each load."""
+    from .. import shared
+
+    if not shared.active():
+        return parse(text, source)
+    return copy.deepcopy(shared.get("toml", (source, text), lambda: parse(text, source)))
 
 
 class Resolved(NamedTuple):

@@ -75,7 +75,7 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
     if opt.auto and sample:
         t_w = accuracy.window(reference.start_from(plant.x0, plant.v0, 0.0), n * opt.Ts)
         n_w = max(1, min(n, int(round(t_w / opt.Ts))))
-        t0, made = time.perf_counter(), []
+        t0, c0, made = time.perf_counter(), time.thread_time(), []
 
         def make():
             made.append(True)
@@ -84,7 +84,7 @@ def prepare(stage: Stage, controller: Controller, reference: Reference, duration
         choice, timing = shared.get("substeps", (stage, controller, reference, n_w, opt), make)
         timing = {**(timing if made else {"pilot_loop_s": 0.0, "pilot_loop_cpu_s": 0.0, "estimate_s": 0.0,
                                           "estimate_cpu_s": 0.0}),
-                  "choose_s": time.perf_counter() - t0, "shared": not made}
+                  "choose_s": time.perf_counter() - t0, "choose_cpu_s": time.thread_time() - c0, "shared": not made}
         opt = dataclasses.replace(opt, substeps=choice.substeps)
         check_timing(stage, duration, opt)
     cp = plant.compile()

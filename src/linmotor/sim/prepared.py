@@ -39,7 +39,7 @@ class Prepared:
     substeps_auto: object = None  # accuracy.SubstepChoice when options.substeps was 'auto'
     #: times [s] of the run's parts, wall and CPU (this thread): ``loop_cpu_s`` (the loop, set by
     #: :func:`linmotor.sim.engine.run`; its wall time is ``RunInfo.sim_wall_s``); with 'auto'
-    #: substeps ``choose_s`` (choosing them, all of it), ``pilot_loop_s`` / ``pilot_loop_cpu_s`` (the
+    #: substeps ``choose_s`` / ``choose_cpu_s`` (choosing them, all of it), ``pilot_loop_s`` / ``pilot_loop_cpu_s`` (the
     #: pilot run's compiled loop), ``estimate_s`` / ``estimate_cpu_s`` (the step-doubling estimate)
     #: and ``shared`` (True when the choice was an earlier run's of a batch, :mod:`linmotor.shared`:
     #: then no pilot ran here and those times are 0)

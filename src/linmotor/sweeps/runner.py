@@ -139,7 +139,8 @@ SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_N
 MEMO = shared.Memo(32)
 
 #: the fields of a row that time its parts in the worker [s] (not stored: the store keeps wall_s, loop_s)
-TIMES = ("loop_s", "choose_s", "pilot_loop_s", "estimate_s", "compiled_s", "cpu_s", "compiled_cpu_s")
+TIMES = ("loop_s", "loop_cpu_s", "choose_s", "choose_cpu_s", "pilot_loop_s", "estimate_s", "compiled_s", "cpu_s",
+         "compiled_cpu_s")
 
 
 def execute(task: dict) -> dict:
@@ -148,9 +149,9 @@ def execute(task: dict) -> dict:
     Besides the store's columns the row has the times of :data:`TIMES`: ``loop_s`` the run's
     compiled loop, ``choose_s`` choosing its ``'auto'`` substeps (of it ``pilot_loop_s``, the pilot
     run's compiled loop, and ``estimate_s``, the step-doubling estimate: 0 when the choice was
-    shared), ``compiled_s`` the sum of the compiled parts (loop, pilot loop, estimate); ``wall_s``
-    less ``compiled_s`` is the Python work of the run in this process. ``cpu_s`` and
-    ``compiled_cpu_s`` are the same as CPU time of this thread (what a loaded machine does not
+    shared with an earlier run of this process, ``choice_shared``), ``compiled_s`` the sum of the compiled parts (loop, pilot loop, estimate); ``wall_s``
+    less ``compiled_s`` is the Python work of the run in this process. ``cpu_s``,
+    ``compiled_cpu_s``, ``loop_cpu_s`` and ``choose_cpu_s`` are the same as CPU time of this thread (what a loaded machine does not
     inflate)."""
     with shared.using(MEMO):
         return _execute(task)
@@ -188,7 +189,8 @@ def _execute(task: dict) -> dict:
         return float(timing.get(key, 0.0))
 
     pilot, est = get("pilot_loop_s"), get("estimate_s")
-    row.update(status=status, message=message, record=rec, loop_s=loop, choose_s=get("choose_s"),
+    row.update(status=status, message=message, record=rec, loop_s=loop, loop_cpu_s=get("loop_cpu_s"),
+               choose_s=get("choose_s"), choose_cpu_s=get("choose_cpu_s"), choice_shared=bool(timing.get("shared")),
                pilot_loop_s=pilot, estimate_s=est, compiled_s=(loop or 0.0) + pilot + est,
                compiled_cpu_s=get("loop_cpu_s") + get("pilot_loop_cpu_s") + get("estimate_cpu_s"),
                cpu_s=time.thread_time() - c0, wall_s=time.perf_counter() - t0, worker=worker_name())
