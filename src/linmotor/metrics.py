@@ -42,18 +42,23 @@ def e_max(e) -> float:
     return float(np.max(np.abs(e)))
 
 
+def _finite(x) -> np.ndarray:
+    """The finite samples of ``x`` (``x`` itself when all are: the same values, no copy)."""
+    x = np.asarray(x, float)
+    ok = np.isfinite(x)
+    return x if ok.all() else x[ok]
+
+
 def rms(x) -> float:
     """RMS of the finite samples (a diverged run's last row has no input)."""
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
+    x = _finite(x)
     with np.errstate(over="ignore"):  # a diverged run's input may overflow its square: inf is the answer
         return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
 
 
 def peak(x) -> float:
     """max |x| over the finite samples."""
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
+    x = _finite(x)
     return float(np.max(np.abs(x))) if x.size else 0.0
 
 
@@ -61,8 +66,7 @@ def saturated_fraction(u_cmd, u_max: float) -> float:
     """Fraction of samples whose commanded input exceeds the saturation level."""
     if math.isinf(u_max):
         return 0.0
-    u = np.asarray(u_cmd, float)
-    u = u[np.isfinite(u)]
+    u = _finite(u_cmd)
     return float(np.mean(np.abs(u) > u_max)) if u.size else 0.0
 
 
@@ -72,8 +76,7 @@ def chattering_index(u) -> float:
     About ``omega * Ts`` for a smooth input of frequency omega (1e-3 for 5 rad/s at
     5 kHz); of order 1 for an input that switches from sample to sample.
     """
-    u = np.asarray(u, float)
-    u = u[np.isfinite(u)]
+    u = _finite(u)
     if u.size < 2:
         return 0.0
     den = rms(u)

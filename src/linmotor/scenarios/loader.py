@@ -48,7 +48,7 @@ def load_config(spec: str, overrides: dict | None = None,
         resolved = None
         for path, value in overrides.items():  # each override sees the ones before it
             try:
-                resolved = validate(data, source, origin, file).model_dump(mode="python")
+                resolved = _resolved(data, source, origin, file)
             except ScenarioError:
                 if resolved is None:
                     raise
@@ -64,6 +64,21 @@ def load_config(spec: str, overrides: dict | None = None,
     cfg = validate(data, source, origin, file)
     check_params(cfg, source, origin, file)
     return cfg, source
+
+
+def _resolved(data: dict, source: str, origin: dict, file: str) -> dict:
+    """``data`` validated, every default filled in, as plain values (what an override is checked
+    against); inside :func:`linmotor.shared.using` (a sweep's worker: every case starts from the
+    same base) computed once per data, which its ``repr`` identifies (TOML's values and Python's
+    scalars, whose repr is exact)."""
+    from .. import shared
+
+    def make():
+        return validate(data, source, origin, file).model_dump(mode="python")
+
+    if not shared.active():
+        return make()
+    return shared.get("resolved", (source, repr(data)), make)  # set_key only reads it
 
 
 def load(spec: str, overrides: dict | None = None, plugin_dir: str | None = None,
