@@ -41,6 +41,7 @@ The last line is machine-readable:
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import statistics
 import sys
@@ -116,6 +117,7 @@ def main() -> int:
     floor = n * compiled_cpu / args.workers
     loop_floor = n * loop_cpu / args.workers
     shared = sum(1 for r in rows if r.get("choice_shared"))
+    counts = collections.Counter(r.get("substeps") for r in rows)
     load1 = os.getloadavg()[0]
     print(f"  {n} cases validated and expanded in {expand:.2f} s (before any runs)")
     print(f"  {n} cases on {args.workers} workers: {wall:.1f} s wall, {n / wall:.2f} runs/s")
@@ -123,6 +125,7 @@ def main() -> int:
           f"substep choice {choose * 1e3:.1f} ms wall / {choose_cpu * 1e3:.1f} ms CPU ({shared} of {n} choices "
           f"shared); Python work {over * 1e3:.2f} ms wall / {over_cpu * 1e3:.2f} ms CPU; "
           f"{total * 1e3:.2f} ms overall outside compiled code (start-up, transport, commit, waiting)")
+    print(f"  substeps used: {', '.join(f'{k}: {v} cases' for k, v in sorted(counts.items()))}")
     print(f"  least wall time on {args.workers} idle cores with no overhead: {floor:.1f} s (the loops alone: "
           f"{loop_floor:.1f} s); the parent used {parent_cpu:.1f} s CPU for all three pools")
     print(f"  load average (1, 5, 15 min) at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "

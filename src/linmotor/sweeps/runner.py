@@ -149,7 +149,8 @@ def execute(task: dict) -> dict:
     Besides the store's columns the row has the times of :data:`TIMES`: ``loop_s`` the run's
     compiled loop, ``choose_s`` choosing its ``'auto'`` substeps (of it ``pilot_loop_s``, the pilot
     run's compiled loop, and ``estimate_s``, the step-doubling estimate: 0 when the choice was
-    shared with an earlier run of this process, ``choice_shared``), ``compiled_s`` the sum of the compiled parts (loop, pilot loop, estimate); ``wall_s``
+    shared with an earlier run of this process, ``choice_shared``; ``substeps`` the count the run
+    used), ``compiled_s`` the sum of the compiled parts (loop, pilot loop, estimate); ``wall_s``
     less ``compiled_s`` is the Python work of the run in this process. ``cpu_s``,
     ``compiled_cpu_s``, ``loop_cpu_s`` and ``choose_cpu_s`` are the same as CPU time of this thread (what a loaded machine does not
     inflate)."""
@@ -169,12 +170,12 @@ def _execute(task: dict) -> dict:
 
     t0, c0 = time.perf_counter(), time.thread_time()
     row = {k: task[k] for k in ("scenario_hash", "controller", "sweep", "case_index", "params")}
-    rec, loop, timing = None, None, {}
+    rec, loop, timing, substeps = None, None, {}, None
     try:
         s = scenarios.load(base_file(task["base_text"]), task["overrides"], task.get("plugin_dir"),
                            controllers=[task["controller"]])
         prep = s.prepare(task["controller"])
-        timing = prep.timing
+        timing, substeps = prep.timing, int(prep.options.substeps)
         try:
             res = s.run_prepared(prep, copy_signals=False)
             status, message = "ok", None
@@ -193,7 +194,7 @@ def _execute(task: dict) -> dict:
                choose_s=get("choose_s"), choose_cpu_s=get("choose_cpu_s"), choice_shared=bool(timing.get("shared")),
                pilot_loop_s=pilot, estimate_s=est, compiled_s=(loop or 0.0) + pilot + est,
                compiled_cpu_s=get("loop_cpu_s") + get("pilot_loop_cpu_s") + get("estimate_cpu_s"),
-               cpu_s=time.thread_time() - c0, wall_s=time.perf_counter() - t0, worker=worker_name())
+               substeps=substeps, cpu_s=time.thread_time() - c0, wall_s=time.perf_counter() - t0, worker=worker_name())
     return row
 
 
