@@ -99,7 +99,8 @@ def test_a_kernel_importing_a_module_missing_from_the_key_is_caught(tmp_path):
     (src / "linmotor" / "plant" / "extra.py").write_text(
         "from ..jit import njit\nfrom ..metrics import summary\n\n\n@njit(cache=True)\ndef twice(x):\n"
         "    return 2.0 * x\n")
-    assert uncovered(src, jit.COMPILED_MODULES) == ["linmotor.metrics", "linmotor.plant.extra"]
+    # the kernel module and what it imports, transitively (metrics imports shared)
+    assert uncovered(src, jit.COMPILED_MODULES) == ["linmotor.metrics", "linmotor.plant.extra", "linmotor.shared"]
     # and through a module the key has: the kernel module reads a constant of a new helper module
     src = _copy(tmp_path / "again")
     (src / "linmotor" / "plant" / "limits.py").write_text("LIMIT = 3.0\n")
