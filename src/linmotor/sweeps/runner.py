@@ -152,8 +152,8 @@ def execute(task: dict) -> dict:
     shared with an earlier run of this process, ``choice_shared``; ``substeps`` the count the run
     used), ``compiled_s`` the sum of the compiled parts (loop, pilot loop, estimate); ``wall_s``
     less ``compiled_s`` is the Python work of the run in this process. ``cpu_s``,
-    ``compiled_cpu_s``, ``loop_cpu_s`` and ``choose_cpu_s`` are the same as CPU time of this thread (what a loaded machine does not
-    inflate)."""
+    ``compiled_cpu_s``, ``loop_cpu_s`` and ``choose_cpu_s`` are the same as CPU time of this
+    thread (what a loaded machine does not inflate)."""
     with shared.using(MEMO):
         return _execute(task)
 
@@ -186,6 +186,7 @@ def _execute(task: dict) -> dict:
         loop = float(res.info.sim_wall_s)
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
         status, message = "failed", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
     def get(key):
         return float(timing.get(key, 0.0))
 
