@@ -1,12 +1,12 @@
 """Start-up cost of the command: --help, list, validate, run demo, as ratios to `import numpy`.
 
-Each command is timed as a fresh process (N runs, numba's cache warm): the median and the minimum
-of the wall time, and the median CPU time (user + sys of the process, from the operating system's
-accounting of the finished child); the baseline `python -c "import numpy"` is timed in the same
-run. On a shared machine the minimum wall time and the CPU time are the figures the load disturbs
-least; the load average is printed at the start and the end. ``--src DIR`` times another
-checkout's source tree (put first on PYTHONPATH) with this environment's packages, for a
-comparison. Run: .venv/bin/python benchmarks/bench_startup.py [--src DIR] [--runs N]
+Each command is timed as a fresh process (N runs, numba's and Python's bytecode caches warm): the
+median and the minimum of the wall time, and the median CPU time (user + sys of the process, from
+the operating system's accounting of the finished child); the baseline `python -c "import numpy"`
+is timed in the same run. On a shared machine the minimum wall time and the CPU time are the
+figures the load disturbs least; the load average is printed at the start and the end. ``--src
+DIR`` times another checkout's source tree (put first on PYTHONPATH) with this environment's
+packages, for a comparison. Run: .venv/bin/python benchmarks/bench_startup.py [--src DIR] [--runs N]
 """
 
 from __future__ import annotations
@@ -34,18 +34,20 @@ RUN = "run dcarc-case1-set1 -c DCARC1"
 # of the second run, the pilot run and estimate of substeps = 'auto' apart from the loop
 ESSENTIAL = """
 import time
-t = time.perf_counter(); import numba; t_numba = time.perf_counter() - t
+from time import perf_counter as w, process_time as c
+t, u = w(), c(); import numba; t_numba, u_numba = w() - t, c() - u
 from linmotor import scenarios
 from linmotor.sim import engine
 choose = engine._choose_substeps
 spent = []
 def timed_choose(*a, **k):
-    t = time.perf_counter(); r = choose(*a, **k); spent.append(time.perf_counter() - t); return r
+    t, u = w(), c(); r = choose(*a, **k); spent.append((w() - t, c() - u)); return r
 engine._choose_substeps = timed_choose
 s = scenarios.load("dcarc-case1-set1")
-t = time.perf_counter(); r = s.run("DCARC1"); t_first = time.perf_counter() - t
-t = time.perf_counter(); s.run("DCARC1"); t_second = time.perf_counter() - t
-print(t_numba, t_first - t_second, r.info.sim_wall_s, t_second - r.info.sim_wall_s, spent[-1], r.info.substeps)
+t, u = w(), c(); r = s.run("DCARC1"); t_first, u_first = w() - t, c() - u
+t, u = w(), c(); s.run("DCARC1"); t_second, u_second = w() - t, c() - u
+print(t_numba, t_first - t_second, r.info.sim_wall_s, t_second - r.info.sim_wall_s, spent[-1][0], r.info.substeps,
+      u_numba, u_first - u_second, u_second, spent[-1][1])
 """
 
 
@@ -85,6 +87,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=10)
     a = ap.parse_args()
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # Python's bytecode cache warm, as numba's (a user's normal case)
     if a.src:
         env["PYTHONPATH"] = a.src
     print(f"startup: load average at the start {load()} (1/5/15 min) on {os.cpu_count()} CPUs")
@@ -108,12 +111,16 @@ def main() -> None:
     for _ in range(a.runs):
         out = subprocess.run([sys.executable, "-c", ESSENTIAL], env=env, capture_output=True, text=True).stdout
         parts.append([float(x) for x in out.split()])
-    numba_s, cache_s, sim_s, prep_s, choose_s, nsub = (statistics.median(p[i] for p in parts) for i in range(6))
+    (numba_s, cache_s, sim_s, prep_s, choose_s, nsub, numba_c, cache_c, run_c, choose_c) = (
+        statistics.median(p[i] for p in parts) for i in range(10))
     essential = numba_s + cache_s + sim_s
     run = walls[RUN]
     print(f"startup: run dcarc-case1-set1 -c DCARC1: import numba {numba_s:.3f} s + kernel cache load "
           f"{cache_s:.3f} s + simulation {sim_s:.3f} s = {essential:.3f} s; the command takes {run['wall']:.3f} s "
           f"= {run['wall'] / essential:.2f}x that (per-run preparation outside the loop: {prep_s:.3f} s)")
+    print(f"startup: run dcarc-case1-set1 -c DCARC1 in one process, CPU time: import numba {numba_c:.3f} s, "
+          f"kernel cache load {cache_c:.3f} s, a run with the cache loaded {run_c:.3f} s, of it the auto "
+          f"substeps pilot and estimate {choose_c:.3f} s")
     loop = loop_seconds(env, a.runs)
     print(f"startup: run dcarc-case1-set1 -c DCARC1 wall_s={run['wall']:.3f} wall_min_s={run['wall_min']:.3f} "
           f"cpu_s={run['cpu']:.3f} loop_s={loop:.3f} startup_s={run['wall'] - loop:.3f} "
