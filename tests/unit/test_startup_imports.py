@@ -1,6 +1,7 @@
 """What a command imports is what its start-up costs: a one-axis run loads its kernels from numba's
 cache without the registries numba installs for a compilation (numba.np.linalg, and scipy.linalg
-with it), designs no filter it does not use (scipy.signal), draws no progress bar off a terminal
+with it), imports scipy.linalg only for the matrix balancing of a reference's initialization filter
+(Case 1 has one), designs no filter it does not use (scipy.signal), draws no progress bar off a terminal
 (tqdm) and reads no gantry schema; validate imports no numba. (Which modules, not how long: the
 times are printed by benchmarks/bench_startup.py.)"""
 
@@ -28,7 +29,7 @@ def _imported(argv) -> tuple[int, list]:
 def test_a_run_imports_numba_and_nothing_it_does_not_use():
     rc, mods = _imported(["run", "dcarc-case1-set1", "-c", "DCARC1", "--duration", "0.05", "-q"])
     assert rc == 0
-    assert mods == ["numba"]
+    assert mods == ["numba", "scipy.linalg"]  # scipy.linalg: the initialization filter's balancing
 
 
 def test_validate_imports_no_numba():

@@ -21,7 +21,6 @@ import numpy as np
 
 from linmotor import validate
 from linmotor.components import register, spec
-from linmotor.reference.balance import balance
 from linmotor.reference.base import Reference, Window, as_times
 
 _CHUNK = 1 << 15  # times per batched matrix exponential
@@ -32,13 +31,15 @@ def expm_times(a: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """``exp(a * tau_i)`` for every ``tau_i >= 0``: an ``(n, m, m)`` array.
 
     Batched scaling and squaring: ``a`` is first balanced by an exact power-of-two
-    diagonal similarity (:func:`linmotor.reference.balance.balance`: LAPACK's ``dgebal``), then
-    each ``a tau_i`` is scaled by ``2**-s_i`` to 1-norm <= 1/2, exponentiated by a Taylor
-    polynomial of order 16 (Horner form) and squared ``s_i`` times. Valid for any ``a`` (no eigendecomposition, so defective matrices such
+    diagonal similarity, then each ``a tau_i`` is scaled by ``2**-s_i`` to 1-norm
+    <= 1/2, exponentiated by a Taylor polynomial of order 16 (Horner form) and squared
+    ``s_i`` times. Valid for any ``a`` (no eigendecomposition, so defective matrices such
     as a triple pole are fine).
     """
     m = a.shape[0]
-    a, scale = balance(a)
+    import scipy.linalg  # imported here: it is slow to import and only a run needs it
+
+    a, (scale, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
     norm = np.abs(a).sum(axis=0).max()
     scaled = np.maximum(norm * tau, 0.5)
     s = np.maximum(np.ceil(np.log2(scaled / 0.5)), 0.0).astype(int)
