@@ -223,6 +223,10 @@ def load() -> None:
             d = cache_dir()
             if d is not None:
                 os.environ["NUMBA_CACHE_DIR"] = str(d)
+                if "numba" in sys.modules:  # imported before us: numba read its configuration then
+                    from numba.core import config as _config
+
+                    _config.reload_config()
         import numba
 
         _numba = numba

@@ -34,3 +34,20 @@ def test_a_run_sets_numba_cache_dir_unless_the_user_did(tmp_path, monkeypatch):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
     jit.load()
     assert os.environ["NUMBA_CACHE_DIR"] == str(tmp_path / "mine") and jit.loaded()
+
+
+def test_numba_imported_first_still_caches_under_the_digest():
+    """A program (or a test runner) that imports numba before linmotor loads its kernels: numba read
+    its configuration at that import, and load() makes it read it again, so the kernels still go to
+    the digest's directory and not beside their source files (keyed on one file only)."""
+    import subprocess
+    import sys
+
+    code = ("import os; os.environ.pop('NUMBA_CACHE_DIR', None)\n"
+            "import numba\nfrom numba.core import config\nfrom linmotor import jit\n"
+            "before = config.CACHE_DIR\njit.load()\n"
+            "print(repr(before)); print(config.CACHE_DIR); print(jit.cache_dir())")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    before, after, expected = p.stdout.strip().splitlines()[-3:]
+    assert before == "''" and after == expected and "numba-" in after
