@@ -1,4 +1,6 @@
-"""``python -m linmotor``: the ``linmotor`` command."""
+"""The ``linmotor`` command's entry: ``python -m linmotor`` and the installed console script
+(``linmotor = "linmotor.__main__:main"``) both start here, so that a Ctrl-C or SIGTERM while the
+command is still importing gets the same one line and exit code as later."""
 
 import os
 import signal
@@ -19,6 +21,13 @@ def _early(signum, frame):  # noqa: ARG001 - a signal before the command has set
 for _sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
     signal.signal(_sig, _early)
 
-from .cli import main  # noqa: E402
 
-sys.exit(main())
+def main() -> int:
+    """Run the command (the handlers above hold until it sets its own); the exit code."""
+    from .cli import main as cli_main
+
+    return cli_main()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

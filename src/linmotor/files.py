@@ -34,7 +34,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["OutputSet", "atomic_write", "check_apart", "check_input_file", "check_writable_dir", "check_writable_file", "file_stem",
+__all__ = ["OutputSet", "atomic_write", "check_apart", "check_input_file", "csv_error", "check_writable_dir", "check_writable_file", "file_stem",
            "json_safe", "print_text", "read_text", "stdout_closed", "write_csv", "write_json"]
 
 #: the largest input file read: scenario and sweep files are kilobytes, logs and maps megabytes
@@ -224,6 +224,30 @@ def read_text(path, what: str, max_bytes: int = MAX_INPUT_BYTES) -> str:
     except UnicodeDecodeError as exc:
         raise ValueError(f"{path}: is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
                          f"accepted is {what} in UTF-8") from None
+
+
+def csv_error(path, exc: BaseException, what: str) -> str:
+    """The one-line message for a CSV file ``path`` that a reader (pandas) could not read: what is
+    wrong with the file in its own terms (empty, a row with more fields than the header, not UTF-8)
+    and ``what`` is accepted, never the library's own wording."""
+    import re
+
+    if isinstance(exc, UnicodeDecodeError):
+        bad = exc.object[exc.start:exc.start + 1]
+        byte = f"byte 0x{bad[0]:02x} " if bad else ""
+        return f"{path}: is not UTF-8 text ({byte}at offset {exc.start}); accepted is {what} in UTF-8"
+    if isinstance(exc, OSError):
+        return f"{path}: cannot be read: {exc.strerror or exc}"
+    text = " ".join(str(exc).split())
+    m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", text)
+    if m:
+        return (f"{path}: line {m.group(2)} has {m.group(3)} fields where the header row has {m.group(1)}; "
+                f"accepted is {what} whose rows have as many comma-separated fields as the header")
+    if "No columns to parse" in text or type(exc).__name__ == "EmptyDataError":
+        return f"{path}: is empty (no header row); accepted is {what} whose first row names the columns"
+    if "EOF inside string" in text or "quote" in text.lower():
+        return f"{path}: a quoted field is not closed; accepted is {what} of comma-separated numbers"
+    return f"{path}: is not comma-separated rows under a header row; accepted is {what}"
 
 
 # ---- checks made before anything runs --------------------------------------------------------

@@ -50,6 +50,7 @@ class Case:
     stdin: bytes | None = None
     check: str = ""              # a name in run_cases.CHECKS: extra meaning check on success
     timeout: float = 120.0
+    script: bool = False         # run the installed console script instead of python -m linmotor
     tags: tuple = field(default_factory=tuple)
 
 
@@ -74,8 +75,12 @@ add(C("list-head1", "list", "ok", mode="head1"))
 add(C("list-closed-stdout", "list", "ok|fail", mode="closed-stdout"))
 add(C("list-closed-stderr", "list", "ok", mode="closed-stderr"))
 add(C("help-head1", "run --help", "ok", mode="head1"))
-add(C("sigint-while-starting", "run demo -q", "int", mode="sigint:0.05"))
-add(C("sigterm-while-starting", "run demo -q", "term", mode="sigterm:0.05"))
+add(C("sigint-while-importing", "run demo -q", "int", mode="sigint:0.3"))
+add(C("sigterm-while-importing", "run demo -q", "term", mode="sigterm:0.3"))
+add(C("script-sigint-while-importing", "run demo -q", "int", mode="sigint:0.3", script=True))
+add(C("script-sigterm-while-importing", "run demo -q", "term", mode="sigterm:0.3", script=True))
+add(C("script-sigint-later", "run demo -q", "int", mode="sigint:2.5", script=True))
+add(C("script-bad-option", "run demo --durationn 1", "error", "--durationn", script=True))
 
 # ---- show -------------------------------------------------------------------------------------
 add(C("show-missing-file", "show nothere.toml", "error", "nothere.toml"))

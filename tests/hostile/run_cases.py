@@ -51,6 +51,23 @@ CODES = {"ok": {0}, "error": {2}, "fail": {1}, "int": {130}, "term": {143}}
 NONFINITE = re.compile(r"(?<![\w.\-])[-+]?(nan|inf|infinity)(?![\w])", re.IGNORECASE)
 MEMORY = re.compile(r"MemoryError|out of memory|Cannot allocate memory|bad_alloc", re.IGNORECASE)
 LINMOTOR = [sys.executable, "-m", "linmotor"]
+#: the console script an install of this checkout makes (pip's template for its [project.scripts]
+#: entry); written by :func:`console_script`
+SCRIPT: list = []
+
+
+def console_script(work: Path) -> list:
+    """The console script that ``pip install`` writes for this checkout's ``linmotor`` entry point."""
+    import tomllib
+
+    root = Path(__file__).resolve().parents[2]
+    entry = tomllib.loads((root / "pyproject.toml").read_text())["project"]["scripts"]["linmotor"]
+    module, func = entry.split(":")
+    script = work / "linmotor"
+    script.write_text(f"import re\nimport sys\nfrom {module} import {func}\nif __name__ == '__main__':\n"
+                      f"    sys.argv[0] = re.sub(r'(-script\\.pyw|\\.exe)?$', '', sys.argv[0])\n"
+                      f"    sys.exit({func}())\n")
+    return [sys.executable, str(script)]
 
 
 # ---- fixtures ----------------------------------------------------------------------------------
@@ -266,6 +283,8 @@ class Proc:
 def _limits(mem_bytes, close_fd=None):
     def pre():
         resource.setrlimit(resource.RLIMIT_AS, (mem_bytes, mem_bytes))
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGPIPE):  # as from a terminal, even if the
+            signal.signal(sig, signal.SIG_DFL)                          # runner was started in the background
         if close_fd is not None:
             os.close(close_fd)
     return pre
@@ -486,7 +505,7 @@ def run_case(case, fixtures, work, mem_bytes, http_port, scale):
         setup_case(case, d, fixtures)
         fields = {k: v for k, v in FIXTURES.items()}
         fields["HTTP"] = str(http_port)
-        argv = LINMOTOR + [a.format(**fields) for a in shlex.split(case.cmd)]
+        argv = (SCRIPT if case.script else LINMOTOR) + [a.format(**fields) for a in shlex.split(case.cmd)]
         before = snapshot(d)
         t0 = time.monotonic()
         timeout = case.timeout * scale
@@ -530,6 +549,7 @@ def main(argv=None) -> int:
     work = Path(tempfile.mkdtemp(prefix="linmotor-hostile-"))
     fixtures = work / "fixtures"
     fixtures.mkdir()
+    SCRIPT[:] = console_script(work)
     print(f"making fixtures in {fixtures} ...", flush=True)
     make_fixtures(fixtures)
     server = socketserver.TCPServer(("127.0.0.1", 0), _Quiet)

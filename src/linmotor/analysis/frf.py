@@ -98,11 +98,14 @@ def read_csv(path, Ts: float | None = None) -> FRF:
 
     from ..files import check_input_file
 
-    p = check_input_file(path, "a CSV file of a frequency response (f_hz and magnitude,phase_deg or real,imag)")
+    what = "a CSV file of a frequency response (f_hz and magnitude,phase_deg or real,imag)"
+    p = check_input_file(path, what)
     try:
         df = pd.read_csv(p, skipinitialspace=True, comment="#")
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
-        raise ValueError(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
+        from ..files import csv_error
+
+        raise ValueError(csv_error(path, exc, what)) from None
     df.columns = [str(c).strip() for c in df.columns]
     heads = ", ".join(df.columns) or "none"
     accepted = (f"accepted are the columns {F_COLUMN} and either {'/'.join(POLAR)}, {'/'.join(POLAR_DB)} or "

@@ -124,8 +124,8 @@ def check_outputs_apart(outputs, inputs=()) -> None:
 
 def scenario_inputs(spec: str, scenario=None) -> list:
     """The files a scenario named ``spec`` was read from, as (what, path) pairs for
-    :func:`check_outputs_apart`: the file itself (not a built-in name or standard input) and the
-    table of a table reference."""
+    :func:`check_outputs_apart`: the file itself (not a built-in name or standard input), the files
+    of its ``extends`` chain and the table of a table reference."""
     from pathlib import Path as _P
 
     out = []
@@ -134,7 +134,10 @@ def scenario_inputs(spec: str, scenario=None) -> list:
     except OSError:  # a name too long to be a file
         is_file = False
     if is_file:
+        from ..scenarios.extends import chain_files
+
         out.append(("scenario file", spec))
+        out += [("scenario file", base) for base in chain_files(spec)]  # the bases it extends
     ref = getattr(getattr(getattr(scenario, "config", None), "reference", None), "file", None)
     if isinstance(ref, str) and ref:
         out.append(("reference table", ref))

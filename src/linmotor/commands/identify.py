@@ -81,7 +81,9 @@ def _read_table(path: str, columns: dict, what: str):
     try:
         df = pd.read_csv(p, skipinitialspace=True, comment="#", index_col=False)  # a trailing comma: no index
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
-        raise UsageError(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
+        from ..files import csv_error
+
+        raise UsageError(csv_error(path, exc, f"a CSV file of {what}")) from None
     df.columns = [str(c).strip() for c in df.columns]
     heads = list(df.columns)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import overrides, quiet_option
+from .common import StdoutClosed, overrides, quiet_option
 
 
 def register(sub) -> None:
@@ -19,6 +19,11 @@ def cmd_show(args) -> int:
     from .. import scenarios
     from ..gantry import scenario as gantry
 
+    from ..files import stdout_closed
+
+    if stdout_closed():  # the TOML is the whole output
+        raise StdoutClosed("show: standard output is closed, so the scenario's TOML would be lost; accepted is an "
+                           "open standard output (linmotor show NAME > FILE)")
     if gantry.is_gantry(args.scenario):
         cfg, _ = gantry.load_config(args.scenario, overrides(args.set))
         sys.stdout.write(gantry.to_toml(cfg))

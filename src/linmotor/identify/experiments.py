@@ -68,11 +68,17 @@ class Excitation(Reference):
         V.positive("accel", self.accel)
         V.finite("start", self.start)
         V.nonnegative("start_delay", self.start_delay)
+        peak = math.sqrt(self.stroke * self.accel)  # a move of the stroke reaches no more (a triangular move)
+        fast = [s for s in sp if s > peak * (1 + 1e-9)]
+        if fast:
+            raise ValueError(f"speed {fast[0]:g} m/s is invalid: a move of {self.stroke:g} m at {self.accel:g} m/s^2 "
+                             f"reaches at most {peak:.4g} m/s, so the log would hold no cruise at that speed; accepted "
+                             f"are speeds <= {peak:.4g} m/s (or a longer stroke or a higher acceleration)")
         rows = [(0.0, self.start, 0.0, 0.0)]
         t, p = self.start_delay, self.start
         for s in sp:
             for d in (1.0, -1.0):
-                vp = min(s, math.sqrt(self.stroke * self.accel))  # triangular if the stroke is short
+                vp = min(s, peak)  # at most the triangular move's peak (within rounding)
                 ta = vp / self.accel
                 tc = self.stroke / vp - ta
                 a = d * self.accel

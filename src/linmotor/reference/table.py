@@ -53,7 +53,9 @@ def read_columns(path) -> dict:
     try:
         df = pd.read_csv(p, skipinitialspace=True, comment="#")
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
-        raise ValueError(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
+        from ..files import csv_error
+
+        raise ValueError(csv_error(path, exc, what)) from None
     heads = [str(c).strip() for c in df.columns]
     df.columns = heads
     accepted = ("t", *COLUMNS)

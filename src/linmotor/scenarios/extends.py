@@ -162,6 +162,36 @@ def read_extended(spec: str) -> Extended:
     return extend(parse(text, source), source, here, ident)
 
 
+def chain_files(spec: str) -> list[str]:
+    """The files ``spec``'s ``extends`` chain reads after ``spec`` itself (its bases, the nearest
+    first), as paths; the walk ends at a built-in base, at a file that cannot be read or parsed
+    and at a cycle (loading the scenario reports those). ``-`` (standard input) is not read."""
+    out: list[str] = []
+    if spec == "-":
+        return out
+    try:
+        text, source, here, ident = read_spec(spec)
+        data = parse(text, source)
+    except ScenarioError:
+        return out
+    seen = {ident}
+    for _ in range(MAX_EXTENDS):
+        ref = data.get("extends") if isinstance(data, dict) else None
+        if not isinstance(ref, str) or not _is_path(ref):
+            break
+        base = os.path.join(here, ref)
+        try:
+            text, source, here, ident = read_spec(base)
+            data = parse(text, source)
+        except ScenarioError:
+            break
+        if ident in seen:
+            break
+        seen.add(ident)
+        out.append(base)
+    return out
+
+
 class Resolved(NamedTuple):
     """A scenario as text readable anywhere, and where its plugins are (see :func:`resolved`)."""
 

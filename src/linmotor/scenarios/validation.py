@@ -65,6 +65,14 @@ def first_error(exc: ValidationError, source: str, origin: dict | None = None,
     if err["type"] == "string_pattern_mismatch" and err["loc"][:1] == ("plugins",):
         msg = ("is not a module name; accepted is a module name such as my_law or lab.controllers "
                "(the file my_law.py beside the scenario, not a path)")
+    ctx = err.get("ctx") or {}
+    if err["type"] == "union_tag_invalid":  # pydantic's own wording names its "tags" and "discriminator"
+        key = ctx.get("discriminator", "type").strip("'")
+        msg = f"{key} = {ctx.get('tag')!r} is invalid: accepted is one of {ctx.get('expected_tags')}"
+        what = ""
+    elif err["type"] == "union_tag_not_found":
+        key = ctx.get("discriminator", "type").strip("'")
+        msg = f"the key {key!r} is missing: accepted is a table whose {key} names its kind (see docs/scenarios.md)"
     rest = exc.errors()[1:]
     more = ""
     if rest:
