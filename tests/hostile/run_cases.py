@@ -538,8 +538,11 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout-scale", type=float, default=1.0, help="multiply every case's time limit")
     ap.add_argument("--report", help="write every case's outcome as JSON")
     ap.add_argument("--list", action="store_true", help="list the cases and exit")
+    ap.add_argument("--shard", default="1/1", help="I/N: run every N-th case from the I-th (default 1/1: all)")
+    ap.add_argument("--fixtures", help="make the fixtures in this directory once and reuse them on later runs")
     args = ap.parse_args(argv)
-    cases = [c for c in CASES if args.k in c.name]
+    i, n = (int(v) for v in args.shard.split("/"))
+    cases = [c for c in CASES if args.k in c.name][i - 1::n]
     if args.list:
         for c in cases:
             print(f"{c.name:50s} {c.expect:12s} linmotor {c.cmd}")
@@ -547,11 +550,13 @@ def main(argv=None) -> int:
         return 0
     root = os.geteuid() == 0
     work = Path(tempfile.mkdtemp(prefix="linmotor-hostile-"))
-    fixtures = work / "fixtures"
-    fixtures.mkdir()
     SCRIPT[:] = console_script(work)
-    print(f"making fixtures in {fixtures} ...", flush=True)
-    make_fixtures(fixtures)
+    fixtures = Path(args.fixtures).resolve() if args.fixtures else work / "fixtures"
+    if not (fixtures / ".extra" / "sweep.sqlite").is_file():
+        shutil.rmtree(fixtures, ignore_errors=True)
+        fixtures.mkdir(parents=True)
+        print(f"making fixtures in {fixtures} ...", flush=True)
+        make_fixtures(fixtures)
     server = socketserver.TCPServer(("127.0.0.1", 0), _Quiet)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     http_port = server.server_address[1]

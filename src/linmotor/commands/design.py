@@ -19,7 +19,7 @@ import re
 import sys
 from pathlib import Path
 
-from .common import UsageError, check_json_dest, info, number, overrides
+from .common import UsageError, check_json_dest, check_outputs_apart, info, number, overrides, scenario_inputs
 
 #: the presets a design exists for (linmotor.design.CONTROLLERS, listed here so that the parser stays light)
 CONTROLLERS = ("PID", "DCARC1", "DCARC2", "DCARC1-fast", "ARC", "DOB", "PI-DOB", "PADOB")
@@ -267,6 +267,8 @@ def cmd_design(args) -> int:
                          "motion --json")
     est = _estimate(args.from_estimate) if args.from_estimate is not None else None
     s = scenarios.load(args.scenario, overrides(args.set), controllers=())
+    check_outputs_apart([("--json", args.json), ("--scenario-out", args.scenario_out)],
+                        [*scenario_inputs(args.scenario, s), ("estimate", args.from_estimate)])
     nom = from_stage(s.stage, s.options, source=f"the plant of scenario {s.name!r}")
     if est is not None:
         nom = with_estimate(nom, est)
