@@ -119,3 +119,11 @@ def test_show_to_a_closed_stdout_is_an_error_not_a_silent_loss():
                        stderr=subprocess.PIPE, text=True, cwd=ROOT, timeout=60, close_fds=True,
                        preexec_fn=lambda: os.close(1))
     assert p.returncode == 1 and one_line_error(p.stderr) and "standard output is closed" in p.stderr, p.stderr
+
+
+# ---- scenario values: a magnet pitch finer than any magnet -------------------------------------------
+
+def test_a_cogging_pitch_below_a_micrometre_is_refused():
+    rc, out, err = cli("validate", "demo", "--set", "plant.forces[0].pitch=1e-300")
+    assert rc == 2 and one_line_error(err) and "plant.forces[0].pitch" in err and "1e-300" in err, err
+    assert cli("validate", "demo", "--set", "plant.forces[0].pitch=1e-3").returncode == 0

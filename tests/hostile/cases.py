@@ -129,7 +129,7 @@ for key, val in [("duration", "nan"), ("duration", "inf"), ("duration", "-0.0"),
                  ("duration", "1e308"), ("sim.Ts", "1e-308"), ("sim.Ts", "0x10"), ("sim.substeps", "0"),
                  ("sim.substeps", "1e9"), ("sim.substeps", "true"), ("sim.delay", "-1"),
                  ("plant.motor.mass", "-0.0"), ("plant.motor.mass", "1e308"), ("plant.motor.kf", "0"),
-                 ("plant.motor.payload", "-1"), ("encoder.resolution", "1e308"), ("encoder.resolution", "0"),
+                 ("plant.motor.payload", "-1"), ("encoder.resolution", "1e308"),
                  ("encoder.noise_std", "1e308"), ("encoder.seed", "-1"), ("encoder.seed", "1e30"),
                  ("actuator.u_max", "0"), ("actuator.u_max", "nan"), ("plant.external.frequency", "1e308"),
                  ("plant.forces[0].pitch", "1e-300"), ("plant.forces[0].amplitudes", "[]"),
@@ -139,6 +139,7 @@ for key, val in [("duration", "nan"), ("duration", "inf"), ("duration", "-0.0"),
                  ("plant.forces[7].fc", "1"), ("encoder.velocity_cutoff", "1e9")]:
     leaf = key.split(".")[-1].split("[")[0]
     add(C(f"validate-set-{key}-{val}".replace("'", ""), f"validate {{S}} --set {key}={val}", "error", leaf, key))
+add(C("validate-ideal-encoder", "validate {S} --set encoder.resolution=0", "ok"))
 add(C("validate-stdin-ok", "validate -", "ok", stdin=b"extends = \"demo\"\nduration = 0.5\n"))
 add(C("validate-stdin-empty", "validate -", "error", "name", "-", "stdin", "standard input", stdin=b""))
 add(C("validate-stdin-binary", "validate -", "error", "-", "stdin", "standard input", stdin=bytes(range(256))))

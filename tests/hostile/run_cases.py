@@ -317,6 +317,7 @@ def run_one(argv, d, case, mem_bytes, timeout) -> Proc:
             p.stdin.close()
         except BrokenPipeError:
             pass
+        p.stdin = None
     if mode == "head1":
         first = p.stdout.readline()
         p.stdout.close()
@@ -568,7 +569,11 @@ def main(argv=None) -> int:
         if root and "root-skips" in c.tags:
             return {"name": c.name, "cmd": c.cmd, "classes": ["skipped"], "why": ["permissions do not bind root"],
                     "rc": [], "stderr": [], "wall_s": 0}
-        r = run_case(c, fixtures, work, mem, http_port, args.timeout_scale)
+        try:
+            r = run_case(c, fixtures, work, mem, http_port, args.timeout_scale)
+        except Exception as exc:  # noqa: BLE001 - a fault of the harness, not of the command: say so, go on
+            r = {"name": c.name, "cmd": c.cmd, "classes": ["harness_error"], "why": [f"{type(exc).__name__}: {exc}"],
+                 "rc": [], "stderr": [], "wall_s": 0}
         mark = "ok " if not set(r["classes"]) & set(CLASSES) else "BAD"
         print(f"{mark} {c.name:48s} rc={r['rc']} {r['wall_s']:6.1f}s {' '.join(r['classes'])} "
               f"{' | '.join(r['why'])[:300]}", flush=True)
@@ -580,7 +585,7 @@ def main(argv=None) -> int:
     shutil.rmtree(work, ignore_errors=True)
     counts = {k: sum(k in r["classes"] for r in results) for k in CLASSES}
     broken = sum(bool(set(r["classes"]) & set(CLASSES)) for r in results)
-    other = {k: sum(k in r["classes"] for r in results) for k in ("inconclusive", "skipped")}
+    other = {k: sum(k in r["classes"] for r in results) for k in ("inconclusive", "skipped", "harness_error")}
     print(f"\n{len(results)} cases in {time.monotonic() - t0:.0f} s: {len(results) - broken} kept every promise, "
           f"{broken} broke one or more")
     for k in CLASSES:

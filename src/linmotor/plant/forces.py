@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validate as V
-from ..bounds import FREQUENCY, LENGTH, MAX_HARMONIC
+from ..bounds import FREQUENCY, LENGTH, MAX_HARMONIC, MIN_PITCH
 from ..components import base_of, check_fields, register, spec
 from ..layout import Block, Layout
 from .codes import code
@@ -231,7 +231,7 @@ class CoggingHarmonics(ForceTerm):
         Harmonic numbers h_i; 1, 2, ..., n by default.
     """
 
-    pitch: float = field(metadata=spec("m", gt=0.0, limit=dict(gt=0.0, le=LENGTH)))
+    pitch: float = field(metadata=spec("m", gt=0.0, limit=dict(ge=MIN_PITCH, le=LENGTH)))
     amplitudes: tuple = field(metadata=spec("N", item=float, force=True))
     phases: tuple | None = field(default=None, metadata=spec("rad", item=float))
     harmonics: tuple | None = field(default=None, metadata=spec(item=int, item_limit=dict(ge=1, le=MAX_HARMONIC)))
