@@ -21,6 +21,11 @@ def _early(signum, frame):  # noqa: ARG001 - a signal before the command has set
 for _sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
     signal.signal(_sig, _early)
 
+if __name__ == "__main__" and sys.path and sys.path[0] in ("", os.getcwd()):
+    # python -m puts the working directory first on the path, where a user's json.py or control.py would
+    # replace the library of that name; the console script does not (plugins are found beside their file)
+    del sys.path[0]
+
 
 def main() -> int:
     """Run the command (the handlers above hold until it sets its own); the exit code."""

@@ -127,3 +127,14 @@ def test_a_cogging_pitch_below_a_micrometre_is_refused():
     rc, out, err = cli("validate", "demo", "--set", "plant.forces[0].pitch=1e-300")
     assert rc == 2 and one_line_error(err) and "plant.forces[0].pitch" in err and "1e-300" in err, err
     assert cli("validate", "demo", "--set", "plant.forces[0].pitch=1e-3").returncode == 0
+
+
+# ---- python -m linmotor in a directory holding a json.py ------------------------------------------
+
+def test_python_m_does_not_let_a_json_py_in_the_working_directory_replace_the_library(tmp_path):
+    write(tmp_path / "json.py", "x = 1\n")
+    write(tmp_path / "b.toml", 'extends = "demo"\nplugins = ["json"]\n')
+    p = subprocess.run([sys.executable, "-m", "linmotor", "validate", "b.toml"], capture_output=True, text=True,
+                       cwd=tmp_path, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
+    assert p.returncode == 2 and one_line_error(p.stderr) and "json.py" in p.stderr, p.stderr
+    assert "has the name of a module" in p.stderr

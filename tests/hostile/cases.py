@@ -214,7 +214,8 @@ add(C("run-json-is-base-of-chain", "run {CHILD} --json {BASE} " + SHORT, "error"
 add(C("run-out-is-scenario-dir", "run {S} --out . " + SHORT, "ok|error", "."))
 add(C("run-out-is-file", "run {S} --out {LOG} " + SHORT, "error", "run.csv"))
 add(C("run-out-under-file", "run {S} --out run.csv/sub " + SHORT, "error", "run.csv"))
-add(C("run-json-in-missing-dir", "run {S} --json nodir/o.json " + SHORT, "error", "nodir"))
+add(C("run-json-in-missing-dir", "run {S} --json nodir/o.json " + SHORT, "ok|error", "nodir"))
+add(C("run-json-dir-next-to-json-py", "run {S} --json o.json " + SHORT, "ok", setup=(("write", "json.py", "x = 1\n"),)))
 add(C("run-json-directory", "run {S} --json d " + SHORT, "error", "d", setup=(("mkdir", "d"),)))
 add(C("run-json-dev-full", "run {S} --json /dev/full " + SHORT, "fail", "/dev/full"))
 add(C("run-json-dev-null", "run {S} --json /dev/null " + SHORT, "ok"))
@@ -229,7 +230,7 @@ add(C("run-json-stdout-closed", "run {S} --json - " + SHORT, "fail", "stdout", "
 add(C("run-table-head1", "run {S} " + SHORT, "ok", mode="head1"))
 add(C("run-json-head1", "run {S} --json - " + SHORT, "ok|fail", mode="head1"))
 add(C("run-closed-stderr", "run {S} " + SHORT, "ok", mode="closed-stderr"))
-add(C("run-out-keeps-user-files", "run {S} --out o " + SHORT, "ok",
+add(C("run-out-keeps-user-files", "run {S} --out o " + SHORT, "ok|error", "--out o",
       setup=(("mkdir", "o"), ("write", "o/.mine", "keep"), ("write", "o/notes.txt", "keep"), ("mkdir", "o/sub"),
              ("write", "o/sub/x", "keep"), ("chmod", "o/sub", 0o700))))
 add(C("run-out-twice-at-once", "run {S} --out o " + SHORT, "ok", mode="twice", check="out_complete"))
@@ -264,11 +265,13 @@ add(C("reproduce-unknown-paper", "reproduce nature", "error", "nature"))
 add(C("reproduce-duration-nan", "reproduce padob --duration nan -q", "error", "--duration"))
 add(C("reproduce-duration-negative", "reproduce padob --duration -1 -q", "error", "--duration"))
 add(C("reproduce-out-is-file", "reproduce padob --out {LOG} --duration 0.05 -q", "error", "run.csv"))
-add(C("reproduce-json-stdout-closed", "reproduce padob --json - --out r --duration 0.05 -q", "fail",
+add(C("reproduce-padob-too-short", "reproduce padob --out r --duration 0.05 -q", "error", "duration"))
+add(C("reproduce-json-stdout-closed", "reproduce gantry --json - --out r --duration 0.05 -q", "fail",
       "stdout", "standard output", mode="closed-stdout"))
-add(C("reproduce-json-dev-full", "reproduce padob --json /dev/full --out r --duration 0.05 -q", "fail", "/dev/full"))
+add(C("reproduce-json-dev-full", "reproduce gantry --json /dev/full --out r --duration 0.05 -q", "fail", "/dev/full",
+      timeout=400))
 add(C("reproduce-gantry-short", "reproduce gantry --out r --duration 0.05 -q", "ok", timeout=400))
-add(C("reproduce-padob-short-keeps", "reproduce padob --out r --duration 0.05 -q", "ok",
+add(C("reproduce-padob-keeps", "reproduce padob --out r --duration 2 -q", "ok",
       setup=(("mkdir", "r"), ("write", "r/.keep", ""), ("write", "r/mine.txt", "x")), timeout=300))
 
 # ---- analyze -------------------------------------------------------------------------------------

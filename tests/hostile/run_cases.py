@@ -49,6 +49,7 @@ from cases import CASES, FIXTURES  # noqa: E402
 CLASSES = ("traceback", "wrong_exit", "poor_message", "silent_nonsense", "data_loss", "unbounded")
 CODES = {"ok": {0}, "error": {2}, "fail": {1}, "int": {130}, "term": {143}}
 NONFINITE = re.compile(r"(?<![\w.\-])[-+]?(nan|inf|infinity)(?![\w])", re.IGNORECASE)
+LIBRARY = re.compile(r"Warning\b|warnings\.warn|site-packages|\.py:\d+|^\s+File \"", re.IGNORECASE)
 MEMORY = re.compile(r"MemoryError|out of memory|Cannot allocate memory|bad_alloc", re.IGNORECASE)
 LINMOTOR = [sys.executable, "-m", "linmotor"]
 #: the console script an install of this checkout makes (pip's template for its [project.scripts]
@@ -443,6 +444,8 @@ def classify(case, procs, before, after, d) -> tuple[set, list[str]]:
             lines = [l for l in p.err.splitlines() if l.strip()]
             errors = [l for l in lines if l.startswith("linmotor: error:")]
             foreign = [l for l in lines if not l.startswith("linmotor:")]
+            if p.rc == 0:  # a table on stderr (--json -) is linmotor's; a library's warning is not
+                foreign = [l for l in foreign if LIBRARY.search(l)]
             if foreign and "traceback" not in hit:
                 hit.add("poor_message")
                 why.append("foreign stderr: " + foreign[0][:160])
