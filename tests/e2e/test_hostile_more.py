@@ -138,3 +138,27 @@ def test_python_m_does_not_let_a_json_py_in_the_working_directory_replace_the_li
                        cwd=tmp_path, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
     assert p.returncode == 2 and one_line_error(p.stderr) and "json.py" in p.stderr, p.stderr
     assert "has the name of a module" in p.stderr
+
+
+# ---- options whose value the command cannot honour ------------------------------------------------
+
+def test_an_empty_speed_in_the_list_is_a_missing_value():
+    rc, out, err = cli("experiment", "excitation", "demo", "--speeds", "0.1,,0.2", "--out", "/dev/null", "-q")
+    _house(rc, err, "--speeds", "'0.1,,0.2'")
+
+
+@pytest.mark.parametrize("bandwidth", ["2500", "99999", "1e308"])
+def test_a_design_bandwidth_at_or_above_nyquist_is_refused(bandwidth):
+    rc, out, err = cli("design", "demo", "-c", "PID", "--bandwidth", bandwidth, "-q")
+    _house(rc, err, "bandwidth", "Nyquist frequency 2500 Hz", "accepted is a bandwidth below 2500 Hz")
+    assert "infs or NaNs" not in err
+
+
+def test_a_min_speed_above_the_logs_peak_names_the_option(tmp_path):
+    import numpy as np
+
+    t = np.arange(2000) * 1e-3
+    x = 0.05 * np.sin(2 * np.pi * t)
+    f = write(tmp_path / "log.csv", "t,x,u\n" + "".join(f"{a:.6g},{b:.9g},{np.cos(a):.6g}\n" for a, b in zip(t, x)))
+    rc, out, err = cli("identify", "motion", f, "--min-speed", "1e9", "-q")
+    _house(rc, err, "min_speed = 1000000000.0 m/s is invalid", "peak speed")

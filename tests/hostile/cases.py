@@ -242,7 +242,7 @@ add(C("run-out-sigterm", "run {S} --out o --duration 2 -q", "term", setup=(("mkd
 add(C("run-json-sigint-keeps-old", "run {S} --json old.json --duration 2 -q", "int",
       setup=(("write", "old.json", "[]\n"),), mode="sigint:4"))
 add(C("run-set-huge-duration", "run {S} --set duration=1e308 -q", "error", "duration"))
-add(C("run-set-substeps-huge", "run {S} --set sim.substeps=100000000 " + SHORT, "error", "substeps"))
+add(C("run-set-substeps-huge", "run {S} --set sim.substeps=100000000 --duration 10 -q", "error", "substeps"))
 add(C("run-set-Ts-tiny", "run {S} --set sim.Ts=1e-12 " + SHORT, "error", "Ts", "memory", "sim"))
 add(C("run-controller-and-name-collide", "run c.toml " + SHORT, "error", "A/B", "A_B",
       setup=(("write", "c.toml", 'extends = "demo"\n[[controllers]]\nname = "A/B"\npreset = "PID"\n'
@@ -289,7 +289,8 @@ add(C("analyze-frf-not-increasing", "analyze {S} --plant-frf e.csv -q", "error",
 add(C("analyze-frf-duplicate-column", "analyze {S} --plant-frf e.csv -q", "error", "e.csv",
       setup=(("derive", "FRF", "e.csv", "dup_first_col"),)))
 add(C("analyze-frf-missing-column", "analyze {S} --plant-frf e.csv -q", "error", "e.csv",
-      setup=(("derive", "FRF", "e.csv", "drop_last_col"),)))
+      setup=(("write", "e.csv", "f_hz,magnitude\n10,1e-3\n100,1e-5\n200,1e-6\n"),)))
+add(C("analyze-frf-no-coherence", "analyze {S} --plant-frf e.csv -q", "ok", setup=(("derive", "FRF", "e.csv", "drop_last_col"),)))
 add(C("analyze-frf-extra-column", "analyze {S} --plant-frf e.csv -q", "ok|error", "e.csv",
       setup=(("derive", "FRF", "e.csv", "extra_col"),)))
 add(C("analyze-frf-above-nyquist", "analyze {S} --plant-frf e.csv -q", "error", "e.csv", "nyquist",
@@ -372,7 +373,7 @@ for opt, val, names in [("--pitch", "nan", ("--pitch",)), ("--pitch", "-0.05", (
                         ("--min-speed", "1e9", ("--min-speed", "speed")), ("--u-max", "0", ("--u-max",)),
                         ("--u-max", "nan", ("--u-max",)), ("--units", "kN", ("--units",)),
                         ("--input-timing", "later", ("--input-timing",)), ("--controller", "PID", ("--controller", "PID"))]:
-    add(C(f"im{opt}-{val}", f"{IM} {opt} {val}", "error", *names))
+    add(C(f"im{opt}-{val}", f"{IM} {opt} {val}", "error", *names, opt.strip("-").replace("-", "_")))
 add(C("im-pitch-harmonics-100", IM + " --pitch 0.05 --harmonics 100", "ok|error", "--harmonics"))
 add(C("im-harmonics-without-pitch", IM + " --harmonics 5", "ok|error", "--pitch"))
 add(C("im-controller-dcarc1", IM + " --pitch 0.05 --units V --kf 69 --controller DCARC1", "ok"))
@@ -419,7 +420,7 @@ add(C("ic-large-map", "identify cogging big.csv -q", "ok", setup=(("synth_map", 
 for opt, val in [("--pitch", "0"), ("--pitch", "nan"), ("--pitch", "-1"), ("--pitch", "1e300"), ("--pitch", "1e-300"),
                  ("--pitch", "autoo"), ("--harmonics", "0"), ("--harmonics", "-3"), ("--harmonics", "1e3"),
                  ("--harmonics", "100000"), ("--harmonics", "3.5")]:
-    add(C(f"ic{opt}-{val}", f"{IC} {opt} {val}", "error", opt))
+    add(C(f"ic{opt}-{val}", f"{IC} {opt} {val}", "error", opt, opt.strip("-")))
 add(C("ic-json-is-map", IC + " --json {MAP}", "error", "map.csv"))
 add(C("ic-scenario-out-equals-json", IC + " --base demo --scenario-out x.toml --json x.toml", "error", "x.toml"))
 add(C("ic-base-without-scenario-out", IC + " --base demo", "error", "--scenario-out"))
@@ -450,7 +451,9 @@ for opt, val in [("--speeds", "nan"), ("--speeds", ""), ("--speeds", "0.1,,0.2")
                  ("--speeds", "1e300"), ("--speeds", "-0.1"), ("--speeds", "fast"), ("--stroke", "0"),
                  ("--stroke", "1e308"), ("--stroke", "nan"), ("--accel", "0"), ("--accel", "inf"),
                  ("--bandwidth", "1e-300"), ("--bandwidth", "1e9"), ("--bandwidth", "nan"), ("--seed", "x")]:
-    add(C(f"ex{opt}-{val or 'empty'}", f"{EX} {opt} '{val}' --out e.csv", "error", opt))
+    flagged = opt == "--bandwidth" and val in ("1e-300", "1e9")  # documented: run, and the log flagged
+    add(C(f"ex{opt}-{val or 'empty'}", f"{EX} {opt} '{val}' --out e.csv", "ok|error" if flagged else "error", opt,
+          check="flagged:e.csv" if flagged else ""))
 add(C("ex-npz-wrong-suffix", EX + " --speeds 0.1 --stroke 0.05 --out e.csv --npz r.bin", "error", "--npz", "r.bin",
       setup=(("write", "r.bin.npz", "mine"), ("write", "r.npz", "mine"))))
 add(C("ex-npz-dev-full", EX + " --speeds 0.1 --stroke 0.05 --out e.csv --npz /dev/full", "error|fail", "/dev/full"))

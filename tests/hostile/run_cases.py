@@ -352,6 +352,13 @@ def _validates(d, name):
     return None if r.returncode == 0 else f"{name} does not validate: {r.stderr.strip()[:200]}"
 
 
+def _flagged(d, name, err):
+    """A log of a loop that did not follow the excitation says so, in the file and on stderr."""
+    text = (d / name).read_text() if (d / name).is_file() else ""
+    ok = any(l.startswith("# warning:") for l in text.splitlines()) and "warning" in err
+    return None if ok else f"{name} written without a '# warning:' line for a loop that did not follow"
+
+
 def _float32_json(d, out):
     p = d / "o.json"
     if not p.exists():
@@ -471,7 +478,7 @@ def classify(case, procs, before, after, d) -> tuple[set, list[str]]:
                 why.append("non-finite output: " + "; ".join(bad[:3]))
             if case.check:
                 name, _, arg = case.check.partition(":")
-                msg = _validates(d, arg) if name == "toml_validates" else (
+                msg = _validates(d, arg) if name == "toml_validates" else _flagged(d, arg, p.err) if name == "flagged" else (
                     CHECKS[name](d, p.out, p.err) if name in ("unstable_measure", "no_cogging_claimed")
                     else CHECKS[name](d, p.out))
                 if msg:

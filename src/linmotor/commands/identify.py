@@ -57,7 +57,7 @@ def _seed(text):
 
 def _speeds(text):
     try:
-        v = [float(s) for s in text.split(",") if s.strip()]
+        v = [float(s) for s in text.split(",")]  # an empty entry ("0.1,,0.2") is a missing value
     except ValueError:
         v = []
     if not v or not all(math.isfinite(s) and s > 0 for s in v):

@@ -142,7 +142,13 @@ def nominal_of(plant, Ts: float | None = None) -> Nominal:
     return nom
 
 
-def _rate(structure: str, bandwidth):
+def _rate(structure: str, bandwidth, Ts: float | None = None):
+    """(pattern rate w [rad/s], crossover [Hz]); a crossover at or above the Nyquist frequency of ``Ts``
+    is refused (the loop cannot cross over where it is not sampled)."""
+    if bandwidth is not None and Ts is not None and isinstance(bandwidth, (int, float)) and not bandwidth < 0.5 / Ts:
+        raise ValueError(f"bandwidth = {bandwidth!r} Hz is invalid at Ts = {Ts:g} s: a crossover at or above the "
+                         f"Nyquist frequency {0.5 / Ts:g} Hz cannot be sampled; accepted is a bandwidth below "
+                         f"{0.5 / Ts:g} Hz")
     w = PT.rate_for(structure, bandwidth)
     bw = PT.bandwidth_of(structure, w) if bandwidth is None else float(bandwidth)
     return w, bw
@@ -154,7 +160,7 @@ def pid(plant, bandwidth: float | None = None, *, Ts: float | None = None) -> De
     """The PID with feedforward of the DCARC paper's eq (39): Kp, Ki, Kd of eq (41) from the
     pattern's k1, ks, gamma5; feedforward M, B, A_f of the nominal plant."""
     nom = nominal_of(plant, Ts)
-    w, bw = _rate("pid", bandwidth)
+    w, bw = _rate("pid", bandwidth, nom.Ts)
     g = PT.arc_gains(nom.M, w)
     params = {"kp": g["kp"], "ki": g["ki"], "kd": g["kd"], "mass_ff": nom.M, "viscous_ff": nom.B,
               "coulomb_ff": nom.Af, "sf_gain": SF_GAIN}
@@ -195,7 +201,7 @@ def _adaptive(preset: str, structure: str, gamma_ratio: tuple, plant, bandwidth,
 
     nom = nominal_of(plant, Ts)
     notes = list(nom.notes)
-    w, bw = _rate(structure, bandwidth)
+    w, bw = _rate(structure, bandwidth, nom.Ts)
     g = PT.arc_gains(nom.M, w)
     if pitch is None:
         pitch = nom.pitch
@@ -271,7 +277,7 @@ def _dob_params(preset: str, structure: str, plant, bandwidth, Ts) -> tuple[dict
         raise ValueError(f"Ts = None is invalid for {preset}: accepted is the sample period in s (the Q-filter "
                          "is discretized at it): give Ts=, or a Scenario")
     notes = list(nom.notes)
-    w, bw = _rate(structure, bandwidth)
+    w, bw = _rate(structure, bandwidth, nom.Ts)
     g = PT.dob_gains(nom.M, w)
     nyq = 0.5 / nom.Ts
     if not g["q_bandwidth"] < nyq:

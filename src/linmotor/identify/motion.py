@@ -208,6 +208,9 @@ def regression(t, x, u, *, pitch=None, harmonics: int = 3, cutoff: float | None 
         um[1:] = 0.5 * (u[1:] + u[:-1])
     vpk = float(np.max(np.abs(v)))
     vmin = 0.02 * vpk if min_speed is None else float(min_speed)
+    if min_speed is not None and not vmin < vpk:
+        raise ValueError(f"min_speed = {min_speed!r} m/s is invalid: it drops every row, the log's peak speed being "
+                         f"{vpk:.4g} m/s; accepted is a speed below the peak (default 2 % of it)")
     sf = np.sign(v)
     cols = [a, v, L(sf)]
     names = ["mass", "viscous", "coulomb"]
