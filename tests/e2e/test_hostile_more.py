@@ -162,3 +162,19 @@ def test_a_min_speed_above_the_logs_peak_names_the_option(tmp_path):
     f = write(tmp_path / "log.csv", "t,x,u\n" + "".join(f"{a:.6g},{b:.9g},{np.cos(a):.6g}\n" for a, b in zip(t, x)))
     rc, out, err = cli("identify", "motion", f, "--min-speed", "1e9", "-q")
     _house(rc, err, "min_speed = 1000000000.0 m/s is invalid", "peak speed")
+
+
+def test_a_design_bandwidth_below_a_millihertz_is_refused():
+    _house(*cli("design", "demo", "-c", "PID", "--bandwidth", "1e-300", "-q")[::2], "bandwidth = 1e-300 Hz is invalid",
+           "at least 0.001 Hz")
+
+
+@pytest.mark.parametrize("args, words", [
+    (["blocked-force", "demo", "--step", "1e300"], ("step = 1e+300 is invalid", "single position")),
+    (["excitation", "demo", "--stroke", "50"], ("--stroke 50 is invalid", "travel range [-10, 10] m")),
+    (["frf", "demo", "--velocity", "1e308"], ("--velocity", "'1e308'", "from -1000 to 1000")),
+])
+def test_experiment_options_the_stage_cannot_honour_are_refused_before_running(args, words):
+    rc, out, err = cli("experiment", *args, "--out", "/dev/null", "-q")
+    _house(rc, err, *words)
+    assert "RuntimeWarning" not in err

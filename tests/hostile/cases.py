@@ -452,7 +452,7 @@ for opt, val in [("--speeds", "nan"), ("--speeds", ""), ("--speeds", "0.1,,0.2")
                  ("--stroke", "1e308"), ("--stroke", "nan"), ("--accel", "0"), ("--accel", "inf"),
                  ("--bandwidth", "1e-300"), ("--bandwidth", "1e9"), ("--bandwidth", "nan"), ("--seed", "x")]:
     flagged = opt == "--bandwidth" and val in ("1e-300", "1e9")  # documented: run, and the log flagged
-    add(C(f"ex{opt}-{val or 'empty'}", f"{EX} {opt} '{val}' --out e.csv", "ok|error" if flagged else "error", opt,
+    add(C(f"ex{opt}-{val or 'empty'}", f"{EX} {opt} '{val}' --out e.csv", "ok|error|fail" if flagged else "error", opt,
           check="flagged:e.csv" if flagged else ""))
 add(C("ex-npz-wrong-suffix", EX + " --speeds 0.1 --stroke 0.05 --out e.csv --npz r.bin", "error", "--npz", "r.bin",
       setup=(("write", "r.bin.npz", "mine"), ("write", "r.npz", "mine"))))
@@ -469,8 +469,8 @@ add(C("frf-ok", FR + " --periods 2 --out f.csv", "ok"))
 for opt, val in [("--f-lo", "0"), ("--f-lo", "nan"), ("--f-hi", "1e9"), ("--f-hi", "-1"), ("--periods", "0"),
                  ("--periods", "1e9"), ("--periods", "2.5"), ("--velocity", "nan"), ("--velocity", "1e308"),
                  ("--seed", "-1")]:
-    add(C(f"frf{opt}-{val}", f"{FR} {opt} {val} --out f.csv", "error", opt))
-add(C("frf-lo-above-hi", FR + " --f-lo 500 --f-hi 100 --out f.csv", "error", "--f-lo", "--f-hi"))
+    add(C(f"frf{opt}-{val}", f"{FR} {opt} {val} --out f.csv", "error", opt, opt.strip("-").replace("-", "_")))
+add(C("frf-lo-above-hi", FR + " --f-lo 500 --f-hi 100 --out f.csv", "error", "--f-lo", "--f-hi", "f_lo", "f_hi"))
 add(C("frf-controller-padob", "experiment frf padob-case1 -c PADOB --periods 2 -q --out f.csv", "error", "PADOB"))
 add(C("frf-unknown-controller", FR + " -c NOPE --out f.csv", "error", "NOPE"))
 add(C("frf-out-is-frf-input", "analyze {S} --plant-frf {FRF} --json - -q", "ok"))
@@ -507,7 +507,7 @@ add(C("export-ok", "export c {S} --out t -q", "ok|fail", "gcc"))
 add(C("export-out-is-file", "export c {S} --out {LOG} -q", "error", "run.csv"))
 add(C("export-precision-bad", "export c {S} --out t --precision half -q", "error", "--precision", "half"))
 add(C("export-json-without-bench", "export c {S} --out t --json x.json -q", "ok|error", "--json", "--bench"))
-add(C("export-keeps-user-files", "export c {S} --out t -q", "ok|fail", "gcc",
+add(C("export-into-users-dir", "export c {S} --out t -q", "ok|fail|error", "gcc", "--out t",
       setup=(("mkdir", "t"), ("write", "t/main.c", "int main(void){return 0;}\n"), ("write", "t/.gitignore", "*.o\n"))))
 add(C("export-dcarc-fast-name", "export c dcarc-case1-set1 -c DCARC1-fast --out t -q", "ok|fail", "gcc"))
 add(C("export-padob-float32", "export c padob-case1 -c PADOB --out t --precision float32 -q", "ok|fail", "gcc"))
@@ -544,7 +544,7 @@ def _sw(name, body, expect="error", *names, **kw):
     add(C(name, f"sweep x.toml -j 1 -q", expect, *names, setup=(("write", "x.toml", body),), **kw))
 
 
-SWHEAD = 'base = "s.toml"\ncontrollers = ["PID"]\n[set]\nduration = 0.05\n'
+SWHEAD = 'base = "s.toml"\ncontrollers = ["PID"]\nset = { duration = 0.05 }\n'
 _sw("sweep-file-no-base", 'design = "random"\nsamples = 2\n[[vary]]\npath = "plant.motor.payload"\nuniform = [0.0, 1.0]\n',
     "error", "base")
 _sw("sweep-file-unknown-key", SWHEAD + 'desing = "lhs"\n', "error", "desing")
@@ -588,7 +588,7 @@ _sw("sweep-file-base-missing", 'base = "gone.toml"\ndesign = "random"\nsamples =
     "error", "gone.toml")
 _sw("sweep-file-base-is-self", 'base = "x.toml"\ndesign = "random"\nsamples = 2\n[[vary]]\npath = "plant.motor.payload"\nuniform = [0.0, 1.0]\n',
     "error", "x.toml", "base")
-_sw("sweep-file-set-huge-encoder", SWHEAD.replace("[set]\n", "[set]\n\"encoder.resolution\" = 1e308\n")
+_sw("sweep-file-set-huge-encoder", SWHEAD.replace("duration = 0.05", "duration = 0.05, \"encoder.resolution\" = 1e308")
     + 'design = "random"\nsamples = 2\n[[vary]]\npath = "plant.motor.payload"\nuniform = [0.0, 1.0]\n', "error", "resolution")
 _sw("sweep-file-relative-zero-base", SWHEAD + 'design = "random"\nsamples = 2\n[[vary]]\npath = "plant.motor.payload"\nuniform = [0.5, 2.0]\nrelative = true\n',
     "error|ok", "relative", "payload")

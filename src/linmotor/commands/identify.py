@@ -11,6 +11,7 @@ import math
 import sys
 from pathlib import Path
 
+from ..bounds import SPEED
 from .common import UsageError, check_json_dest, check_outputs_apart, number, overrides, scenario_inputs
 from .common import finite as _number
 from .common import nonnegative as _nonneg
@@ -53,6 +54,9 @@ def _seed(text):
     if n < 0:
         raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is an integer >= 0")
     return n
+
+
+_speed = number("a finite speed in m/s from -1000 to 1000", lambda v: abs(v) <= SPEED)
 
 
 def _speeds(text):
@@ -434,6 +438,11 @@ def cmd_excitation(args) -> int:
     s = _load_scenario(args)
     check_outputs_apart([("--out", args.out), ("--npz", args.npz)], scenario_inputs(args.scenario, s))
     stage = s.stage
+    x0, travel = float(stage.plant.x0), float(s.options.travel)
+    if not abs(x0 + args.stroke) < travel:
+        raise UsageError(f"--stroke {args.stroke:g} is invalid for {s.name}: the moves from x0 = {x0:g} m would leave "
+                         f"the travel range [-{travel:g}, {travel:g}] m (sim.travel); accepted is a stroke below "
+                         f"{travel - x0:g} m")
     if args.seed is not None:
         stage = dataclasses.replace(stage, encoder=dataclasses.replace(stage.encoder, seed=args.seed))
     try:
@@ -442,7 +451,8 @@ def cmd_excitation(args) -> int:
     except SimulationDiverged as exc:
         from ..errors import RunFailed
 
-        raise RunFailed(f"excitation of {s.name}: {exc}") from None
+        raise RunFailed(f"excitation of {s.name}: {exc} (the PID loop at --bandwidth {args.bandwidth:g} Hz does not "
+                        "hold the stage: lower --bandwidth, --accel or --speeds)") from None
     except ValueError as exc:
         raise UsageError(f"experiment excitation with --speeds {','.join(f'{v:g}' for v in args.speeds)} --stroke "
                          f"{args.stroke:g} --accel {args.accel:g}: {exc}") from None
@@ -563,7 +573,7 @@ def register(sub) -> None:
     f.add_argument("scenario", metavar="FILE|NAME")
     f.add_argument("--controller", "-c", metavar="NAME",
                    help="the loop that holds the stage (default: the scenario's first with a linear part)")
-    f.add_argument("--velocity", type=_number, default=DEFAULT_VELOCITY, metavar="V",
+    f.add_argument("--velocity", type=_speed, default=DEFAULT_VELOCITY, metavar="V",
                    help=f"constant speed of the measurement [m/s] (default {DEFAULT_VELOCITY:g}: Coulomb friction stays "
                    "one constant force)")
     f.add_argument("--f-lo", type=_positive, default=1.0, metavar="HZ", help="lowest line [Hz] (default 1)")

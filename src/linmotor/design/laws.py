@@ -142,6 +142,10 @@ def nominal_of(plant, Ts: float | None = None) -> Nominal:
     return nom
 
 
+#: the lowest crossover designed [Hz]: a position loop slower than this is not one
+MIN_BANDWIDTH = 1e-3
+
+
 def _rate(structure: str, bandwidth, Ts: float | None = None):
     """(pattern rate w [rad/s], crossover [Hz]); a crossover at or above the Nyquist frequency of ``Ts``
     is refused (the loop cannot cross over where it is not sampled)."""
@@ -149,6 +153,10 @@ def _rate(structure: str, bandwidth, Ts: float | None = None):
         raise ValueError(f"bandwidth = {bandwidth!r} Hz is invalid at Ts = {Ts:g} s: a crossover at or above the "
                          f"Nyquist frequency {0.5 / Ts:g} Hz cannot be sampled; accepted is a bandwidth below "
                          f"{0.5 / Ts:g} Hz")
+    if bandwidth is not None and isinstance(bandwidth, (int, float)) and 0 < bandwidth < MIN_BANDWIDTH:
+        raise ValueError(f"bandwidth = {bandwidth!r} Hz is invalid: a loop crossing over below {MIN_BANDWIDTH:g} Hz "
+                         "takes longer than a quarter of an hour to react and its gains underflow; accepted is a "
+                         f"bandwidth of at least {MIN_BANDWIDTH:g} Hz")
     w = PT.rate_for(structure, bandwidth)
     bw = PT.bandwidth_of(structure, w) if bandwidth is None else float(bandwidth)
     return w, bw

@@ -42,6 +42,9 @@ def map_positions(start: float, stop: float, step: float) -> np.ndarray:
     V.positive("step", step)
     if stop <= start:
         raise ValueError(f"stop = {stop!r} is invalid: accepted is a position > start = {start!r}")
+    if step > stop - start:
+        raise ValueError(f"step = {step!r} is invalid: it leaves a single position between start = {start!r} and "
+                         f"stop = {stop!r}; accepted is a step of at most stop - start = {stop - start:.6g} m")
     n = int(math.floor((stop - start) / step + 1e-3)) + 1
     return start + step * np.arange(n)
 
