@@ -34,7 +34,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["OutputSet", "atomic_write", "check_apart", "check_input_file", "csv_error", "check_writable_dir", "check_writable_file", "file_stem",
+__all__ = ["OutputSet", "atomic_write", "check_apart", "check_input_file", "csv_duplicate", "csv_error", "check_writable_dir", "check_writable_file", "file_stem",
            "json_safe", "print_text", "read_text", "stdout_closed", "write_csv", "write_json"]
 
 #: the largest input file read: scenario and sweep files are kilobytes, logs and maps megabytes
@@ -224,6 +224,31 @@ def read_text(path, what: str, max_bytes: int = MAX_INPUT_BYTES) -> str:
     except UnicodeDecodeError as exc:
         raise ValueError(f"{path}: is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
                          f"accepted is {what} in UTF-8") from None
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def csv_duplicate(path) -> str | None:
+    """The first column name that the header row of the CSV file ``path`` repeats (its first line that
+    is neither empty nor a ``#`` comment), or None. A reader such as pandas renames the second
+    ``x`` to ``x.1``, so the repeat has to be found in the file itself."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.strip() and not line.lstrip().startswith("#"):
+                fields = [c.strip() for c in line.split(",")]
+                seen = set()
+                for c in fields:
+                    if c and c in seen and not _is_number(c):  # a first row of numbers is no header
+                        return c
+                    seen.add(c)
+                return None
+    return None
 
 
 def csv_error(path, exc: BaseException, what: str) -> str:

@@ -178,3 +178,29 @@ def test_experiment_options_the_stage_cannot_honour_are_refused_before_running(a
     rc, out, err = cli("experiment", *args, "--out", "/dev/null", "-q")
     _house(rc, err, *words)
     assert "RuntimeWarning" not in err
+
+
+@pytest.mark.parametrize("option, value, words", [
+    ("--max-saturated", "2", ("--max-saturated", "a fraction from 0 to 1")),
+    ("--max-u", "0", ("--max-u", "a number > 0")),
+    ("--min-phase-margin", "200", ("--min-phase-margin", "up to 180")),
+])
+def test_tune_constraints_no_loop_can_meet_are_refused_before_any_trial(option, value, words):
+    rc, out, err = cli("tune", "demo", "-c", "PID", "--params", "kp", "--trials", "1", "--duration", "0.05", "-q",
+                       option, value)
+    _house(rc, err, *words)
+
+
+@pytest.mark.parametrize("reader", ["frf", "table", "log"])
+def test_a_column_named_twice_is_refused_by_every_csv_reader(tmp_path, reader):
+    if reader == "frf":
+        f = write(tmp_path / "frf.csv", "f_hz,magnitude,phase_deg,f_hz\n10,1e-3,-180,1\n20,1e-4,-180,2\n")
+        rc, out, err = cli("analyze", "demo", "--plant-frf", f, "-q")
+    elif reader == "table":
+        f = write(tmp_path / "traj.csv", "t,position,t\n0,0,0\n1,0.1,1\n")
+        rc, out, err = cli("validate", write(tmp_path / "s.toml", f'extends = "demo"\n[reference]\ntype = "table"\n'
+                                                                  f'file = "{f}"\n'))
+    else:
+        f = write(tmp_path / "log.csv", "t,x,u,x\n0,0,0,1\n0.001,0,1,1\n")
+        rc, out, err = cli("identify", "motion", f, "-q")
+    _house(rc, err, "column", "appears twice in the header")

@@ -235,11 +235,11 @@ add(C("run-out-keeps-user-files", "run {S} --out o " + SHORT, "ok|error", "--out
              ("write", "o/sub/x", "keep"), ("chmod", "o/sub", 0o700))))
 add(C("run-out-twice-at-once", "run {S} --out o " + SHORT, "ok", mode="twice", check="out_complete"))
 add(C("run-json-twice-at-once", "run {S} --json o.json " + SHORT, "ok", mode="twice", check="json_list"))
-add(C("run-out-sigint", "run {S} --out o --duration 2 -q", "int", setup=(("mkdir", "o"), ("write", "o/mine", "x")),
+add(C("run-out-sigint", "run {S} --out o --duration 30 -q", "int", setup=(("mkdir", "o"), ("write", "o/mine", "x")),
       mode="sigint:4"))
-add(C("run-out-sigterm", "run {S} --out o --duration 2 -q", "term", setup=(("mkdir", "o"), ("write", "o/mine", "x")),
+add(C("run-out-sigterm", "run {S} --out o --duration 30 -q", "term", setup=(("mkdir", "o"), ("write", "o/mine", "x")),
       mode="sigterm:4"))
-add(C("run-json-sigint-keeps-old", "run {S} --json old.json --duration 2 -q", "int",
+add(C("run-json-sigint-keeps-old", "run {S} --json old.json --duration 30 -q", "int",
       setup=(("write", "old.json", "[]\n"),), mode="sigint:4"))
 add(C("run-set-huge-duration", "run {S} --set duration=1e308 -q", "error", "duration"))
 add(C("run-set-substeps-huge", "run {S} --set sim.substeps=100000000 --duration 10 -q", "error", "substeps"))
@@ -311,7 +311,7 @@ add(C("analyze-frf-json-is-frf", "analyze {S} --plant-frf {FRF} --json {FRF} -q"
 add(C("analyze-out-is-frf", "analyze {S} --plant-frf {FRF} --out {FRF} -q", "error", "frf.csv"))
 add(C("analyze-padob-named", "analyze padob-case1 -c PADOB -q", "error", "PADOB"))
 add(C("analyze-measure-flex-unstable", "analyze dcarc-case1-set1 -c PID --measure -q "
-      "--set 'plant.flexible={frequency=200.0, sensor=\"load\"}'", "ok|error|fail", check="unstable_measure"))
+      "--set 'plant.flexible={{frequency=200.0, sensor=\"load\"}}'", "ok|error|fail", check="unstable_measure"))
 add(C("analyze-json-stdout-closed", "analyze {S} --json - -q", "fail", "stdout", "standard output", mode="closed-stdout"))
 add(C("analyze-out-twice", "analyze {S} --out a -q", "ok", mode="twice"))
 add(C("analyze-set-flex-nan", "analyze {S} --set plant.flexible.frequency=nan -q", "error", "frequency", "flexible"))
@@ -525,7 +525,8 @@ add(C("sweep-workers-word", "sweep {SW} -j many -q", "error", "--workers", "-j",
 add(C("sweep-store-is-sweepfile", SWEEP + " --store {SW}", "error", "sw.toml"))
 add(C("sweep-store-is-json", SWEEP + " --store st.sqlite --json st.sqlite", "error", "st.sqlite"))
 add(C("sweep-store-not-sqlite", SWEEP + " --store {LOG}", "error", "run.csv"))
-add(C("sweep-store-empty-file", SWEEP + " --store e.sqlite", "ok|error", "e.sqlite", setup=(("write", "e.sqlite", ""),)))
+add(C("sweep-store-empty-file", SWEEP + " --store e.sqlite", "ok|error", "e.sqlite", setup=(("write", "e.sqlite", ""),),
+      may_write=("e.sqlite",)))   # an empty file holds nothing to lose: SQLite takes it as a new database
 add(C("sweep-store-directory", SWEEP + " --store d", "error", "d", setup=(("mkdir", "d"),)))
 add(C("sweep-store-dev-full", SWEEP + " --store /dev/full", "error|fail", "/dev/full"))
 add(C("sweep-store-readonly", SWEEP + " --store ro.sqlite", "error", "ro.sqlite",
@@ -626,7 +627,7 @@ for opt, val in [("--trials", "0"), ("--trials", "-1"), ("--trials", "1e9"), ("-
         tcmd = TUNE.replace("--duration 0.05", f"--duration {val}")
     else:
         tcmd = f"{TUNE} {opt} {val}"
-    add(C(f"tune{opt}-{val}", tcmd, "error", opt, val.split("=")[0] if "=" in val else opt))
+    add(C(f"tune{opt}-{val}", tcmd, "error", opt, val.split("=")[0] if "=" in val else opt.strip("-")))
 add(C("tune-objective-and-objectives", TUNE + " --objective e_rms_um --objectives e_rms_um,chattering", "error",
       "--objective", "--objectives"))
 add(C("tune-out-without-objectives", TUNE + " --out p", "error|ok", "--out", "--objectives"))

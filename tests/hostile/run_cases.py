@@ -226,7 +226,7 @@ def setup_case(case, d: Path, fixtures: Path):
             x = np.linspace(0.0, 0.5, args[1])
             f = 1.4 * np.sin(2 * np.pi * x / 0.05 + 0.3) + 0.5 * np.sin(4 * np.pi * x / 0.05 + 1.0)
             f += np.random.default_rng(0).normal(0, 0.05, x.size)
-            (d / args[0]).write_text("position,force\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(x, f)))
+            (d / args[0]).write_text("position,force\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(x, f)))
         elif kind == "sqlite":
             con = sqlite3.connect(d / args[0])
             con.execute("CREATE TABLE mine (a)")

@@ -106,6 +106,12 @@ def read_csv(path, Ts: float | None = None) -> FRF:
         from ..files import csv_error
 
         raise ValueError(csv_error(path, exc, what)) from None
+    from ..files import csv_duplicate
+
+    dup = csv_duplicate(p)
+    if dup is not None:
+        raise ValueError(f"{path}: column {dup!r} appears twice in the header: accepted is a CSV whose columns have "
+                         "distinct names")
     df.columns = [str(c).strip() for c in df.columns]
     heads = ", ".join(df.columns) or "none"
     accepted = (f"accepted are the columns {F_COLUMN} and either {'/'.join(POLAR)}, {'/'.join(POLAR_DB)} or "

@@ -98,6 +98,8 @@ def _read_table(path: str, columns: dict, what: str):
         except ValueError:
             return False
 
+    from ..files import csv_duplicate
+
     first = ""
     with open(p, encoding="utf-8", errors="replace") as fh:
         for line in fh:
@@ -105,9 +107,9 @@ def _read_table(path: str, columns: dict, what: str):
                 first = line
                 break
     fields = [c.strip() for c in first.split(",")]
-    dup = sorted({c for c in fields if fields.count(c) > 1 and c and not numeric(c)})
-    if dup:
-        raise UsageError(f"{path}: column {dup[0]!r} appears twice in the header: accepted is a CSV whose columns "
+    dup = csv_duplicate(p)
+    if dup is not None:
+        raise UsageError(f"{path}: column {dup!r} appears twice in the header: accepted is a CSV whose columns "
                           "have distinct names")
     if fields and all(numeric(c) for c in fields):
         raise UsageError(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "

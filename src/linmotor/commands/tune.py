@@ -18,32 +18,44 @@ import math
 import sys
 from contextlib import contextmanager
 
-from .common import UsageError, check_json_dest, check_outputs_apart, info, integer, nonnegative, overrides, scenario_inputs
+from .common import (UsageError, check_json_dest, check_outputs_apart, info, integer, nonnegative, number, overrides,
+                     scenario_inputs)
 
 
 _positive_int = integer(1)
 _limit = nonnegative
+_positive = number("a number > 0", lambda v: v > 0)
+_fraction = number("a fraction from 0 to 1", lambda v: 0 <= v <= 1)
 
 #: the margin options: (option, Limits field, default, unit, what it bounds)
 MARGIN_OPTIONS = (("--min-phase-margin", "min_phase_margin", 30.0, "DEG", "deg", "phase margin"),
                   ("--min-gain-margin", "min_gain_margin", 6.0, "DB", "dB", "gain margin"),
                   ("--max-sensitivity-db", "max_sensitivity_db", 6.0, "DB", "dB", "peak |S|"))
+#: the largest value a margin limit can have and still be met: a phase margin is at most 180 deg
+MARGIN_MOST = {"--min-phase-margin": 180.0}
 
 
-def _margin_limit(text: str):
-    """A margin option's value: a number >= 0, ``0`` or ``none`` switching the constraint off (None)."""
+def _margin_limit(opt: str):
+    """A margin option's value: a number >= 0 (up to what a loop can have), ``0`` or ``none``
+    switching the constraint off (None)."""
     import argparse
 
-    if text.strip().lower() == "none":
-        return None
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0, or 0 or none to "
-                                         "switch the constraint off")
-    return None if v == 0 else v
+    most = MARGIN_MOST.get(opt, math.inf)
+
+    def convert(text: str):
+        if text.strip().lower() == "none":
+            return None
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and 0 <= v <= most):
+            upto = f" up to {most:g}" if math.isfinite(most) else ""
+            raise argparse.ArgumentTypeError(f"{text!r} is invalid: accepted is a number >= 0{upto}, or 0 or none "
+                                             "to switch the constraint off")
+        return None if v == 0 else v
+
+    return convert
 
 
 def register(sub) -> None:
@@ -70,12 +82,12 @@ def register(sub) -> None:
                          "multi-objective TPE; prints the Pareto front of the feasible trials")
     sp.add_argument("--out", metavar="DIR", help="with --objectives: write the Pareto front's figure "
                     "(tune_pareto.png/.svg) and table (pareto.csv)")
-    sp.add_argument("--max-saturated", type=_limit, default=0.0, metavar="F",
+    sp.add_argument("--max-saturated", type=_fraction, default=0.0, metavar="F",
                     help="constraint: saturated fraction of the samples (default 0: never saturate)")
     sp.add_argument("--max-chattering", type=_limit, metavar="X", help="constraint: chattering index")
-    sp.add_argument("--max-u", type=_limit, metavar="V", help="constraint: peak input |u|")
+    sp.add_argument("--max-u", type=_positive, metavar="V", help="constraint: peak input |u|")
     for opt, dest, default, metavar, unit, what in MARGIN_OPTIONS:
-        sp.add_argument(opt, dest=dest, type=_margin_limit, default=default, metavar=metavar,
+        sp.add_argument(opt, dest=dest, type=_margin_limit(opt), default=default, metavar=metavar,
                         help=f"constraint on every case's loop model: {what} "
                              f"{'<=' if opt.startswith('--max') else '>='} {metavar} {unit} (default {default:g}; "
                              "0 or none: off)")

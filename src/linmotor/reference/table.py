@@ -58,6 +58,12 @@ def read_columns(path) -> dict:
         raise ValueError(csv_error(path, exc, what)) from None
     heads = [str(c).strip() for c in df.columns]
     df.columns = heads
+    from ..files import csv_duplicate
+
+    dup = csv_duplicate(p)
+    if dup is not None:
+        raise ValueError(f"{path}: column {dup!r} appears twice in the header: accepted is a CSV whose columns have "
+                         "distinct names")
     accepted = ("t", *COLUMNS)
     bad = [h for h in heads if h not in accepted]
     if bad:
