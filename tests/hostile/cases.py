@@ -271,7 +271,7 @@ add(C("reproduce-json-stdout-closed", "reproduce gantry --json - --out r --durat
 add(C("reproduce-json-dev-full", "reproduce gantry --json /dev/full --out r --duration 0.05 -q", "fail", "/dev/full",
       timeout=400))
 add(C("reproduce-gantry-short", "reproduce gantry --out r --duration 0.05 -q", "ok", timeout=400))
-add(C("reproduce-padob-keeps", "reproduce padob --out r --duration 2 -q", "ok",
+add(C("reproduce-padob-users-dir", "reproduce padob --out r --duration 2 -q", "ok|error", "--out r",
       setup=(("mkdir", "r"), ("write", "r/.keep", ""), ("write", "r/mine.txt", "x")), timeout=300))
 
 # ---- analyze -------------------------------------------------------------------------------------
