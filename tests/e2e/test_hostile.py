@@ -400,7 +400,7 @@ def test_huge_sweeps_are_refused_before_any_case_is_drawn(tmp_path):
                  'integers = [0, 1000000000000]\n')
     t0 = time.perf_counter()
     rc, out, err = cli("sweep", f, "-j", "1")
-    assert rc == 2 and "cases is too many" in err and time.perf_counter() - t0 < 10
+    assert rc == 2 and "cases, too many" in err and "the grid of 1000000000001 values" in err and time.perf_counter() - t0 < 10
 
 
 def test_a_plugin_that_exits_is_reported(tmp_path):

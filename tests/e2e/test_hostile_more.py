@@ -204,3 +204,16 @@ def test_a_column_named_twice_is_refused_by_every_csv_reader(tmp_path, reader):
         f = write(tmp_path / "log.csv", "t,x,u,x\n0,0,0,1\n0.001,0,1,1\n")
         rc, out, err = cli("identify", "motion", f, "-q")
     _house(rc, err, "column", "appears twice in the header")
+
+
+def test_a_misspelt_key_is_named_before_the_key_it_leaves_missing(tmp_path):
+    f = write(tmp_path / "sw.toml", 'base = "demo"\ndesing = "lhs"\n')
+    _house(*cli("sweep", f, "-q")[::2], "desing: unknown key")
+    f = write(tmp_path / "s.toml", 'extends = "demo"\n[reference]\ntype = "point_to_point"\ndistanse = 0.1\n')
+    _house(*cli("validate", f)[::2], "reference.distanse: unknown key")
+
+
+def test_a_sweep_too_large_names_the_samples_that_make_it(tmp_path):
+    f = write(tmp_path / "sw.toml", 'base = "demo"\ndesign = "random"\nsamples = 100000000000\n[[vary]]\n'
+              'path = "plant.motor.payload"\nuniform = [0.0, 1.0]\n')
+    _house(*cli("sweep", f, "-q")[::2], "samples = 100000000000 makes 100000000000 cases, too many")

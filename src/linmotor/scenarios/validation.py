@@ -53,7 +53,8 @@ def first_error(exc: ValidationError, source: str, origin: dict | None = None,
                 file: str | None = None) -> ScenarioError:
     """The ScenarioError (one line: file, key path, message, value, how many more) of the first error of
     a pydantic ValidationError of a scenario model."""
-    err = exc.errors()[0]
+    errors = exc.errors()
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])  # a typo explains what is missing
     loc = _loc(err["loc"]) + (_from_base(origin, err["loc"], file) if origin else "")
     msg = err["msg"]
     if err["type"] == "extra_forbidden":
@@ -73,7 +74,7 @@ def first_error(exc: ValidationError, source: str, origin: dict | None = None,
     elif err["type"] == "union_tag_not_found":
         key = ctx.get("discriminator", "type").strip("'")
         msg = f"the key {key!r} is missing: accepted is a table whose {key} names its kind (see docs/scenarios.md)"
-    rest = exc.errors()[1:]
+    rest = [e for e in errors if e is not err]
     more = ""
     if rest:
         shown = ", ".join(_loc(e["loc"]) for e in rest[:3])

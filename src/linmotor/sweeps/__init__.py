@@ -204,7 +204,8 @@ def _lookup(resolved: dict, path: str, scenario=None):
 
 
 def _pydantic_message(exc: ValidationError, source: str) -> str:
-    err = exc.errors()[0]
+    errors = exc.errors()
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])  # a typo explains what is missing
     loc = "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in err["loc"]).lstrip(".") or "(top level)"
     if err["type"] == "extra_forbidden":
         msg = "unknown key (accepted are the keys listed in docs/sweeps.md)"
@@ -289,7 +290,7 @@ def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
     """The fields of the Sweep of ``cfg``: the base scenario and every case, each validated."""
     from .. import scenarios
     from ..scenarios.keys import label
-    from .design import count, draw
+    from .design import axis_length, count, draw
 
     fixed = flatten(cfg.set)
     spec = _base_spec(cfg.base, sweep_dir)
@@ -322,7 +323,9 @@ def _expand(cfg, source: str, sweep_dir: Path | None, max_cases: int) -> dict:
 
     n_cases = count(cfg)
     if n_cases > max_cases:  # refused before a single case is drawn
-        raise SweepError(f"{source}: {n_cases} cases is too many: accepted is at most {max_cases} (each "
+        what = (f"samples = {cfg.samples!r}" if cfg.design != "grid" and cfg.samples is not None
+                else f"the grid of {' x '.join(str(axis_length(v)) for v in cfg.vary)} values")
+        raise SweepError(f"{source}: {what} makes {n_cases} cases, too many: accepted is at most {max_cases} (each "
                          "case is validated and stored; split the study into several sweeps)")
     points = draw(cfg)
     for i, path in enumerate(paths):  # a key path that does not exist is the entry's fault, not a case's
