@@ -484,6 +484,11 @@ def classify(case, procs, before, after, d) -> tuple[set, list[str]]:
                 if msg:
                     hit.add("silent_nonsense")
                     why.append(msg)
+    if case.mode.startswith("sig") and any(p.rc in (130, 143) for p in procs):
+        new = [rel for rel in after if rel not in before and "/" not in rel]
+        if new:  # an interrupted command leaves the previous outputs, nothing half-written
+            hit.add("data_loss")
+            why.append("half-written output left after the interrupt: " + ", ".join(sorted(new)[:3]))
     gone = lost(before, after, case.may_write)
     if gone:
         hit.add("data_loss")
