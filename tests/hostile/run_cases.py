@@ -485,7 +485,8 @@ def classify(case, procs, before, after, d) -> tuple[set, list[str]]:
                     hit.add("silent_nonsense")
                     why.append(msg)
     if case.mode.startswith("sig") and any(p.rc in (130, 143) for p in procs):
-        new = [rel for rel in after if rel not in before and "/" not in rel]
+        new = [rel for rel in after if rel not in before and "/" not in rel
+               and (rel.startswith(".") or after[rel][0] == "dir")]  # a staging directory or temporary file
         if new:  # an interrupted command leaves the previous outputs, nothing half-written
             hit.add("data_loss")
             why.append("half-written output left after the interrupt: " + ", ".join(sorted(new)[:3]))
