@@ -11,6 +11,7 @@ import math
 import sys
 from pathlib import Path
 
+from ..bounds import SPEED
 from .common import UsageError, check_json_dest, check_outputs_apart, number, overrides, scenario_inputs
 from .common import finite as _number
 from .common import nonnegative as _nonneg
@@ -55,9 +56,12 @@ def _seed(text):
     return n
 
 
+_speed = number("a finite speed in m/s from -1000 to 1000", lambda v: abs(v) <= SPEED)
+
+
 def _speeds(text):
     try:
-        v = [float(s) for s in text.split(",") if s.strip()]
+        v = [float(s) for s in text.split(",")]  # an empty entry ("0.1,,0.2") is a missing value
     except ValueError:
         v = []
     if not v or not all(math.isfinite(s) and s > 0 for s in v):
@@ -81,7 +85,9 @@ def _read_table(path: str, columns: dict, what: str):
     try:
         df = pd.read_csv(p, skipinitialspace=True, comment="#", index_col=False)  # a trailing comma: no index
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
-        raise UsageError(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
+        from ..files import csv_error
+
+        raise UsageError(csv_error(path, exc, f"a CSV file of {what}")) from None
     df.columns = [str(c).strip() for c in df.columns]
     heads = list(df.columns)
 
@@ -92,6 +98,8 @@ def _read_table(path: str, columns: dict, what: str):
         except ValueError:
             return False
 
+    from ..files import csv_duplicate
+
     first = ""
     with open(p, encoding="utf-8", errors="replace") as fh:
         for line in fh:
@@ -99,9 +107,9 @@ def _read_table(path: str, columns: dict, what: str):
                 first = line
                 break
     fields = [c.strip() for c in first.split(",")]
-    dup = sorted({c for c in fields if fields.count(c) > 1 and c and not numeric(c)})
-    if dup:
-        raise UsageError(f"{path}: column {dup[0]!r} appears twice in the header: accepted is a CSV whose columns "
+    dup = csv_duplicate(p)
+    if dup is not None:
+        raise UsageError(f"{path}: column {dup!r} appears twice in the header: accepted is a CSV whose columns "
                           "have distinct names")
     if fields and all(numeric(c) for c in fields):
         raise UsageError(f"{path}: the first row is numbers, not column names: accepted is a CSV whose first row "
@@ -432,6 +440,11 @@ def cmd_excitation(args) -> int:
     s = _load_scenario(args)
     check_outputs_apart([("--out", args.out), ("--npz", args.npz)], scenario_inputs(args.scenario, s))
     stage = s.stage
+    x0, travel = float(stage.plant.x0), float(s.options.travel)
+    if not abs(x0 + args.stroke) < travel:
+        raise UsageError(f"--stroke {args.stroke:g} is invalid for {s.name}: the moves from x0 = {x0:g} m would leave "
+                         f"the travel range [-{travel:g}, {travel:g}] m (sim.travel); accepted is a stroke below "
+                         f"{travel - x0:g} m")
     if args.seed is not None:
         stage = dataclasses.replace(stage, encoder=dataclasses.replace(stage.encoder, seed=args.seed))
     try:
@@ -440,7 +453,8 @@ def cmd_excitation(args) -> int:
     except SimulationDiverged as exc:
         from ..errors import RunFailed
 
-        raise RunFailed(f"excitation of {s.name}: {exc}") from None
+        raise RunFailed(f"excitation of {s.name}: {exc} (the PID loop at --bandwidth {args.bandwidth:g} Hz does not "
+                        "hold the stage: lower --bandwidth, --accel or --speeds)") from None
     except ValueError as exc:
         raise UsageError(f"experiment excitation with --speeds {','.join(f'{v:g}' for v in args.speeds)} --stroke "
                          f"{args.stroke:g} --accel {args.accel:g}: {exc}") from None
@@ -561,7 +575,7 @@ def register(sub) -> None:
     f.add_argument("scenario", metavar="FILE|NAME")
     f.add_argument("--controller", "-c", metavar="NAME",
                    help="the loop that holds the stage (default: the scenario's first with a linear part)")
-    f.add_argument("--velocity", type=_number, default=DEFAULT_VELOCITY, metavar="V",
+    f.add_argument("--velocity", type=_speed, default=DEFAULT_VELOCITY, metavar="V",
                    help=f"constant speed of the measurement [m/s] (default {DEFAULT_VELOCITY:g}: Coulomb friction stays "
                    "one constant force)")
     f.add_argument("--f-lo", type=_positive, default=1.0, metavar="HZ", help="lowest line [Hz] (default 1)")

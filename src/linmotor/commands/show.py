@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import overrides, quiet_option
+from .common import StdoutClosed, overrides, quiet_option
 
 
 def register(sub) -> None:
@@ -17,8 +17,12 @@ def register(sub) -> None:
 
 def cmd_show(args) -> int:
     from .. import scenarios
+    from ..files import stdout_closed
     from ..gantry.builtin import is_gantry
 
+    if stdout_closed():  # the TOML is the whole output
+        raise StdoutClosed("show: standard output is closed, so the scenario's TOML would be lost; accepted is an "
+                           "open standard output (linmotor show NAME > FILE)")
     if is_gantry(args.scenario):
         from ..gantry import scenario as gantry
 

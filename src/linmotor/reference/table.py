@@ -53,9 +53,17 @@ def read_columns(path) -> dict:
     try:
         df = pd.read_csv(p, skipinitialspace=True, comment="#")
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
-        raise ValueError(f"{path}: cannot be read as CSV: {' '.join(str(exc).split())[:160]}") from None
+        from ..files import csv_error
+
+        raise ValueError(csv_error(path, exc, what)) from None
     heads = [str(c).strip() for c in df.columns]
     df.columns = heads
+    from ..files import csv_duplicate
+
+    dup = csv_duplicate(p)
+    if dup is not None:
+        raise ValueError(f"{path}: column {dup!r} appears twice in the header: accepted is a CSV whose columns have "
+                         "distinct names")
     accepted = ("t", *COLUMNS)
     bad = [h for h in heads if h not in accepted]
     if bad:
