@@ -27,7 +27,9 @@ def _imported(argv) -> tuple[int, list]:
 
 
 def test_a_run_imports_numba_and_nothing_it_does_not_use():
-    rc, mods = _imported(["run", "dcarc-case1-set1", "-c", "DCARC1", "--duration", "0.05", "-q"])
+    argv = ["run", "dcarc-case1-set1", "-c", "DCARC1", "--duration", "0.05", "-q"]
+    _imported(argv)  # a cold cache compiles, and a compilation imports numba's registries: warm it first
+    rc, mods = _imported(argv)
     assert rc == 0
     assert mods == ["numba", "scipy.linalg"]  # scipy.linalg: the initialization filter's balancing
 
