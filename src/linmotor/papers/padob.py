@@ -119,11 +119,23 @@ def _nominal(case: int) -> tuple[float, float]:
     return c.Mn, c.Bn
 
 
-def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100, 150, 200), progress=None):
+def _same_run(known: dict, key, controller, duration: float):
+    """The result of a run made already (``known[key] = (controller, duration, result)``) of the same
+    controller, parameters and duration; None if there is none."""
+    c0, d0, r0 = known.get(key, (None, None, None))
+    if c0 is None or type(c0) is not type(controller) or d0 != duration:
+        return None
+    return r0 if registry.parameters(c0) == registry.parameters(controller) else None
+
+
+def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100, 150, 200), progress=None,
+            known: dict | None = None):
     """Tracking error of DOB and PADOB against the Q bandwidth, and the DOB loop's S and T.
 
     Returns ``(table, figures)``: a DataFrame (rows: bandwidth [Hz]; columns: last-period max
-    |e| [um] of DOB and PADOB in both cases) and a list of :class:`Figure`.
+    |e| [um] of DOB and PADOB in both cases) and a list of :class:`Figure`. ``known``: runs made
+    already, ``(case, controller name) -> (controller, duration, result)`` (the scenarios' own
+    entries): a bandwidth whose controller is one of them takes its result instead of running it again.
     """
     rows = []
     for bw in bandwidths:
@@ -132,10 +144,12 @@ def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100
             sc = scenarios.load(name)
             Mn, Bn = _nominal(case)
             for ctrl in ("DOB", "PADOB"):
-                _say(progress, f"Q study: {name} {ctrl} Q = {bw} Hz")
                 c = registry.make(ctrl, Mn=Mn, Bn=Bn, q_bandwidth=float(bw), name=ctrl)
+                r = _same_run(known or {}, (case, ctrl), c, duration)
                 try:
-                    r = simulate(sc.stage, c, sc.reference, duration, sc.options)
+                    if r is None:
+                        _say(progress, f"Q study: {name} {ctrl} Q = {bw} Hz")
+                        r = simulate(sc.stage, c, sc.reference, duration, sc.options)
                     pm = per_period_max(r.t, r.e, PERIOD, r.duration)
                     val = pm[-1] * 1e6 if pm else math.nan
                 except SimulationDiverged:
@@ -189,6 +203,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
     report = PaperReport(paper="padob", title="Periodic adaptive disturbance observer (Cho, Kim, Park, Choi)")
     tables = {}
     final = {}
+    known = {}  # (case, controller) -> (controller, duration, result): the Q study reuses its own cases
     for case, name in CASES.items():
         sc = scenarios.load(name)
         dur = duration or sc.duration
@@ -202,6 +217,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
             _say(progress, f"{name}: {ctrl} ({dur:g} s)")
             r = sc.run(ctrl, dur)
             results[ctrl] = r
+            known[(case, ctrl)] = (sc.controller(ctrl), dur, r)
             report.records.append(record(r, sc.name))
         df = per_period_table(results)
         tables[case] = df
@@ -239,7 +255,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
         figures=[Figure("Per-period maximum error of all controllers, both cases",
                         save(fig, out_dir, "padob_per_period"))])
     report.sections.append(summary)
-    qt, qfigs = q_study(out_dir, duration=min(duration or 20.0, 20.0), progress=progress)
+    qt, qfigs = q_study(out_dir, duration=min(duration or 20.0, 20.0), progress=progress, known=known)
     report.sections.append(Section(
         title="Q-filter study (the paper's future work)",
         text=("Last-period max error of DOB and PADOB against the bandwidth of a binomial Q of order 3; "
