@@ -18,14 +18,16 @@ from linmotor.plant.stage import Stage
 from helpers import cli
 
 
-@pytest.mark.parametrize("name, motor, friction", [
-    ("PID", Motor.from_normalized(0.1, 0.2, 69.0), Friction(fc=0.02 * 69.0)),
-    ("PI-DOB", Motor(12.0, viscous=72.38), Friction(fc=2.0, b=1.0)),
+# substeps: the count ``substeps = 'auto'`` chooses for each stage (its estimate, over the whole 9 s of
+# the measurement, costs 30-50 times the measurement itself; tests/unit covers the choice)
+@pytest.mark.parametrize("name, motor, friction, substeps", [
+    ("PID", Motor.from_normalized(0.1, 0.2, 69.0), Friction(fc=0.02 * 69.0), 1),
+    ("PI-DOB", Motor(12.0, viscous=72.38), Friction(fc=2.0, b=1.0), 8),
 ])
-def test_measured_frf_with_small_friction_matches_the_model(name, motor, friction):
+def test_measured_frf_with_small_friction_matches_the_model(name, motor, friction, substeps):
     """Quantized encoder, Coulomb friction, constant speed: within 1 dB and 5 deg, 1 Hz to Nyquist/3."""
     st = Stage(Plant(motor, (friction,)), Encoder(resolution=0.5e-6))
-    opt = SimOptions()
+    opt = SimOptions(substeps=substeps)
     m = measure_frf(st, registry.make(name), opt, velocity=0.05)
     c = compare(m)
     assert c["f_lo_hz"] == pytest.approx(1.0) and c["f_hi_hz"] >= 0.99 * (0.5 / opt.Ts) / 3
@@ -44,10 +46,11 @@ def test_measurement_shows_what_the_model_leaves_out():
     """Large Stribeck friction around a slow speed: the measurement departs from the model (an ideal
     encoder, so that only the friction's nonlinearity is left out; without it the two agree)."""
     out = {}
-    for fs in (0.5 * 69, 0.0):
+    for fs, substeps in ((0.5 * 69, 32), (0.0, 1)):  # the counts substeps = 'auto' chooses (see above)
         st = Stage(Plant(Motor.from_normalized(0.1, 0.2, 69.0), (Friction(fc=0.02 * 69, fs=fs, vs=0.01),)),
                    Encoder(resolution=0.0))
-        out[fs] = compare(measure_frf(st, registry.make("PID"), SimOptions(), velocity=0.01, amplitude=2.0))
+        out[fs] = compare(measure_frf(st, registry.make("PID"), SimOptions(substeps=substeps), velocity=0.01,
+                                      amplitude=2.0))
     assert out[0.0]["L_max_abs_deg"] < 0.2 and out[0.0]["L_max_abs_db"] < 0.05
     assert out[0.5 * 69]["L_max_abs_deg"] > 2.0 and out[0.5 * 69]["L_max_abs_db"] > 0.2
 

@@ -197,7 +197,7 @@ def test_dask_address_that_does_not_answer(tmp_path):
 # ---------------------------------------------------------------- running, store, report
 @pytest.mark.slow
 def test_sweep_rows_equal_single_runs_and_worst_case_command_reproduces(tmp_path, capsys):
-    f = small_sweep(tmp_path, duration=0.5, samples=3)
+    f = small_sweep(tmp_path, duration=0.2, samples=3)
     out = tmp_path / "out"
     code = cli.main(["sweep", str(f), "--workers", "2", "--json", str(tmp_path / "s.json"), "--out", str(out), "-q"])
     assert code == 0

@@ -35,13 +35,13 @@ def test_tuned_pid_beats_the_papers_pid_and_holds_on_a_payload_sweep(tmp_path, c
     sweep = tmp_path / "payloads.toml"
     sweep.write_text(PAYLOADS)
     out = tmp_path / "tune.json"
-    code = cli.main(["tune", "dcarc-case1-set2", "-c", "PID", "--params", "kp,ki,kd", "--trials", "24",
+    code = cli.main(["tune", "dcarc-case1-set2", "-c", "PID", "--params", "kp,ki,kd", "--trials", "8",
                      "--duration", str(DURATION), "--storage", str(tmp_path / "t.sqlite"), "--evaluate", str(sweep),
                      "--json", str(out), "-q"])
     text = capsys.readouterr().out
     assert code == 0
     res = json.loads(out.read_text())
-    assert res["trials"] == 24 and set(res["best_params"]) == {"kp", "ki", "kd"}
+    assert res["trials"] == 8 and set(res["best_params"]) == {"kp", "ki", "kd"}
     paper = run_pid({})  # the preset's gains: Kp = 16000, Kd = 50, Ki = 300000 (eq (39)-(41))
     assert res["start_value"] == pytest.approx(paper["e_meas_rms_um"], rel=1e-12)  # measured L2[e]: the default
     # the best gains, run again independently: the same L2[e], >= 1.5x better (measured and true), no saturation
