@@ -19,17 +19,18 @@ demo: $(STAMP)
 browser:
 	@sh scripts/ensure_browser.sh
 
-# every test, on every core (pytest-xdist); the papers' reproduction runs meanwhile (tests/conftest.py)
+# every test, on every core (pytest-xdist; an idle worker takes tests queued for a busy one); the papers'
+# reproduction runs meanwhile; the slowest tests by wall and by CPU time are listed (tests/conftest.py)
 # the stored numbers are compared bit for bit: the same BLAS kernels and numpy loops on any x86-64
 # with AVX2 (tests/conftest.py)
 PIN := $(shell grep -qw avx2 /proc/cpuinfo 2>/dev/null && echo 'OPENBLAS_CORETYPE=Haswell NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"')
 
 test: $(STAMP) browser
-	$(PIN) $(PY) -m pytest -q -n auto --durations=10
+	$(PIN) $(PY) -m pytest -q -n auto --dist worksteal --durations=10 --cpu-durations=10
 
 # the edit-and-test loop: the library's tests (tests/unit) without the ones marked slow
 test-fast: $(STAMP)
-	$(PIN) $(PY) -m pytest -q -n auto tests/unit -m "not slow"
+	$(PIN) $(PY) -m pytest -q -n auto --dist worksteal tests/unit -m "not slow"
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_engine.py

@@ -89,11 +89,30 @@ def _needs_reproduction(config) -> bool:
     return False
 
 
+def _warm_compiled_code(config) -> None:
+    """Compile the simulation loop, the plant and PID into numba's cache once, before the processes
+    of the run start, when the cache is cold (a fresh clone, or a change to the compiled code):
+    otherwise each of pytest-xdist's workers and the background reproduction compiles the same
+    kernels at the same time (some 15 s of CPU each)."""
+    if not (_needs_reproduction(config) or getattr(config.option, "numprocesses", None)):
+        return  # one process: it compiles what it needs once anyway
+    from linmotor import jit
+
+    d = Path(os.environ["NUMBA_CACHE_DIR"]) if os.environ.get("NUMBA_CACHE_DIR") else jit.cache_dir()
+    if d is None or list(d.glob("sim_*/loop.run_loop-*.nbi")):
+        return
+    subprocess.run(command("run", "demo", "--duration", "0.01", "-q"), cwd=ROOT, stdin=subprocess.DEVNULL,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600, check=False)
+
+
 @pytest.hookimpl(tryfirst=True)  # before pytest-xdist starts its workers, which inherit SHARED
 def pytest_sessionstart(session):
     config = session.config
-    if hasattr(config, "workerinput") or SHARED in os.environ or not _needs_reproduction(config):
-        return  # a worker, a nested run, or a run without the end-to-end tests
+    if hasattr(config, "workerinput") or SHARED in os.environ:
+        return  # a worker, or a nested run
+    _warm_compiled_code(config)
+    if not _needs_reproduction(config):
+        return  # a run without the end-to-end tests
     base = Path(tempfile.mkdtemp(prefix="linmotor-reproduction-"))
     os.environ[SHARED] = str(base)
     _background.append((base, subprocess.Popen(["sh", "-c", _script(base)], cwd=ROOT, stdin=subprocess.DEVNULL,
