@@ -7,6 +7,8 @@ import re
 import subprocess
 import sys
 
+import pytest
+
 from helpers import ROOT, cli_process
 
 
@@ -58,6 +60,7 @@ SCENARIO = ('plugins = ["{mod}"]\nname = "arch"\nduration = 0.2\n[plant]\nunits 
 SINE = 'type = "sinusoid"\namplitude = 0.01\nomega = 5.0'
 
 
+@pytest.mark.slow
 def test_the_force_term_example_runs(tmp_path):
     (tmp_path / "my_spring.py").write_text(_example("How to add a force term"))
     e = {}
@@ -71,6 +74,7 @@ def test_the_force_term_example_runs(tmp_path):
     assert p.returncode == 2 and "plant.forces[0] (spring): k = -1.0 is invalid" in p.stderr
 
 
+@pytest.mark.slow
 def test_the_reference_example_runs(tmp_path):
     (tmp_path / "my_ramp.py").write_text(_example("How to add a reference"))
     body = SCENARIO.format(mod="my_ramp", force="", ref='type = "ramp"\nspeed = 0.01')

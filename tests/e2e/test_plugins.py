@@ -197,6 +197,7 @@ def test_an_installed_plugin_force_term_runs_from_a_scenario_file(tmp_path):
     assert p.returncode == 2 and "'spring'" in p.stderr and "friction" in p.stderr, p.stderr
 
 
+@pytest.mark.slow
 def test_a_scenario_plugins_key_loads_a_force_term_beside_the_file(tmp_path):
     (tmp_path / "my_spring.py").write_text(FORCE_PLUGIN.replace("{tag}", "my_spring"))
     elsewhere = tmp_path / "elsewhere"

@@ -65,6 +65,7 @@ def test_plugins_from_standard_input_are_looked_for_in_the_current_directory(tmp
     assert p.returncode == 0 and "(PipedLaw)" in p.stdout, p.stderr
 
 
+@pytest.mark.slow
 def test_a_sweep_s_workers_find_the_plugins_of_the_base_s_base(tmp_path):
     write(tmp_path / "lab" / "law_of_the_base.py", LAW.format(name="BaseLaw"))
     write(tmp_path / "lab" / "base.toml", 'plugins = ["law_of_the_base"]\n' + BASE.replace(

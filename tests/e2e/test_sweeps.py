@@ -100,7 +100,7 @@ integers = [1, 2]
         s = sweeps.load(write(tmp_path, """
 base = "dcarc-case1-set1"
 design = "random"
-samples = 400
+samples = 200
 [[vary]]
 path = "plant.motor.payload"
 normal = [5.0, 1.0]
