@@ -24,6 +24,7 @@ from ..report.records import record
 from ..sim.result import pretty_unit
 from ..sim import simulate
 from .dcarc_truth import true_theta
+from .reuse import same_run
 
 #: Tables I and II of the paper (experiments): controller -> (e_M, L2[e]) in um
 PAPER_TABLES = {
@@ -81,13 +82,15 @@ def _theta_figure(results: list, truth: dict, title: str):
     return fig
 
 
-def _case1(out_dir, duration, progress, report):
+def _case1(out_dir, duration, progress, report, known: dict):
     sec_results = {}
     for setn, fig_no in (("set1", 3), ("set2", 4)):
         sc = scenarios.load(f"dcarc-case1-{setn}")
         payload = sc.stage.plant.motor.payload
         res = {c.name: _run(sc, c.name, duration, progress) for c in sc.controllers}
         sec_results[setn] = res
+        for c in sc.controllers:
+            known[(setn, c.name)] = (c, duration or sc.duration, res[c.name])
         for r in res.values():
             report.records.append(record(r, sc.name))
         rows = []
@@ -134,10 +137,12 @@ def _case1(out_dir, duration, progress, report):
     return sec_results
 
 
-def velocity_timing_study(duration=None, progress=None) -> pd.DataFrame:
+def velocity_timing_study(duration=None, progress=None, known: dict | None = None) -> pd.DataFrame:
     """DCARC1 in Case 1 with each velocity option and adaptation form (and gamma_M = 1 or 100).
 
-    Rows: (set, gamma_M, velocity, adaptation); columns L2[e] and last-period L2[e] [um].
+    Rows: (set, gamma_M, velocity, adaptation); columns L2[e] and last-period L2[e] [um]. ``known``:
+    runs made already, ``(set, controller name) -> (controller, duration, result)``: a variant that is one
+    of them (the paper's DCARC1) takes its result instead of running it again.
     """
     rows = []
     for setn in ("set1", "set2"):
@@ -150,8 +155,10 @@ def velocity_timing_study(duration=None, progress=None) -> pd.DataFrame:
                     g[0] = gm
                     c = registry.make("DCARC1", velocity=vel, adaptation=ad, gamma=g,
                                       name=f"DCARC1[{vel},{ad},gM={gm:g}]")
-                    _say(progress, f"velocity study {setn}: {c.name}")
-                    r = simulate(sc.stage, c, sc.reference, dur, sc.options)
+                    r = same_run(known or {}, (setn, "DCARC1"), c, dur)
+                    if r is None:
+                        _say(progress, f"velocity study {setn}: {c.name}")
+                        r = simulate(sc.stage, c, sc.reference, dur, sc.options)
                     rows.append({"set": setn, "gamma_M": gm, "velocity": vel, "adaptation": ad,
                                  "L2[e] [um]": l2(r.e) * 1e6, "L2[e] last period [um]": last_period_l2_um(r),
                                  "M final": float(r.signals["M"][-1])})
@@ -241,11 +248,12 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     report = PaperReport(paper="dcarc", title="Yao, Hu, Lu, Wang (IEEE TCST 2011): DCARC with cogging compensation")
-    _case1(out_dir, duration, progress, report)
+    known = {}  # (set, controller) -> (controller, duration, result) of Case 1, for the velocity study
+    _case1(out_dir, duration, progress, report, known)
     from . import dcarc_studies  # payload x friction Monte Carlo, tuned PID (linmotor.sweeps)
 
     report.sections += dcarc_studies.sections(out_dir, duration, progress)
-    study = velocity_timing_study(duration, progress)
+    study = velocity_timing_study(duration, progress, known)
     report.sections.append(Section(
         title="Velocity timing (Case 1, DCARC1)",
         text=("The engine's velocity is the backward difference (y_k - y_{k-1})/Ts: the velocity at t_k - Ts/2. "

@@ -28,6 +28,7 @@ from ..report.base import Figure, PaperReport, Section, Table  # noqa: E402
 from ..report.figures import error_panels, save  # noqa: E402
 from ..report.records import record  # noqa: E402
 from ..sim import SimulationDiverged, simulate  # noqa: E402
+from .reuse import same_run  # noqa: E402
 
 CASES = {1: "padob-case1", 2: "padob-case2"}
 CONTROLLERS = ("PI-DOB", "DOB", "PADOB", "PADOB-paper")
@@ -119,15 +120,6 @@ def _nominal(case: int) -> tuple[float, float]:
     return c.Mn, c.Bn
 
 
-def _same_run(known: dict, key, controller, duration: float):
-    """The result of a run made already (``known[key] = (controller, duration, result)``) of the same
-    controller, parameters and duration; None if there is none."""
-    c0, d0, r0 = known.get(key, (None, None, None))
-    if c0 is None or type(c0) is not type(controller) or d0 != duration:
-        return None
-    return r0 if registry.parameters(c0) == registry.parameters(controller) else None
-
-
 def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100, 150, 200), progress=None,
             known: dict | None = None):
     """Tracking error of DOB and PADOB against the Q bandwidth, and the DOB loop's S and T.
@@ -145,7 +137,7 @@ def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100
             Mn, Bn = _nominal(case)
             for ctrl in ("DOB", "PADOB"):
                 c = registry.make(ctrl, Mn=Mn, Bn=Bn, q_bandwidth=float(bw), name=ctrl)
-                r = _same_run(known or {}, (case, ctrl), c, duration)
+                r = same_run(known or {}, (case, ctrl), c, duration)
                 try:
                     if r is None:
                         _say(progress, f"Q study: {name} {ctrl} Q = {bw} Hz")
