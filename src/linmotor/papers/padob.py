@@ -28,6 +28,7 @@ from ..report.base import Figure, PaperReport, Section, Table  # noqa: E402
 from ..report.figures import error_panels, save  # noqa: E402
 from ..report.records import record  # noqa: E402
 from ..sim import SimulationDiverged, simulate  # noqa: E402
+from .reuse import same_run  # noqa: E402
 
 CASES = {1: "padob-case1", 2: "padob-case2"}
 CONTROLLERS = ("PI-DOB", "DOB", "PADOB", "PADOB-paper")
@@ -119,11 +120,14 @@ def _nominal(case: int) -> tuple[float, float]:
     return c.Mn, c.Bn
 
 
-def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100, 150, 200), progress=None):
+def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100, 150, 200), progress=None,
+            known: dict | None = None):
     """Tracking error of DOB and PADOB against the Q bandwidth, and the DOB loop's S and T.
 
     Returns ``(table, figures)``: a DataFrame (rows: bandwidth [Hz]; columns: last-period max
-    |e| [um] of DOB and PADOB in both cases) and a list of :class:`Figure`.
+    |e| [um] of DOB and PADOB in both cases) and a list of :class:`Figure`. ``known``: runs made
+    already, ``(case, controller name) -> (controller, duration, result)`` (the scenarios' own
+    entries): a bandwidth whose controller is one of them takes its result instead of running it again.
     """
     rows = []
     for bw in bandwidths:
@@ -132,10 +136,12 @@ def q_study(out_dir, duration: float = 20.0, bandwidths=(10, 20, 35, 50, 75, 100
             sc = scenarios.load(name)
             Mn, Bn = _nominal(case)
             for ctrl in ("DOB", "PADOB"):
-                _say(progress, f"Q study: {name} {ctrl} Q = {bw} Hz")
                 c = registry.make(ctrl, Mn=Mn, Bn=Bn, q_bandwidth=float(bw), name=ctrl)
+                r = same_run(known or {}, (case, ctrl), c, duration)
                 try:
-                    r = simulate(sc.stage, c, sc.reference, duration, sc.options)
+                    if r is None:
+                        _say(progress, f"Q study: {name} {ctrl} Q = {bw} Hz")
+                        r = simulate(sc.stage, c, sc.reference, duration, sc.options)
                     pm = per_period_max(r.t, r.e, PERIOD, r.duration)
                     val = pm[-1] * 1e6 if pm else math.nan
                 except SimulationDiverged:
@@ -189,6 +195,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
     report = PaperReport(paper="padob", title="Periodic adaptive disturbance observer (Cho, Kim, Park, Choi)")
     tables = {}
     final = {}
+    known = {}  # (case, controller) -> (controller, duration, result): the Q study reuses its own cases
     for case, name in CASES.items():
         sc = scenarios.load(name)
         dur = duration or sc.duration
@@ -202,6 +209,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
             _say(progress, f"{name}: {ctrl} ({dur:g} s)")
             r = sc.run(ctrl, dur)
             results[ctrl] = r
+            known[(case, ctrl)] = (sc.controller(ctrl), dur, r)
             report.records.append(record(r, sc.name))
         df = per_period_table(results)
         tables[case] = df
@@ -239,7 +247,7 @@ def reproduce(out_dir, duration=None, progress=None) -> PaperReport:
         figures=[Figure("Per-period maximum error of all controllers, both cases",
                         save(fig, out_dir, "padob_per_period"))])
     report.sections.append(summary)
-    qt, qfigs = q_study(out_dir, duration=min(duration or 20.0, 20.0), progress=progress)
+    qt, qfigs = q_study(out_dir, duration=min(duration or 20.0, 20.0), progress=progress, known=known)
     report.sections.append(Section(
         title="Q-filter study (the paper's future work)",
         text=("Last-period max error of DOB and PADOB against the bandwidth of a binomial Q of order 3; "
