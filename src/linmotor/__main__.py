@@ -31,7 +31,13 @@ def main() -> int:
     """Run the command (the handlers above hold until it sets its own); the exit code."""
     from .cli import main as cli_main
 
-    return cli_main()
+    try:
+        code = cli_main()
+    except KeyboardInterrupt:  # a second Ctrl-C while the first one was being reported
+        code = 130
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # finished: its exit code stands while
+        signal.signal(sig, signal.SIG_IGN)                         # the interpreter shuts down
+    return code
 
 
 if __name__ == "__main__":
