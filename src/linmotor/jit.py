@@ -42,7 +42,7 @@ COMPILED_MODULES = (
     "linmotor.control.registry",
     "linmotor.gantry.contour_law", "linmotor.gantry.hframe", "linmotor.gantry.loop",
     "linmotor.plant.codes", "linmotor.plant.dynamics", "linmotor.plant.forces", "linmotor.plant.kernel",
-    "linmotor.plant.law_call",
+    "linmotor.plant.law_call", "linmotor.plant.rigid_kernel",
     "linmotor.reference.base",
     "linmotor.sim.loop", "linmotor.sim.status",
 )

@@ -33,6 +33,7 @@ from .. import jit
 jit.load()  # the kernels below are dispatchers, also for the Python backend (run_loop.py_func)
 
 from ..plant.kernel import N_ANCHOR, N_WORK, X, rk4_interval, sensed_index  # noqa: E402
+from ..plant.rigid_kernel import rigid_interval, rigid_params  # noqa: E402
 from ..kernels import iir_step, quantize  # noqa: E402
 
 from .status import NONFINITE_INPUT, NONFINITE_STATE, OK, TRAVEL  # noqa: E402,F401
@@ -98,6 +99,8 @@ def run_loop(step, control, plant, sensor, limits, out):
     filtered = nz > 0
     Ts = h * nsub
     isens = sensed_index(ti, pf)  # 0 (motor side) unless a flexible mode's encoder is on the load
+    rp = rigid_params(ti, pf, fext, ns)  # the common plant's terms written out (empty: the table)
+    rigid = rp.shape[0] > 0
     y_prev = 0.0
     u_applied = 0.0
     u_pending = 0.0
@@ -125,7 +128,10 @@ def run_loop(step, control, plant, sensor, limits, out):
             u_applied = u_pending
             u_pending = us
         out_ua[k] = u_applied
-        rk4_interval(xs, u_applied, fext, 2 * nsub * k, nsub, h, ti, pf, work, anc)
+        if rigid:
+            xs[X.x], xs[X.v] = rigid_interval(xs[X.x], xs[X.v], u_applied, nsub, h, rp)
+        else:
+            rk4_interval(xs, u_applied, fext, 2 * nsub * k, nsub, h, ti, pf, work, anc)
         for j in range(ns):
             if not np.isfinite(xs[j]):
                 return NONFINITE_STATE, k
@@ -134,15 +140,23 @@ def run_loop(step, control, plant, sensor, limits, out):
     return OK, n
 
 
-def python_loop(interval=None):
+def python_loop(interval=None, specialize=True):
     """:func:`run_loop`'s own source, to be run by Python (same arguments, same order of operations).
 
     ``interval`` replaces ``rk4_interval`` (same arguments: ``s, u, fext, f0, nsub, h, ti, pf,
     work, anc``; it advances ``s`` in place over the sample interval starting at substep
-    ``f0 / 2``); the other kernels it calls are the compiled ones.
+    ``f0 / 2``) for every plant, the rigid one too; the other kernels it calls are the compiled
+    ones. ``specialize=False`` runs every plant through ``rk4_interval`` (the term table).
     """
     f = run_loop.py_func
-    if interval is None:
+    if interval is None and specialize:
         return f
-    return _pytypes.FunctionType(f.__code__, {**f.__globals__, "rk4_interval": interval}, f.__name__,
-                                 f.__defaults__, f.__closure__)
+    glb = {**f.__globals__, "rigid_params": _no_rigid_params}
+    if interval is not None:
+        glb["rk4_interval"] = interval
+    return _pytypes.FunctionType(f.__code__, glb, f.__name__, f.__defaults__, f.__closure__)
+
+
+def _no_rigid_params(ti, pf, fext, ns):
+    """No plant is the rigid one: every interval through the term table."""
+    return np.zeros(0)
