@@ -26,6 +26,9 @@ PLANTS = {
     "cogging": Plant(MOTOR, (COG,)),
     "coulomb": Plant(MOTOR, (Friction(fc=5.0, b=0.5),)),
     "none": Plant(MOTOR, ()),
+    "cogging8+stribeck": Plant(MOTOR, (CoggingHarmonics(0.05, tuple(np.linspace(1.0, 0.2, 8)),
+                                                        tuple(np.linspace(0.0, 2.0, 8))),
+                                       Friction(fc=3.0, fs=1.0, vs=0.01))),
     "cogging+coulomb+bias": Plant(MOTOR, (CoggingHarmonics(0.03, (4.0,)), Friction(fc=2.0)),
                                   external=ExternalForce(bias=-3.0)),
 }
@@ -74,6 +77,7 @@ def test_rigid_params_only_for_the_common_plant():
     assert rp(Plant(MOTOR, (COG, CoggingHarmonics(0.02, (1.0,)), Friction(fc=1.0)))) == 0  # two cogging rows
     assert rp(Plant(MOTOR, (COG, Friction(fc=1.0, model="smooth")))) == 0       # another kind of term
     assert rp(PLANTS["cogging"], np.zeros(9)) == 0                               # a time-varying force
+    assert rp(Plant(MOTOR, (CoggingHarmonics(0.05, (1.0,) * 9),))) == 0          # more than 8 harmonics
 
 
 PAPERS = (("dcarc-case1-set1", "DCARC1"), ("dcarc-case2", "DCARC1-fast"), ("dcarc-case3-v0.002", "PID"),
