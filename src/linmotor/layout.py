@@ -33,7 +33,7 @@ import numpy as np
 
 from .jit import njit
 
-__all__ = ["Block", "Layout", "at", "block"]
+__all__ = ["Block", "Layout", "block"]
 
 
 @dataclass(frozen=True)
@@ -48,13 +48,6 @@ def block(arr, at):
     """The view of the block whose header slots start at ``at`` (``at`` from ``Layout.at``)."""
     start = int(arr[at])
     return arr[start:start + int(arr[at + 1])]
-
-
-@njit(inline="always", cache=True)
-def at(arr, slot):
-    """The index in ``arr`` of the first entry of the block whose header slots start at ``slot``
-    (``block(arr, slot)[i]`` is ``arr[at(arr, slot) + i]``, no view made)."""
-    return int(arr[slot])
 
 
 class Layout:

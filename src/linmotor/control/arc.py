@@ -45,11 +45,11 @@ from .. import validate as V
 from ..bounds import LENGTH
 from ..components import check_fields, spec
 from ..jit import njit
-from ..layout import Block, Layout, at
+from ..layout import Block, Layout, block
 from ..reference.base import RF
 from .base import CompiledController, ControlContext, Controller
 from .linear import LinearPart, gain, sf_slope, ztf
-from .projection import check_bounds, projected_update_at
+from .projection import check_bounds, projected_update
 from .registry import preset
 
 # ---- array layouts: n = 4 + 2q entries in every block ------------------------------------
@@ -113,10 +113,9 @@ def _shape(v, gain, kind):
     return th, gain * (1.0 - th * th)
 
 
-@njit(cache=True, inline="always")
-def regressor_desired(yd, vd, ad, jd, p, out, iphi, idphi):
-    """phi_d of eq (24) and its exact time derivative (for eq (37)), written to
-    ``out[iphi:iphi + n]`` and ``out[idphi:idphi + n]``.
+@njit(cache=True)
+def regressor_desired(yd, vd, ad, jd, p, phi, dphi):
+    """phi_d of eq (24) and its exact time derivative (for eq (37)).
 
     ``phi_d = [-y_d'', -y_d', -S_f(y_d'), -S_r(y_d), 1]``; ``phi_d' = [-y_d''', -y_d'',
     -S_f'(y_d') y_d'', -S_r'(y_d) y_d', 0]``.
@@ -124,32 +123,31 @@ def regressor_desired(yd, vd, ad, jd, p, out, iphi, idphi):
     q = int(p[P.harmonics])
     w = p[P.omega]
     sfv, dsfv = _shape(vd, p[P.sf_gain], int(p[P.friction_shape]))
-    out[iphi + T.M], out[idphi + T.M] = -ad, -jd
-    out[iphi + T.B], out[idphi + T.B] = -vd, -ad
-    out[iphi + T.Af], out[idphi + T.Af] = -sfv, -dsfv * ad
+    phi[T.M], dphi[T.M] = -ad, -jd
+    phi[T.B], dphi[T.B] = -vd, -ad
+    phi[T.Af], dphi[T.Af] = -sfv, -dsfv * ad
     for i in range(q):
         kw = (i + 1) * w
         s, c = np.sin(kw * yd), np.cos(kw * yd)
-        out[iphi + T.Ar + 2 * i], out[idphi + T.Ar + 2 * i] = -s, -kw * c * vd
-        out[iphi + T.Ar + 2 * i + 1], out[idphi + T.Ar + 2 * i + 1] = -c, kw * s * vd
-    out[iphi + T.Ar + 2 * q], out[idphi + T.Ar + 2 * q] = 1.0, 0.0   # dn
+        phi[T.Ar + 2 * i], dphi[T.Ar + 2 * i] = -s, -kw * c * vd
+        phi[T.Ar + 2 * i + 1], dphi[T.Ar + 2 * i + 1] = -c, kw * s * vd
+    phi[T.Ar + 2 * q], dphi[T.Ar + 2 * q] = 1.0, 0.0   # dn
 
 
-@njit(cache=True, inline="always")
-def regressor_state(x1, x2, ad, de, p, out, iphi):
-    """phi of eq (13), written to ``out[iphi:iphi + n]``: ``[-x2eq', -x2, -S_f(x2), -S_r(x1), 1]``
-    with ``x2eq' = y_d'' - k1 e'``."""
+@njit(cache=True)
+def regressor_state(x1, x2, ad, de, p, phi):
+    """phi of eq (13): ``[-x2eq', -x2, -S_f(x2), -S_r(x1), 1]`` with ``x2eq' = y_d'' - k1 e'``."""
     q = int(p[P.harmonics])
     w = p[P.omega]
     sfv, _ = _shape(x2, p[P.sf_gain], int(p[P.friction_shape]))
-    out[iphi + T.M] = -(ad - p[P.k1] * de)
-    out[iphi + T.B] = -x2
-    out[iphi + T.Af] = -sfv
+    phi[T.M] = -(ad - p[P.k1] * de)
+    phi[T.B] = -x2
+    phi[T.Af] = -sfv
     for i in range(q):
         kw = (i + 1) * w
-        out[iphi + T.Ar + 2 * i] = -np.sin(kw * x1)
-        out[iphi + T.Ar + 2 * i + 1] = -np.cos(kw * x1)
-    out[iphi + T.Ar + 2 * q] = 1.0   # dn
+        phi[T.Ar + 2 * i] = -np.sin(kw * x1)
+        phi[T.Ar + 2 * i + 1] = -np.cos(kw * x1)
+    phi[T.Ar + 2 * q] = 1.0   # dn
 
 
 @njit(cache=True)
@@ -159,25 +157,21 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
     p-based adaptation (eq (35) with tau = phi p, eqs (18), (24)): trapezoidal integral of
     phi p over [t_{k-1}, t_k]. Integration by parts (eq (37), DCARC only): the integrals of
     phi_d e and phi_d' e by the trapezoidal rule, the boundary term exact.
-
-    The blocks (theta, phi, ... of ``s``; gamma, theta0 and the bounds of ``p``) are read at
-    their start index (``at``), not through views: a view per block and sample would cost more
-    than the step's arithmetic.
     """
     Ts, k1 = p[P.Ts], p[P.k1]
-    gamma = at(p, P.gamma)
-    theta0 = at(p, P.theta0)
-    theta = at(s, S.theta)
-    phi_prev = at(s, S.phi_prev)
-    dphi_prev = at(s, S.dphi_prev)
-    phi = at(s, S.phi)
-    dphi = at(s, S.dphi)
-    inc = at(s, S.inc)
-    n = int(s[S.theta + 1])
+    gamma = block(p, P.gamma)
+    theta0 = block(p, P.theta0)
+    theta = block(s, S.theta)
+    phi_prev = block(s, S.phi_prev)
+    dphi_prev = block(s, S.dphi_prev)
+    phi = block(s, S.phi)
+    dphi = block(s, S.dphi)
+    inc = block(s, S.inc)
+    n = theta.shape[0]
     started = s[S.started] > 0.5
     if not started:
         for i in range(n):
-            s[theta + i] = p[theta0 + i]
+            theta[i] = theta0[i]
 
     e = y - ref[RF.pos]
     if p[P.error_difference] > 0.5 and started:
@@ -187,11 +181,11 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
     pk = de + k1 * e                         # eq (12)
 
     if p[P.regressor_desired] > 0.5:
-        regressor_desired(ref[RF.pos], ref[RF.vel], ref[RF.acc], ref[RF.jerk], p, s, phi, dphi)
+        regressor_desired(ref[RF.pos], ref[RF.vel], ref[RF.acc], ref[RF.jerk], p, phi, dphi)
     else:
-        regressor_state(y, ref[RF.vel] + de, ref[RF.acc], de, p, s, phi)
+        regressor_state(y, ref[RF.vel] + de, ref[RF.acc], de, p, phi)
         for i in range(n):
-            s[dphi + i] = 0.0
+            dphi[i] = 0.0
 
     if started:                              # eq (35): update theta at t_k from [t_{k-1}, t_k]
         h2 = 0.5 * Ts
@@ -199,20 +193,20 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
         pp = s[S.p_prev]
         if p[P.integration_by_parts] > 0.5:  # eq (37)
             for i in range(n):
-                a = k1 * h2 * (s[phi_prev + i] * ep + s[phi + i] * e)
-                b = s[phi + i] * e - s[phi_prev + i] * ep
-                c = h2 * (s[dphi_prev + i] * ep + s[dphi + i] * e)
-                s[inc + i] = p[gamma + i] * (a + b - c)
+                a = k1 * h2 * (phi_prev[i] * ep + phi[i] * e)
+                b = phi[i] * e - phi_prev[i] * ep
+                c = h2 * (dphi_prev[i] * ep + dphi[i] * e)
+                inc[i] = gamma[i] * (a + b - c)
         else:                                # eq (35) with tau = phi p
             for i in range(n):
-                s[inc + i] = p[gamma + i] * h2 * (s[phi_prev + i] * pp + s[phi + i] * pk)
-        projected_update_at(s, theta, s, inc, p, at(p, P.theta_min), p, at(p, P.theta_max), n)
+                inc[i] = gamma[i] * h2 * (phi_prev[i] * pp + phi[i] * pk)
+        projected_update(theta, inc, block(p, P.theta_min), block(p, P.theta_max))
 
     ua = 0.0
     nphi2 = 0.0
     for i in range(n):
-        ua -= s[phi + i] * s[theta + i]      # eq (14) / (24)
-        nphi2 += s[phi + i] * s[phi + i]
+        ua -= phi[i] * theta[i]              # eq (14) / (24)
+        nphi2 += phi[i] * phi[i]
     us1 = -p[P.ks1] * pk                     # eq (16) / (27)
     us2 = 0.0
     if p[P.robust] > 0.5:
@@ -220,9 +214,9 @@ def arc_step(k, t, y, v, ref, u_prev, p, s, sig):
         us2 = -h * h * pk / (4.0 * p[P.epsilon])                  # eq (22) / (30)
 
     for i in range(n):
-        s[phi_prev + i] = s[phi + i]
-        s[dphi_prev + i] = s[dphi + i]
-        sig[G.theta + i] = s[theta + i]
+        phi_prev[i] = phi[i]
+        dphi_prev[i] = dphi[i]
+        sig[G.theta + i] = theta[i]
     s[S.e_prev] = e
     s[S.p_prev] = pk
     s[S.started] = 1.0

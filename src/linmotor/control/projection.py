@@ -62,17 +62,6 @@ def projected_update(theta, increment, tmin, tmax):
     return theta
 
 
-@njit(cache=True, inline="always")
-def projected_update_at(theta, it, increment, ii, tmin, imin, tmax, imax, n):
-    """:func:`projected_update` on ``n`` entries held at offsets of arrays (``theta[it + i]``,
-    ``increment[ii + i]``, ``tmin[imin + i]``, ``tmax[imax + i]``): the same operations, no views."""
-    for i in range(n):
-        x = theta[it + i] + increment[ii + i]
-        if x != x:  # NaN
-            continue
-        theta[it + i] = clip_scalar(x, tmin[imin + i], tmax[imax + i])
-
-
 def check_bounds(theta0, theta_min, theta_max, names=None):
     """Validate theta(0), theta_min, theta_max (Assumption 1, eq (7)); return float arrays.
 
