@@ -213,6 +213,19 @@ def loaded() -> bool:
     return _numba is not None
 
 
+#: what runs once numba is imported, before anything is compiled (see :func:`when_loaded`)
+_when_loaded: list = []
+
+
+def when_loaded(fn) -> None:
+    """Call ``fn()`` as soon as numba is imported by :func:`load` (at once if it is already): for what
+    compiled code refers to and must exist before a compilation types it (law_call's intrinsic)."""
+    if _numba is not None:
+        fn()
+    else:
+        _when_loaded.append(fn)
+
+
 def load() -> None:
     """Import numba and swap every pending placeholder for its dispatcher (idempotent)."""
     global _numba
@@ -230,6 +243,8 @@ def load() -> None:
         import numba
 
         _numba = numba
+        while _when_loaded:
+            _when_loaded.pop(0)()
     made = {id(d): d._make() for d in _pending}
     _pending.clear()
     for name, mod in list(sys.modules.items()):

@@ -178,7 +178,9 @@ def test_a_bad_key_names_the_base_that_set_it(tmp_path):
     with pytest.raises(ScenarioError) as e:
         load_config(str(f))
     msg = str(e.value)
-    assert msg.startswith(f"{f}: sim.Ts: ") and "got 'fast'" in msg and "(and 1 more: sim.substepz)" in msg
+    # a misspelt key is named first (it may be why another key looks wrong), then the count of the others
+    assert msg.startswith(f"{f}: sim.substepz (set in {tmp_path / 'base.toml'}, which {f} extends): unknown key")
+    assert "(and 1 more: sim.Ts)" in msg
     write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n')
     with pytest.raises(ScenarioError) as e:
         load_config(str(f))
@@ -273,8 +275,10 @@ def test_a_bad_key_the_base_set_in_a_table_the_file_also_sets_names_the_base(tmp
     f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n[reference]\namplitude = 0.2\n')
     with pytest.raises(ScenarioError) as e:
         load_config(str(f))
-    assert str(e.value).startswith(f"{f}: reference.omega: required key is missing")
-    assert "reference.omegaa" in str(e.value)
+    # the misspelt key is named before the key its typo leaves missing
+    assert str(e.value).startswith(f"{f}: reference.omegaa (set in {tmp_path / 'base.toml'}, which {f} extends): "
+                                   "unknown key")
+    assert "(and 1 more: reference.omega)" in str(e.value)
     f = write(tmp_path / "mine.toml", 'extends = "base.toml"\nname = "mine"\n[reference]\namplitude = 0.2\n'
               'omega = 5.0\n')
     with pytest.raises(ScenarioError) as e:

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import re
 
+from linmotor import jit
+
 __all__ = ["call", "call_py", "reason"]
 
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
@@ -78,6 +80,14 @@ def _make():
         return sig, codegen
 
     return call
+
+
+def _made() -> None:
+    globals().setdefault("call", _make())
+
+
+# made as numba is imported, before a kernel that calls it is compiled (not while numba types that kernel)
+jit.when_loaded(_made)
 
 
 def __getattr__(name: str):
