@@ -103,11 +103,11 @@ class PIDFF(Controller):
 preset("PID", PIDFF, "PID with feedforward, DCARC paper eq (39), Kp=16000 Kd=50 Ki=300000",
        kp=16000.0, kd=50.0, ki=300000.0, mass_ff=0.1, viscous_ff=0.2, coulomb_ff=0.1)
 
-# eq (39) tuned with `linmotor tune --robust` on 16 cases of a stage known to a band (payload 0-10 kg,
-# B x[0.7, 1.3], a 400-800 Hz motor-side mode, a 1-3 kHz current loop) under phase margin >= 30 deg,
-# gain margin >= 6 dB, peak |S| <= 6 dB on every case: Kp, Ki and the mass feedforward, Kd kept at the
-# paper's 50 (the lightly damped mode bounds it); docs/sweeps.md ("dcarc-case1-robust")
-preset("PID-robust", PIDFF, "PID with feedforward (eq (39)) tuned robustly for a stage with a 400-800 Hz mode and "
-       "a 1-3 kHz current loop, under the default margins on 16 cases of that band (docs/sweeps.md)",
-       kp=20830.60636172791, kd=50.0, ki=555930.5898988199, mass_ff=0.1438189321795438, viscous_ff=0.2,
+# eq (39) designed on the loop model of every case of dcarc-case1-robust (payload 0-10 kg, B x[0.7, 1.3], a
+# 400-800 Hz motor-side mode, a 1-3 kHz current loop) for the least 99th percentile of the error the payload's
+# m y_d'' and the cogging leave, under phase margin >= 31.5 deg, gain margin >= 6.3 dB and peak |S| <= 5.7 dB
+# on every case (a safety factor on the default limits 30 deg / 6 dB / 6 dB); docs/sweeps.md ("dcarc-case1-robust")
+preset("PID-robust", PIDFF, "PID with feedforward (eq (39)) for a stage with a 400-800 Hz mode and a 1-3 kHz current "
+       "loop: the default margins on every case of dcarc-case1-robust (docs/sweeps.md)",
+       kp=29599.553747947477, kd=66.49684460928464, ki=1203813.2797681359, mass_ff=0.19, viscous_ff=0.2,
        coulomb_ff=0.1)
