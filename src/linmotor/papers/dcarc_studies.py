@@ -145,7 +145,7 @@ def robust_section(out_dir, duration=None, progress=None) -> Section:
             "(damping 0.02-0.05, load fraction 0.2-0.4) and a first-order current loop of 1-3 kHz. L2[e] is that "
             "of the measured error; the margins are those of the loop model of `linmotor analyze` on every case "
             "(DCARC with its estimates frozen at theta(0)), the worst over the cases. PID-robust is the PID of "
-            "eq (39) tuned with `linmotor tune --robust` under the default margins on 16 cases of the same band "
-            "(docs/sweeps.md); its margins on these cases are in the table.")
+            "eq (39) with gains chosen on the loop models of all 256 cases under phase margin >= 31.5 deg, gain "
+            "margin >= 6.3 dB and peak |S| <= 5.7 dB (docs/sweeps.md); its margins on these cases are in the table.")
     return Section("Robust: Case 1 on a stage known to a band (mode, current loop, payload, friction)", text,
                    [Table("Percentiles over the cases and worst margins", dcarc_robust.frame(rows))], figs)
