@@ -6,6 +6,7 @@ lowers p99 most is the limit.
 
     python benchmarks/robust_limits.py --samples 64 --store lim.sqlite --workers 1
     python benchmarks/robust_limits.py --samples 4 --duration 0.2      # a quick check
+    python benchmarks/robust_limits.py --case 105                      # one case of the sweep, each term
 
 Prints the table as Markdown and the wall time with the load average (stderr).
 """
@@ -29,9 +30,19 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=runner.default_workers())
     ap.add_argument("--duration", type=float, help="shorter runs (a quick check)")
     ap.add_argument("--samples", type=int, help="cases per term (a power of 2; default the sweep's 256)")
+    ap.add_argument("--case", type=int, help="only this case of dcarc-case1-robust (its index), each term once")
     args = ap.parse_args(argv)
 
     t0, load0 = time.time(), os.getloadavg()[0]
+    if args.case is not None:
+        rows = dcarc_robust.case_limits(args.case, args.preset, args.duration)
+        print(f"| {args.preset}, case {args.case}: the stage | L2[e] [µm] | change [µm] |")
+        print("|---|---|---|")
+        for label, e in rows:
+            print(f"| {label} | {e:.3f} | {e - rows[0][1]:+.3f} |")
+        print(f"# {time.time() - t0:.0f} s wall, load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} "
+              "at the end", file=sys.stderr)
+        return 0
     store = Store(args.store)
     rows = dcarc_robust.run(dcarc_robust.limits_study(args.preset, args.samples, args.duration), store,
                             workers=args.workers, margins=False)

@@ -87,6 +87,32 @@ def limits_study(preset: str = "PID-robust", samples: int | None = None, duratio
     return out
 
 
+def case_limits(index: int, preset: str = "PID-robust", duration: float | None = None) -> list:
+    """The terms of :func:`limits_study` on one case of the built-in sweep (``index`` as ``linmotor sweep``
+    numbers them): [(term, L2[e] of the measured error [um])], the case as it is first."""
+    from ..control import registry
+
+    base = sweeps.load(SWEEP)
+    over = {k: v for k, v in base.cases[index].overrides.items()}
+    first = base.controllers[0]
+    motor = scenarios.load(base.config.base).config.plant.motor
+    flex = ("plant.flexible.frequency", "plant.flexible.damping", "plant.flexible.load_fraction")
+    variants = [
+        over,
+        {**over, "encoder.resolution": 0.0},
+        {k: v for k, v in over.items() if k not in flex},
+        {k: v for k, v in over.items() if k != "plant.amplifier.bandwidth"},
+        {**over, "plant.flexible.frequency": 800.0, "plant.flexible.damping": 0.02},
+        {**over, "plant.forces[0].amplitudes": [0.0] * 5},
+        {**over, "plant.motor.payload": (registry.make(preset).mass_ff - motor.mass) * motor.kf},
+    ]
+    out = []
+    for label, v in zip(LIMIT_TERMS, variants):
+        s = scenarios.load(base.config.base, {**v, f"controllers[{first}].preset": preset})
+        out.append((label, float(s.run(first, duration).metrics()["e_meas_rms_um"])))
+    return out
+
+
 def run(entries, store, workers: int | None = None, inline: bool = False, progress=None,
         margins: bool = True) -> list:
     """Run every entry's sweep into ``store`` and analyse every case (unless ``margins`` is false: the
