@@ -543,8 +543,13 @@ class OutputSet:
         t = self.target.absolute()
         t.parent.mkdir(parents=True, exist_ok=True)
         self._clean_stale(t)
-        self.path = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{t.name}.{os.getpid()}.", dir=t.parent))
-        os.chmod(self.path, 0o777 & ~_umask())
+        try:
+            with _signals_held():  # a signal between the directory's creation and its record here would leak it
+                self.path = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{t.name}.{os.getpid()}.", dir=t.parent))
+            os.chmod(self.path, 0o777 & ~_umask())
+        except BaseException:  # __exit__ runs only once __enter__ has returned
+            self.__exit__()
+            raise
         return self
 
     @staticmethod
@@ -588,5 +593,23 @@ class OutputSet:
 
     def __exit__(self, *exc) -> None:
         if self.path is not None:
-            shutil.rmtree(self.path, ignore_errors=True)
-            self.path = None
+            with _signals_held():  # a second signal does not stop the removal half-way
+                shutil.rmtree(self.path, ignore_errors=True)
+                self.path = None
+
+
+@contextmanager
+def _signals_held():
+    """Ctrl-C, SIGTERM and SIGHUP held back (delivered, and their handlers run, at the end)."""
+    import signal
+
+    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, OSError, ValueError):  # pragma: no cover - a platform without it
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
