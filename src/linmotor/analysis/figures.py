@@ -39,20 +39,7 @@ def bode_figure(model, m: dict, measured: dict | None = None, title: str = "", m
         a2.semilogx(fm, pm_, "o", color="C0", ms=3, mfc="none", label="∠L (measured)")
     a1.axhline(0, color="k", lw=0.6)
     a2.axhline(-180, color="k", lw=0.6)
-    if m.get("crossover_hz"):
-        fc = m["crossover_hz"]
-        a1.axvline(fc, color="C0", lw=0.6, ls=":")
-        a2.axvline(fc, color="C0", lw=0.6, ls=":")
-        a2.annotate(f"PM {m['phase_margin_deg']:.1f}° at {fc:.1f} Hz", (fc, -180), xytext=(5, 12),
-                    textcoords="offset points", fontsize=8, color="C0")
-    if m.get("gain_margin_hz"):
-        fg = m["gain_margin_hz"]
-        a1.axvline(fg, color="C3", lw=0.6, ls=":")
-        a1.annotate(f"GM {m['gain_margin_db']:.1f} dB at {fg:.0f} Hz", (fg, 0), xytext=(-150, 12),
-                    textcoords="offset points", fontsize=8, color="C3")
-    if m.get("sensitivity_peak_hz"):
-        a1.plot([m["sensitivity_peak_hz"]], [m["sensitivity_peak_db"]], "v", color="C1", ms=6,
-                label=f"max |S| {m['sensitivity_peak_db']:.2f} dB at {m['sensitivity_peak_hz']:.0f} Hz")
+    _margin_marks(a1, a2, m)
     lim = 20 * np.log10(np.abs(L))
     a1.set_ylim(max(-60.0, float(np.min(lim)) - 5), min(120.0, float(np.max(lim)) + 5))
     for fk, lab in marks:
@@ -115,20 +102,7 @@ def frf_bode_figure(loop, m: dict, title: str = ""):
     a2.semilogx(fine, ph, "C0", lw=0.8)
     a2.semilogx(f, ph_pts, "o", color="C0", ms=3, mfc="none", label="∠L (measured plant)")
     a2.axhline(-180, color="k", lw=0.6)
-    if m.get("crossover_hz"):
-        fc = m["crossover_hz"]
-        for a in (a1, a2):
-            a.axvline(fc, color="C0", lw=0.6, ls=":")
-        a2.annotate(f"PM {m['phase_margin_deg']:.1f}° at {fc:.1f} Hz", (fc, -180), xytext=(5, 12),
-                    textcoords="offset points", fontsize=8, color="C0")
-    if m.get("gain_margin_hz"):
-        fg = m["gain_margin_hz"]
-        a1.axvline(fg, color="C3", lw=0.6, ls=":")
-        a1.annotate(f"GM {m['gain_margin_db']:.1f} dB at {fg:.0f} Hz", (fg, 0), xytext=(-150, 12),
-                    textcoords="offset points", fontsize=8, color="C3")
-    if m.get("sensitivity_peak_hz"):
-        a1.plot([m["sensitivity_peak_hz"]], [m["sensitivity_peak_db"]], "v", color="C1", ms=6,
-                label=f"max |S| {m['sensitivity_peak_db']:.2f} dB at {m['sensitivity_peak_hz']:.0f} Hz")
+    _margin_marks(a1, a2, m)
     a1.set_ylabel("magnitude [dB]")
     a2.set_ylabel("phase of L [deg]")
     a2.set_xlabel("frequency [Hz]")
@@ -153,6 +127,26 @@ def frf_nyquist_figure(loop, m: dict, title: str = ""):
     ax.plot(L.real, L.imag, "C0", lw=1.2, label=f"L, measured plant ({f[0]:g} .. {f[-1]:g} Hz)")
     ax.plot(loop.L.real, loop.L.imag, "o", color="C0", ms=3, mfc="none")
     return _nyquist_frame(fig, ax, m, title)
+
+
+
+def _margin_marks(a1, a2, m: dict) -> None:
+    """The crossover and phase margin, the gain margin and the peak of |S| marked on a Bode pair of
+    the loop gain (magnitude ``a1`` in dB, phase ``a2``), from the margins ``m``."""
+    if m.get("crossover_hz"):
+        fc = m["crossover_hz"]
+        for a in (a1, a2):
+            a.axvline(fc, color="C0", lw=0.6, ls=":")
+        a2.annotate(f"PM {m['phase_margin_deg']:.1f}° at {fc:.1f} Hz", (fc, -180), xytext=(5, 12),
+                    textcoords="offset points", fontsize=8, color="C0")
+    if m.get("gain_margin_hz"):
+        fg = m["gain_margin_hz"]
+        a1.axvline(fg, color="C3", lw=0.6, ls=":")
+        a1.annotate(f"GM {m['gain_margin_db']:.1f} dB at {fg:.0f} Hz", (fg, 0), xytext=(-150, 12),
+                    textcoords="offset points", fontsize=8, color="C3")
+    if m.get("sensitivity_peak_hz"):
+        a1.plot([m["sensitivity_peak_hz"]], [m["sensitivity_peak_db"]], "v", color="C1", ms=6,
+                label=f"max |S| {m['sensitivity_peak_db']:.2f} dB at {m['sensitivity_peak_hz']:.0f} Hz")
 
 
 def _nyquist_frame(fig, ax, m: dict, title: str):
