@@ -226,7 +226,8 @@ def read_text(path, what: str, max_bytes: int = MAX_INPUT_BYTES) -> str:
                          f"accepted is {what} in UTF-8") from None
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
+    """Whether ``text`` reads as a float (a CSV cell that is a number, not a column name)."""
     try:
         float(text)
     except ValueError:
@@ -244,7 +245,7 @@ def csv_duplicate(path) -> str | None:
                 fields = [c.strip() for c in line.split(",")]
                 seen = set()
                 for c in fields:
-                    if c and c in seen and not _is_number(c):  # a first row of numbers is no header
+                    if c and c in seen and not is_number(c):  # a first row of numbers is no header
                         return c
                     seen.add(c)
                 return None

@@ -67,7 +67,9 @@ def read_columns(path) -> dict:
     accepted = ("t", *COLUMNS)
     bad = [h for h in heads if h not in accepted]
     if bad:
-        numeric = all(_is_number(h) for h in heads)
+        from ..files import is_number
+
+        numeric = all(is_number(h) for h in heads)
         raise ValueError(f"{path}: " + ("the first row is numbers, not column names" if numeric else
                                         f"column {bad[0]!r} is not a column of a reference table")
                          + f": accepted are the columns {', '.join(accepted)} (t and position required)")
@@ -100,14 +102,6 @@ def read_columns(path) -> dict:
         raise ValueError(f"{path}: row {i + 3}, column 't': {float(t[i + 1])!r} s is invalid after {float(t[i])!r} s: accepted are "
                          "strictly increasing times")
     return out
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def _knots(path, cols: dict, periodic: bool) -> np.ndarray:
